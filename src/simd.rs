@@ -1,0 +1,360 @@
+//! A small lane abstraction for the f32 hot loops, and runtime selection of the
+//! instruction set.
+//!
+//! [`F32s`] holds [`W`] f32 lanes and reads like scalar arithmetic; every operation is a
+//! fixed-length loop that LLVM turns into vector instructions. The same source is compiled
+//! several times (plain x86-64, AVX2, AVX-512) and [`Isa::detect`] picks one at run time
+//! (stable Rust has no `std::simd`). No operation is fused (Rust never contracts
+//! `a * b + c` into an FMA) and every lane function used here is exactly rounded IEEE
+//! arithmetic, so every instruction set gives bit-identical results — tested in
+//! `tests/physics.rs`.
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+use std::sync::OnceLock;
+
+/// Lanes per vector.
+pub const W: usize = 8;
+
+/// W f32 lanes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct F32s(pub [f32; W]);
+
+/// W lane flags, all bits set for true.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct Mask(pub [u32; W]);
+
+macro_rules! lanewise {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl $trait for F32s {
+            type Output = F32s;
+            #[inline(always)]
+            fn $method(self, o: F32s) -> F32s {
+                let mut r = [0.0; W];
+                for i in 0..W {
+                    r[i] = self.0[i] $op o.0[i];
+                }
+                F32s(r)
+            }
+        }
+    };
+}
+lanewise!(Add, add, +);
+lanewise!(Sub, sub, -);
+lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
+
+impl Neg for F32s {
+    type Output = F32s;
+    #[inline(always)]
+    fn neg(self) -> F32s {
+        F32s::from_bits(self.to_bits().xor(0x8000_0000))
+    }
+}
+
+macro_rules! compare {
+    ($name:ident, $op:tt) => {
+        #[inline(always)]
+        pub fn $name(self, o: F32s) -> Mask {
+            let mut r = [0u32; W];
+            for i in 0..W {
+                r[i] = if self.0[i] $op o.0[i] { u32::MAX } else { 0 };
+            }
+            Mask(r)
+        }
+    };
+}
+
+/// Integer lanes, for bit manipulation inside [`F32s::sincos`].
+#[derive(Clone, Copy)]
+pub struct U32s(pub [u32; W]);
+
+impl U32s {
+    #[inline(always)]
+    fn and(self, m: u32) -> U32s {
+        U32s(self.0.map(|v| v & m))
+    }
+    #[inline(always)]
+    fn xor(self, m: u32) -> U32s {
+        U32s(self.0.map(|v| v ^ m))
+    }
+    #[inline(always)]
+    fn eq(self, v: u32) -> Mask {
+        Mask(self.0.map(|x| if x == v { u32::MAX } else { 0 }))
+    }
+}
+
+impl F32s {
+    #[inline(always)]
+    pub fn splat(v: f32) -> F32s {
+        F32s([v; W])
+    }
+    /// The first W values of `s`.
+    #[inline(always)]
+    pub fn load(s: &[f32]) -> F32s {
+        let mut r = [0.0; W];
+        r.copy_from_slice(&s[..W]);
+        F32s(r)
+    }
+    /// Up to W values of `s`, the missing lanes set to `pad`.
+    #[inline(always)]
+    pub fn load_padded(s: &[f32], pad: f32) -> F32s {
+        let mut r = [pad; W];
+        let n = s.len().min(W);
+        r[..n].copy_from_slice(&s[..n]);
+        F32s(r)
+    }
+    /// Writes the first `s.len().min(W)` lanes to `s`.
+    #[inline(always)]
+    pub fn store(self, s: &mut [f32]) {
+        let n = s.len().min(W);
+        s[..n].copy_from_slice(&self.0[..n]);
+    }
+    #[inline(always)]
+    fn to_bits(self) -> U32s {
+        U32s(self.0.map(f32::to_bits))
+    }
+    #[inline(always)]
+    fn from_bits(b: U32s) -> F32s {
+        F32s(b.0.map(f32::from_bits))
+    }
+    #[inline(always)]
+    pub fn abs(self) -> F32s {
+        F32s::from_bits(self.to_bits().and(0x7FFF_FFFF))
+    }
+    #[inline(always)]
+    pub fn min(self, o: F32s) -> F32s {
+        F32s::select(self.lt(o), self, o)
+    }
+    #[inline(always)]
+    pub fn max(self, o: F32s) -> F32s {
+        F32s::select(self.gt(o), self, o)
+    }
+    /// Lane-wise `if m { a } else { b }`.
+    #[inline(always)]
+    pub fn select(m: Mask, a: F32s, b: F32s) -> F32s {
+        let (a, b) = (a.to_bits(), b.to_bits());
+        let mut r = [0u32; W];
+        for i in 0..W {
+            r[i] = (m.0[i] & a.0[i]) | (!m.0[i] & b.0[i]);
+        }
+        F32s::from_bits(U32s(r))
+    }
+    compare!(lt, <);
+    compare!(le, <=);
+    compare!(gt, >);
+    compare!(ge, >=);
+    /// True where the lane is neither infinite nor NaN.
+    #[inline(always)]
+    pub fn is_finite(self) -> Mask {
+        self.abs().lt(F32s::splat(f32::INFINITY))
+    }
+
+    /// (sin x, cos x) in each lane, within 2 ulp of the exact values for |x| < 1e4.
+    ///
+    /// Cody–Waite reduction by multiples of π/2 (three-part constant; the rounding uses
+    /// the 1.5·2²³ trick, so no rounding instruction or int conversion is needed) and the
+    /// Cephes minimax polynomials on [−π/4, π/4]; quadrant selection is branch-free.
+    #[inline(always)]
+    pub fn sincos(self) -> (F32s, F32s) {
+        const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23
+        const P1: f32 = 1.570_312_5;
+        const P2: f32 = 4.837_513e-4;
+        const P3: f32 = 7.549_79e-8;
+        let x = self;
+        let t = x * F32s::splat(std::f32::consts::FRAC_2_PI) + F32s::splat(MAGIC);
+        let quadrant = t.to_bits().and(3);
+        let j = t - F32s::splat(MAGIC);
+        let r = ((x - j * F32s::splat(P1)) - j * F32s::splat(P2)) - j * F32s::splat(P3);
+        let z = r * r;
+        let sin_r = ((F32s::splat(-1.951_529_6e-4) * z + F32s::splat(8.332_161e-3)) * z
+            + F32s::splat(-1.666_665_5e-1))
+            * z
+            * r
+            + r;
+        let cos_r = ((F32s::splat(2.443_315_7e-5) * z + F32s::splat(-1.388_731_6e-3)) * z
+            + F32s::splat(4.166_664_6e-2))
+            * z
+            * z
+            - F32s::splat(0.5) * z
+            + F32s::splat(1.0);
+        let odd = quadrant.and(1).eq(1);
+        let s = F32s::select(odd, cos_r, sin_r);
+        let c = F32s::select(odd, sin_r, cos_r);
+        let sin_neg = quadrant.and(2).eq(2);
+        let cos_neg = Mask(quadrant.0.map(|q| if (q + 1) & 2 != 0 { u32::MAX } else { 0 }));
+        (F32s::select(sin_neg, -s, s), F32s::select(cos_neg, -c, c))
+    }
+}
+
+impl Mask {
+    #[inline(always)]
+    pub fn splat(v: bool) -> Mask {
+        Mask([if v { u32::MAX } else { 0 }; W])
+    }
+    /// Lane i is true where bit `bit` of `bits[i]` is set.
+    #[inline(always)]
+    pub fn from_bit(bits: [u32; W], bit: u32) -> Mask {
+        Mask(bits.map(|b| if (b >> bit) & 1 != 0 { u32::MAX } else { 0 }))
+    }
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().fold(0, |a, &b| a | b) != 0
+    }
+    #[inline(always)]
+    pub fn lane(self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+}
+
+impl BitAnd for Mask {
+    type Output = Mask;
+    #[inline(always)]
+    fn bitand(self, o: Mask) -> Mask {
+        let mut r = [0u32; W];
+        for i in 0..W {
+            r[i] = self.0[i] & o.0[i];
+        }
+        Mask(r)
+    }
+}
+
+impl BitOr for Mask {
+    type Output = Mask;
+    #[inline(always)]
+    fn bitor(self, o: Mask) -> Mask {
+        let mut r = [0u32; W];
+        for i in 0..W {
+            r[i] = self.0[i] | o.0[i];
+        }
+        Mask(r)
+    }
+}
+
+impl Not for Mask {
+    type Output = Mask;
+    #[inline(always)]
+    fn not(self) -> Mask {
+        Mask(self.0.map(|v| !v))
+    }
+}
+
+/// An instruction set the hot loops are compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// Plain x86-64 (SSE2) or whatever the target's baseline is: the scalar fallback.
+    Generic,
+    /// AVX2 + FMA (x86-64-v3).
+    Avx2,
+    /// AVX-512 F/VL/DQ/BW (x86-64-v4).
+    Avx512,
+}
+
+impl Isa {
+    /// The best instruction set this CPU has, detected once.
+    pub fn detect() -> Isa {
+        static BEST: OnceLock<Isa> = OnceLock::new();
+        *BEST.get_or_init(|| *Isa::available().last().unwrap())
+    }
+
+    /// Every instruction set this CPU can run, worst first.
+    pub fn available() -> Vec<Isa> {
+        let mut isas = vec![Isa::Generic];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                isas.push(Isa::Avx2);
+            }
+            if is_x86_feature_detected!("avx512f")
+                && is_x86_feature_detected!("avx512vl")
+                && is_x86_feature_detected!("avx512dq")
+                && is_x86_feature_detected!("avx512bw")
+            {
+                isas.push(Isa::Avx512);
+            }
+        }
+        isas
+    }
+}
+
+/// Defines `$name(isa, args…)` that runs the `#[inline(always)]` function `$body` compiled
+/// for the chosen [`Isa`]; an ISA the CPU lacks falls back to `Generic`.
+#[macro_export]
+macro_rules! multiversion {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) => $body:path) => {
+        $(#[$meta])*
+        $vis fn $name(isa: $crate::simd::Isa, $($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2,fma")]
+            fn avx2($($arg: $ty),*) { $body($($arg),*) }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+            fn avx512($($arg: $ty),*) { $body($($arg),*) }
+            let available = $crate::simd::Isa::available_cached();
+            match isa {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: the CPU was checked to have these features.
+                $crate::simd::Isa::Avx512 if available.avx512 => unsafe { avx512($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: as above.
+                $crate::simd::Isa::Avx2 | $crate::simd::Isa::Avx512 if available.avx2 => unsafe { avx2($($arg),*) },
+                _ => $body($($arg),*),
+            }
+        }
+    };
+}
+
+/// Feature flags looked up once, for the dispatchers made by [`multiversion!`].
+#[doc(hidden)]
+pub struct Available {
+    pub avx2: bool,
+    pub avx512: bool,
+}
+
+impl Isa {
+    #[doc(hidden)]
+    pub fn available_cached() -> &'static Available {
+        static AVAILABLE: OnceLock<Available> = OnceLock::new();
+        AVAILABLE.get_or_init(|| {
+            let isas = Isa::available();
+            Available { avx2: isas.contains(&Isa::Avx2), avx512: isas.contains(&Isa::Avx512) }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sincos_is_within_2e_7_of_f64_on_the_working_range() {
+        let mut worst = 0.0f64;
+        for k in 0..200_000 {
+            let x0 = -50.0 + 100.0 * (k as f64) / 200_000.0;
+            let x = F32s(std::array::from_fn(|i| (x0 + i as f64 * 1e-4) as f32));
+            let (s, c) = x.sincos();
+            for i in 0..W {
+                let xe = x.0[i] as f64;
+                worst = worst.max((s.0[i] as f64 - xe.sin()).abs());
+                worst = worst.max((c.0[i] as f64 - xe.cos()).abs());
+            }
+        }
+        assert!(worst < 2e-7, "worst abs error {worst}");
+    }
+
+    #[test]
+    fn sincos_propagates_nan_and_infinity_as_nan() {
+        let (s, c) = F32s([f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, 1.0, 2.0, 3.0, 4.0]).sincos();
+        for i in 0..3 {
+            assert!(s.0[i].is_nan() && c.0[i].is_nan());
+        }
+        assert_eq!((s.0[3], c.0[3]), (0.0, 1.0));
+    }
+
+    #[test]
+    fn is_finite_flags_nan_and_infinities() {
+        let m = F32s([f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, -1.0, f32::MAX, 1e-40, 5.0]).is_finite();
+        assert_eq!(m.0.map(|v| v != 0), [false, false, false, true, true, true, true, true]);
+    }
+}
