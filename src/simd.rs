@@ -252,10 +252,17 @@ pub enum Isa {
 }
 
 impl Isa {
-    /// The best instruction set this CPU has, detected once.
+    /// The instruction set the hot loops use on this CPU: AVX2 where present, else Generic.
+    ///
+    /// AVX-512 is compiled and tested but not chosen: on the 8-lane kernels it measured
+    /// slower than AVX2 (arm kernel 48 vs 71 M substeps/s on one core of a Xeon with
+    /// AVX-512, `CQLARM_BENCH_ALL_ISAS=1 cargo bench --bench arm_step`).
     pub fn detect() -> Isa {
-        static BEST: OnceLock<Isa> = OnceLock::new();
-        *BEST.get_or_init(|| *Isa::available().last().unwrap())
+        if Isa::available_cached().avx2 {
+            Isa::Avx2
+        } else {
+            Isa::Generic
+        }
     }
 
     /// Every instruction set this CPU can run, worst first.

@@ -25,8 +25,10 @@ use crate::arm::world::WorldError;
 pub struct Case {
     #[serde(default)]
     pub arm: ArmParams,
-    pub initial: [f64; 4],
-    pub commands: Vec<[f64; 2]>,
+    /// [θ1, θ̇1, θ2, θ̇2]; lengths are checked after parsing for a clearer message.
+    pub initial: Vec<f64>,
+    /// [Δθ1, Δθ2] per period.
+    pub commands: Vec<Vec<f64>>,
     #[serde(default)]
     pub world: WorldChoice,
 }
@@ -65,6 +67,8 @@ pub enum CaseError {
     Param { path: String, source: ParamError },
     #[error("case file {path}: {field} must be finite, got {value}")]
     NotFinite { path: String, field: String, value: f64 },
+    #[error("case file {path}: {field} has {got} values, expected {expected} ({what})")]
+    Length { path: String, field: String, got: usize, expected: usize, what: &'static str },
     #[error(transparent)]
     World(#[from] WorldError),
 }
@@ -96,14 +100,19 @@ pub fn parse(text: &str, shown: &str, base: Option<&Path>) -> Result<Loaded, Cas
     let case: Case = serde_json::from_str(text)
         .map_err(|e| CaseError::Json { path: shown.into(), message: e.to_string() })?;
     case.arm.validate().map_err(|source| CaseError::Param { path: shown.into(), source })?;
-    let not_finite = |field: String, value: f64| CaseError::NotFinite { path: shown.into(), field, value };
-    if let Some((k, v)) = case.initial.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(not_finite(format!("initial[{k}]"), *v));
-    }
-    for (p, c) in case.commands.iter().enumerate() {
-        if let Some((j, v)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(not_finite(format!("commands[{p}][{j}]"), *v));
+    let checked = |field: String, values: &[f64], what: &'static str| -> Result<(), CaseError> {
+        let expected = if what.starts_with('[') { what.matches(',').count() + 1 } else { 0 };
+        if values.len() != expected {
+            return Err(CaseError::Length { path: shown.into(), field, got: values.len(), expected, what });
         }
+        match values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            Some((k, v)) => Err(CaseError::NotFinite { path: shown.into(), field: format!("{field}[{k}]"), value: *v }),
+            None => Ok(()),
+        }
+    };
+    checked("initial".into(), &case.initial, "[θ1, θ̇1, θ2, θ̇2]")?;
+    for (p, c) in case.commands.iter().enumerate() {
+        checked(format!("commands[{p}]"), c, "[Δθ1, Δθ2]")?;
     }
     let world = match &case.world {
         WorldChoice::Enabled(false) => None,
@@ -113,7 +122,12 @@ pub fn parse(text: &str, shown: &str, base: Option<&Path>) -> Result<Loaded, Cas
             Some(World::load(beside.as_deref().unwrap_or(file))?)
         }
     };
-    Ok(Loaded { arm: case.arm, initial: case.initial, commands: case.commands, world })
+    Ok(Loaded {
+        arm: case.arm,
+        initial: [case.initial[0], case.initial[1], case.initial[2], case.initial[3]],
+        commands: case.commands.iter().map(|c| [c[0], c[1]]).collect(),
+        world,
+    })
 }
 
 /// One output line: `{"period": k, "state": [...], "event": null | {...}}`.

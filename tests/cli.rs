@@ -1,0 +1,183 @@
+//! The `cqlarm` command line: `simulate` output and errors, `world`, `--help`.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use cqlarm::arm::{reference, ArmParams};
+
+fn cqlarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().expect("cqlarm runs")
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cqlarm-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write_case(dir: &PathBuf, name: &str, json: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, json).unwrap();
+    path.display().to_string()
+}
+
+fn lines(out: &Output) -> Vec<serde_json::Value> {
+    String::from_utf8(out.stdout.clone())
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("each line is JSON"))
+        .collect()
+}
+
+fn state(line: &serde_json::Value) -> [f64; 4] {
+    let s = line["state"].as_array().unwrap();
+    std::array::from_fn(|i| s[i].as_f64().unwrap())
+}
+
+#[test]
+fn simulate_prints_the_reference_trajectory_to_the_last_digit() {
+    let dir = scratch("pure");
+    let case = write_case(
+        &dir,
+        "case.json",
+        r#"{"arm": {"m2": 1.5, "k1": [60, 10]}, "initial": [2.0, 0.5, -0.3, 1.0],
+            "commands": [[0.1, -0.2], [0.4, 0.0], [-0.05, 0.025]]}"#,
+    );
+    let out = cqlarm(&["simulate", "--case", &case]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let got = lines(&out);
+    assert_eq!(got.len(), 4);
+    // The case's arm: m2 = 1.5, so the default I2 follows it (m2 l2² / 12).
+    let arm = ArmParams { m2: 1.5, i2: 1.5 * 0.25 / 12.0, k1: [60.0, 10.0], ..ArmParams::default() };
+    let mut z = [2.0, 0.5, -0.3, 1.0];
+    for (k, line) in got.iter().enumerate() {
+        assert_eq!(line["period"], k);
+        assert!(line["event"].is_null());
+        assert_eq!(state(line), z, "period {k}");
+        if k < 3 {
+            let cmd = [[0.1, -0.2], [0.4, 0.0], [-0.05, 0.025]][k];
+            z = reference::control_period(&arm, None, &z, cmd, 0).state;
+        }
+    }
+}
+
+#[test]
+fn simulate_with_a_world_stops_at_the_first_event() {
+    let dir = scratch("world");
+    // Start just clear of joint 1's lower limit, moving towards it: a collision of link 1.
+    let case = write_case(
+        &dir,
+        "case.json",
+        r#"{"initial": [0.85, -4.0, 0.0, 0.0], "commands": [[0, 0], [0, 0], [0, 0], [0, 0]], "world": true}"#,
+    );
+    for precision in ["f64", "f32"] {
+        let got = lines(&cqlarm(&["simulate", "--case", &case, "--precision", precision]));
+        assert!(got.len() >= 2 && got.len() < 5, "{precision}: {} lines", got.len());
+        let last = got.last().unwrap();
+        assert_eq!(last["event"], serde_json::json!({"kind": "collision", "link": 1}), "{precision}");
+        assert!(state(last)[0] <= std::f64::consts::FRAC_PI_4);
+        assert!(got[..got.len() - 1].iter().all(|l| l["event"].is_null()));
+    }
+}
+
+#[test]
+fn simulate_finds_a_world_file_beside_the_case() {
+    let dir = scratch("worldfile");
+    // A world whose D1 sits where the resting arm's end-effector is: immediate arrival.
+    std::fs::write(
+        dir.join("w.toml"),
+        "theta1_range = [-3.0, 3.0]\ndestinations = [[0.0, -1.0], [0.5, 0.5], [-0.5, 0.5]]\n",
+    )
+    .unwrap();
+    let case = write_case(&dir, "case.json", r#"{"initial": [0, 0, 0, 0], "commands": [[0, 0]], "world": "w.toml"}"#);
+    let got = lines(&cqlarm(&["simulate", "--case", &case]));
+    assert_eq!(got[1]["event"], serde_json::json!({"kind": "arrival", "destination": 1}));
+}
+
+/// Runs `simulate` on a bad case and returns its stderr, checking the failure contract.
+fn rejected(json: &str, name: &str) -> String {
+    let dir = scratch(name);
+    let case = write_case(&dir, "case.json", json);
+    let out = cqlarm(&["simulate", "--case", &case]);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(!out.status.success(), "{name}: accepted");
+    assert!(out.stdout.is_empty(), "{name}: printed output before failing");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{name}: not one line: {stderr}");
+    stderr
+}
+
+#[test]
+fn simulate_rejects_bad_cases_with_one_line_naming_the_problem() {
+    let ok_tail = r#""commands": [[0, 0]]"#;
+    let e = rejected(r#"{"initial": [0, 0, 0, 0], "commands": [[0, 0]"#, "malformed");
+    assert!(e.contains("EOF") || e.contains("line"), "{e}");
+    let e = rejected(&format!(r#"{{"initial": [0, 0, 0], {ok_tail}}}"#), "short");
+    assert!(e.contains("initial has 3 values, expected 4"), "{e}");
+    let e = rejected(r#"{"initial": [0, 0, 0, 0], "commands": [[0, 0, 1]]}"#, "long");
+    assert!(e.contains("commands[0] has 3 values, expected 2"), "{e}");
+    let e = rejected(&format!(r#"{{"initial": [NaN, 0, 0, 0], {ok_tail}}}"#), "nan");
+    assert!(e.contains("expected value"), "{e}");
+    let e = rejected(&format!(r#"{{"initial": [1e999, 0, 0, 0], {ok_tail}}}"#), "overflow");
+    assert!(e.contains("number out of range"), "{e}");
+    let e = rejected(&format!(r#"{{"arm": {{"m1": -1}}, "initial": [0, 0, 0, 0], {ok_tail}}}"#), "mass");
+    assert!(e.contains("arm.m1 must be positive, got -1"), "{e}");
+    let e = rejected(&format!(r#"{{"arm": {{"substep": 0.003}}, "initial": [0, 0, 0, 0], {ok_tail}}}"#), "substep");
+    assert!(e.contains("whole number"), "{e}");
+    let e = rejected(&format!(r#"{{"arm": {{"mass": 1}}, "initial": [0, 0, 0, 0], {ok_tail}}}"#), "unknown-arm");
+    assert!(e.contains("unknown field `mass`"), "{e}");
+    let e = rejected(&format!(r#"{{"initial": [0, 0, 0, 0], {ok_tail}, "seed": 3}}"#), "unknown-top");
+    assert!(e.contains("unknown field `seed`"), "{e}");
+    let e = rejected(&format!(r#"{{"initial": [0, 0, 0, 0], {ok_tail}, "world": "nowhere.toml"}}"#), "noworld");
+    assert!(e.contains("cannot read world file nowhere.toml"), "{e}");
+    let e = rejected(&format!(r#"{{"initial": [0, 0, 0, 0], {ok_tail}, "world": 3}}"#), "worldtype");
+    assert!(e.contains("world") || e.contains("variant"), "{e}");
+    let out = cqlarm(&["simulate", "--case", "/nonexistent/case.json"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read case file /nonexistent/case.json"));
+}
+
+#[test]
+fn simulate_reports_a_state_that_stops_being_finite() {
+    let dir = scratch("nonfinite");
+    let case = write_case(
+        &dir,
+        "case.json",
+        r#"{"arm": {"k1": [1e9, 1e9]}, "initial": [2, 0, 0.5, 0], "commands": [[0.4, 0.4], [0.4, 0.4], [0.4, 0.4]]}"#,
+    );
+    let out = cqlarm(&["simulate", "--case", &case]);
+    assert!(!out.status.success());
+    let got = lines(&out);
+    assert_eq!(got.last().unwrap()["event"], serde_json::json!({"kind": "non_finite"}));
+    assert!(state(got.last().unwrap()).iter().all(|v| v.is_finite()));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("stopped being finite"));
+}
+
+#[test]
+fn world_checks_and_draws_the_default_world() {
+    let dir = scratch("draw");
+    let png = dir.join("world.png");
+    let svg = dir.join("world.svg");
+    let out = cqlarm(&["world", "--png", png.to_str().unwrap(), "--svg", svg.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.matches("2 collision-free inverse-kinematic solution(s)").count(), 3, "{text}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(bytes.len() > 20_000, "a real picture, not an empty canvas");
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    // An unwritable target is a one-line error.
+    let out = cqlarm(&["world", "--png", "/nonexistent/dir/w.png"]);
+    assert!(!out.status.success());
+    assert_eq!(String::from_utf8_lossy(&out.stderr).trim_end().lines().count(), 1);
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for sub in [&["--help"][..], &["simulate", "--help"], &["world", "--help"]] {
+        let out = cqlarm(sub);
+        assert!(out.status.success());
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
+    }
+}
