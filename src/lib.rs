@@ -7,7 +7,12 @@
 //! through the physics; [`report`] draws the world (the paper's Figure 2).
 
 pub mod arm;
+pub mod cmac;
+pub mod engine;
+pub mod experiment;
+pub mod learner;
 pub mod report;
 pub mod rng;
 pub mod simd;
 pub mod simulate;
+pub mod tasks;

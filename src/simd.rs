@@ -330,9 +330,57 @@ impl Isa {
     }
 }
 
+/// e^x in f32 within 2 ulp for x in [−87, 88] (0 below, +∞ above), computed with plain
+/// multiplies and adds (Cephes `expf`: x = n ln 2 + r, a degree-6 polynomial in r, 2ⁿ from
+/// the exponent bits), so that it is bit-identical on every machine, unlike a libm call.
+#[inline(always)]
+pub fn exp(x: f32) -> f32 {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23: adding it rounds to an integer
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    if x.is_nan() {
+        return x;
+    }
+    if x > 88.72 {
+        return f32::INFINITY;
+    }
+    if x < -87.33 {
+        return 0.0;
+    }
+    let t = x * std::f32::consts::LOG2_E + MAGIC;
+    let n = t - MAGIC;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let p = (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 1.666_666_5e-1)
+        * r
+        + 5.000_000_1e-1)
+        * (r * r)
+        + r
+        + 1.0;
+    // 2^n for n in [−126, 127]; n = −127 (x near −87.3) needs two factors.
+    let n = (t.to_bits() as i32 - MAGIC.to_bits() as i32).clamp(-126, 127);
+    let scale = f32::from_bits(((n + 127) as u32) << 23);
+    p * scale
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn exp_is_within_3e_7_relative_of_f64() {
+        let mut worst = 0.0f64;
+        for k in 0..400_000 {
+            let x = -87.0 + 175.0 * k as f32 / 400_000.0;
+            let e = (x as f64).exp();
+            worst = worst.max(((exp(x) as f64) - e).abs() / e);
+        }
+        assert!(worst < 3e-7, "worst relative error {worst}");
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(-100.0), 0.0);
+        assert_eq!(exp(100.0), f32::INFINITY);
+        assert!(exp(f32::NAN).is_nan());
+    }
 
     #[test]
     fn sincos_is_within_2e_7_of_f64_on_the_working_range() {

@@ -1,0 +1,200 @@
+//! CMAC indexing: the cell of each of the K tilings that an input falls in.
+//!
+//! Tiling k (0 ≤ k < K) has cells of width K·Δ offset by k·Δ (Albus' uniform offsets):
+//! along input d its cell is ⌊(x_d − lo_d)/(K·Δ_d) + k/K⌋, clamped to the Q_d cells, and
+//! the four per-input cells combine into one index in 0..5,184. Velocities are clamped to
+//! ±10 rad/s first. The position cells (12 × 0.5 rad = 6 rad) are centred on the joint's
+//! allowed range (4.71 rad), leaving a margin for sensor noise; the velocity cells
+//! (6 × 4 rad/s = 24 rad/s) are centred on zero.
+
+use super::{CELLS, DELTA_POSITION, DELTA_VELOCITY, QP, QV, VELOCITY_LIMIT};
+use crate::simd::{F32s, W};
+
+/// Quantizing functions (tilings) per input, K.
+pub const TILINGS: usize = 4;
+
+/// The coding of one CMAC input space: where each input's cells start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Encoder {
+    /// Lower edge of cell 0 of tiling 0 for each input (θ1, θ̇1, θ2, θ̇2).
+    pub lo: [f64; 4],
+}
+
+/// Cell widths K·Δ of the inputs (θ1, θ̇1, θ2, θ̇2).
+const WIDTH: [f64; 4] = [
+    TILINGS as f64 * DELTA_POSITION,
+    TILINGS as f64 * DELTA_VELOCITY,
+    TILINGS as f64 * DELTA_POSITION,
+    TILINGS as f64 * DELTA_VELOCITY,
+];
+/// Cells per input.
+const CELLS_PER_INPUT: [usize; 4] = [QP, QV, QP, QV];
+
+impl Encoder {
+    /// The encoder for joint ranges θ1 ∈ `theta1_range`, θ2 ∈ `theta2_range`.
+    pub fn new(theta1_range: [f64; 2], theta2_range: [f64; 2]) -> Self {
+        let centre = |r: [f64; 2]| 0.5 * (r[0] + r[1]);
+        let span_p = QP as f64 * WIDTH[0];
+        let span_v = QV as f64 * WIDTH[1];
+        Self {
+            lo: [centre(theta1_range) - span_p / 2.0, -span_v / 2.0, centre(theta2_range) - span_p / 2.0, -span_v / 2.0],
+        }
+    }
+
+    /// The cell index (0..5,184) of input x in each tiling (the f64 reference).
+    pub fn cells(&self, x: &[f64; 4]) -> [u32; TILINGS] {
+        let mut out = [0u32; TILINGS];
+        for (k, cell) in out.iter_mut().enumerate() {
+            let mut index = 0usize;
+            for d in 0..4 {
+                let v = if d % 2 == 1 { x[d].clamp(-VELOCITY_LIMIT, VELOCITY_LIMIT) } else { x[d] };
+                let c = ((v - self.lo[d]) / WIDTH[d] + k as f64 / TILINGS as f64).floor();
+                let c = c.clamp(0.0, (CELLS_PER_INPUT[d] - 1) as f64) as usize;
+                index = index * CELLS_PER_INPUT[d] + c;
+            }
+            *cell = index as u32;
+        }
+        debug_assert!(out.iter().all(|&c| (c as usize) < CELLS));
+        out
+    }
+
+    /// The f32 constants of the lane version.
+    pub fn lanes(&self) -> LaneEncoder {
+        LaneEncoder {
+            lo: self.lo.map(|v| v as f32),
+            inv_width: WIDTH.map(|w| (1.0 / w) as f32),
+        }
+    }
+}
+
+/// The encoder in f32: the hot path's coding, one input at a time or W at once, with
+/// bit-identical results either way.
+#[derive(Clone, Debug)]
+pub struct LaneEncoder {
+    lo: [f32; 4],
+    inv_width: [f32; 4],
+}
+
+/// The cell along one input: `u` is the scaled coordinate (x − lo)/(K Δ) of the input.
+#[inline(always)]
+fn cell_along(u: f32, tiling: usize, cells: usize) -> u32 {
+    // u is first clamped to [−1, cells + 1] so the conversion below is exact and in range;
+    // truncating (u + k/K + 1), a non-negative number, and subtracting 1 is the floor.
+    let u = u.max(-1.0).min(cells as f32 + 1.0);
+    let c = (u + tiling as f32 / TILINGS as f32 + 1.0) as i32 - 1;
+    c.clamp(0, cells as i32 - 1) as u32
+}
+
+impl LaneEncoder {
+    /// Scaled coordinates of an input, velocities clamped to ±10 rad/s.
+    #[inline(always)]
+    fn scaled(&self, d: usize, v: f32) -> f32 {
+        let v = if d % 2 == 1 { v.max(-VELOCITY_LIMIT as f32).min(VELOCITY_LIMIT as f32) } else { v };
+        (v - self.lo[d]) * self.inv_width[d]
+    }
+
+    /// Cells of each tiling for one input (θ1, θ̇1, θ2, θ̇2).
+    #[inline(always)]
+    pub fn cells_one(&self, x: [f32; 4]) -> [u32; TILINGS] {
+        let u: [f32; 4] = std::array::from_fn(|d| self.scaled(d, x[d]));
+        std::array::from_fn(|k| {
+            (0..4).fold(0u32, |index, d| index * CELLS_PER_INPUT[d] as u32 + cell_along(u[d], k, CELLS_PER_INPUT[d]))
+        })
+    }
+
+    /// Cells of each tiling for W inputs given as four lane vectors (θ1, θ̇1, θ2, θ̇2);
+    /// lane i equals `cells_one` of lane i's input.
+    #[inline(always)]
+    pub fn cells(&self, x: [F32s; 4]) -> [[u32; W]; TILINGS] {
+        let mut out = [[0u32; W]; TILINGS];
+        for i in 0..W {
+            let c = self.cells_one([x[0].0[i], x[1].0[i], x[2].0[i], x[3].0[i]]);
+            for k in 0..TILINGS {
+                out[k][i] = c[k];
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cmac::{CELLS, WEIGHTS_PER_CMAC};
+    use crate::rng::{stream, uniform};
+
+    fn encoder() -> Encoder {
+        Encoder::new([std::f64::consts::FRAC_PI_4, 7.0 * std::f64::consts::FRAC_PI_4], [-2.356194490192345, 2.356194490192345])
+    }
+
+    #[test]
+    fn sizes_are_the_papers() {
+        assert_eq!(CELLS, 5_184);
+        assert_eq!(WEIGHTS_PER_CMAC, 20_736);
+        // Distinguishable states: 38 position intervals of Δp over the allowed 4.71 rad
+        // (rounded up), 20 velocity intervals of Δv over ±10 rad/s.
+        let positions = (1.5 * std::f64::consts::PI / 0.125).ceil() as usize;
+        assert_eq!(positions * 20 * positions * 20, 577_600);
+    }
+
+    #[test]
+    fn each_tiling_gives_one_cell_in_range() {
+        let e = encoder();
+        let mut rng = stream(1, &[]);
+        for _ in 0..10_000 {
+            let x = [-3.0 + 12.0 * uniform(&mut rng), -30.0 + 60.0 * uniform(&mut rng), -6.0 + 12.0 * uniform(&mut rng), -30.0 + 60.0 * uniform(&mut rng)];
+            let c = e.cells(&x);
+            assert!(c.iter().all(|&c| (c as usize) < CELLS));
+        }
+    }
+
+    #[test]
+    fn inputs_outside_the_covered_range_are_clamped() {
+        let e = encoder();
+        assert_eq!(e.cells(&[100.0, 50.0, -100.0, -50.0]), e.cells(&[20.0, 10.0, -20.0, -10.0]));
+        // Velocities are clamped to ±10 rad/s before coding: 10 and 15 share every cell.
+        assert_eq!(e.cells(&[3.0, 15.0, 0.0, -15.0]), e.cells(&[3.0, 10.0, 0.0, -10.0]));
+        assert_ne!(e.cells(&[3.0, 9.0, 0.0, 0.0]), e.cells(&[3.0, 10.0, 0.0, 0.0]));
+    }
+
+    #[test]
+    fn tilings_are_offset_by_one_resolution_step() {
+        // Moving θ1 by Δp = 0.125 changes the θ1 cell of exactly one tiling (Albus' uniform
+        // offsets): over K steps each tiling changes once.
+        let e = encoder();
+        let x0 = 2.0;
+        let mut changes = [0usize; TILINGS];
+        let mut prev = e.cells(&[x0, 0.0, 0.0, 0.0]);
+        for step in 1..=TILINGS {
+            let c = e.cells(&[x0 + 0.125 * step as f64 + 1e-9, 0.0, 0.0, 0.0]);
+            let changed: Vec<usize> = (0..TILINGS).filter(|&k| c[k] != prev[k]).collect();
+            assert!(changed.len() <= 1, "step {step}: tilings {changed:?} changed");
+            for k in changed {
+                changes[k] += 1;
+            }
+            prev = c;
+        }
+        assert_eq!(changes, [1; TILINGS]);
+    }
+
+    #[test]
+    fn lane_encoder_matches_the_f64_encoder_away_from_cell_edges() {
+        let e = encoder();
+        let lanes = e.lanes();
+        let mut rng = stream(2, &[]);
+        let mut differ = 0;
+        for _ in 0..100_000 {
+            let x = [0.5 + 5.2 * uniform(&mut rng), -12.0 + 24.0 * uniform(&mut rng), -2.6 + 5.2 * uniform(&mut rng), -12.0 + 24.0 * uniform(&mut rng)];
+            let xf = x.map(|v| v as f32);
+            differ += (e.cells(&xf.map(f64::from)) != lanes.cells_one(xf)) as usize;
+        }
+        // Only inputs within f32 rounding (~1e-7 relative) of an edge may differ.
+        assert!(differ <= 5, "{differ} of 100000 differ");
+        let batch: [F32s; 4] = std::array::from_fn(|d| F32s(std::array::from_fn(|i| (d as f32 - 1.5) * 1.3 + i as f32 * 0.37)));
+        let c = lanes.cells(batch);
+        for i in 0..W {
+            let one = lanes.cells_one(std::array::from_fn(|d| batch[d].0[i]));
+            assert_eq!(std::array::from_fn::<u32, TILINGS, _>(|k| c[k][i]), one);
+        }
+    }
+}

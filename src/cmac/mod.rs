@@ -1,0 +1,27 @@
+//! Albus CMAC (SPEC §3): the coarse coding of the state (θ1, θ̇1, θ2, θ̇2) into K = 4
+//! overlapping tilings, and the weight tables of the Q-networks.
+//!
+//! - [`index`]: which cell of each tiling an input falls in (f64 reference and f32 lanes);
+//! - [`table`]: the weights of M modules × 2 joints × 11 actions, laid out so that the 11
+//!   action weights of one cell are one cache line.
+
+pub mod index;
+pub mod table;
+
+pub use index::{Encoder, TILINGS};
+pub use table::{QTable, ACTIONS};
+
+/// Position resolution Δp, rad.
+pub const DELTA_POSITION: f64 = 0.125;
+/// Velocity resolution Δv, rad/s.
+pub const DELTA_VELOCITY: f64 = 1.0;
+/// Cells of one tiling over a position input (Albus' Qp).
+pub const QP: usize = 12;
+/// Cells of one tiling over a velocity input (Albus' Qv).
+pub const QV: usize = 6;
+/// Cells of one tiling: Qp · Qv · Qp · Qv = 5,184.
+pub const CELLS: usize = QP * QV * QP * QV;
+/// Weights of one CMAC: K · 5,184 = 20,736 (the paper's number).
+pub const WEIGHTS_PER_CMAC: usize = TILINGS * CELLS;
+/// Velocities are clamped to ±this before coding, rad/s.
+pub const VELOCITY_LIMIT: f64 = 10.0;

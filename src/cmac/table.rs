@@ -1,0 +1,107 @@
+//! The weights of a learner's Q-modules: M modules × N = 2 Q-networks (joints) × 11 CMACs
+//! (actions) × 20,736 weights (SPEC §3).
+//!
+//! Layout: `[module][joint][tiling][cell][action]`, the 11 action weights of one cell padded
+//! to 16 floats, one 64-byte cache line. Evaluating the 11 Q-values of a joint reads K = 4
+//! lines; the mathematics is that of 11 separate CMACs.
+
+use rand_core::Rng;
+
+use super::{CELLS, TILINGS};
+use crate::rng::uniform;
+
+/// Actions per joint (the paper's A has 11 position changes).
+pub const ACTIONS: usize = 11;
+/// Floats per cell: the 11 action weights and padding to a cache line.
+pub const STRIDE: usize = 16;
+/// Joints (Q-networks per module), N.
+pub const JOINTS: usize = 2;
+
+/// The 11 action weights of one cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct Cell(pub [f32; STRIDE]);
+
+/// The Q-weights of all modules of one learner.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QTable {
+    modules: usize,
+    cells: Vec<Cell>,
+}
+
+impl QTable {
+    /// M modules with every weight drawn uniformly from (−init, init); padding is zero.
+    pub fn random<R: Rng>(modules: usize, init: f64, rng: &mut R) -> Self {
+        let n = modules * JOINTS * TILINGS * CELLS;
+        let cells = (0..n)
+            .map(|_| {
+                let mut c = [0.0f32; STRIDE];
+                for w in &mut c[..ACTIONS] {
+                    *w = (init * (2.0 * uniform(rng) - 1.0)) as f32;
+                }
+                Cell(c)
+            })
+            .collect();
+        Self { modules, cells }
+    }
+
+    /// M modules, every weight zero (for tests).
+    pub fn zeros(modules: usize) -> Self {
+        Self { modules, cells: vec![Cell([0.0; STRIDE]); modules * JOINTS * TILINGS * CELLS] }
+    }
+
+    pub fn modules(&self) -> usize {
+        self.modules
+    }
+
+    #[inline(always)]
+    fn at(&self, module: usize, joint: usize, tiling: usize, cell: u32) -> usize {
+        ((module * JOINTS + joint) * TILINGS + tiling) * CELLS + cell as usize
+    }
+
+    /// All 11 Q-values q_{module, joint}(x, ·) of the input whose active cells are `cells`:
+    /// each the sum of its K active weights.
+    #[inline]
+    pub fn q_all(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> [f32; ACTIONS] {
+        let mut sum = [0.0f32; STRIDE];
+        for (k, &c) in cells.iter().enumerate() {
+            let w = &self.cells[self.at(module, joint, k, c)].0;
+            for a in 0..STRIDE {
+                sum[a] += w[a];
+            }
+        }
+        let mut out = [0.0; ACTIONS];
+        out.copy_from_slice(&sum[..ACTIONS]);
+        out
+    }
+
+    /// One Q-value q_{module, joint}(x, action).
+    #[inline]
+    pub fn q(&self, module: usize, joint: usize, cells: &[u32; TILINGS], action: usize) -> f32 {
+        let mut sum = 0.0f32;
+        for (k, &c) in cells.iter().enumerate() {
+            sum += self.cells[self.at(module, joint, k, c)].0[action];
+        }
+        sum
+    }
+
+    /// A learning step of size α on one CMAC output: α/K × `error` is added to each of its
+    /// K active weights, so the output moves by α × `error`.
+    #[inline]
+    pub fn learn(&mut self, module: usize, joint: usize, cells: &[u32; TILINGS], action: usize, alpha: f32, error: f32) {
+        let step = alpha / TILINGS as f32 * error;
+        for (k, &c) in cells.iter().enumerate() {
+            let i = self.at(module, joint, k, c);
+            self.cells[i].0[action] += step;
+        }
+    }
+
+    /// Every weight, module by module (for checkpoints and GPU upload).
+    pub fn as_slice(&self) -> &[Cell] {
+        &self.cells
+    }
+
+    pub fn as_mut_slice(&mut self) -> &mut [Cell] {
+        &mut self.cells
+    }
+}

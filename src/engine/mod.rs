@@ -1,0 +1,367 @@
+//! The lockstep engine (SPEC §5): learners × arms in one structure-of-arrays batch. Each
+//! control period every active arm observes, its learner chooses a module and actions, the
+//! whole batch goes through the physics kernel, and each learner learns from its arms'
+//! steps one arm after another, in arm order.
+//!
+//! A learner's results depend only on (seed, configuration): its arms' lanes are stepped
+//! independently of the others', and every random draw comes from its own streams —
+//! `rng::stream(seed, [TASK_ORDER])` for the order of tasks, `rng::stream(seed, [ARM, a])`
+//! for arm a's start states, sensor noise, module and action draws.
+//!
+//! Cycles are a barrier: every learner finishes its cycle's trials (an arm whose learner has
+//! no trial left idles) before the next cycle starts, so cycle boundaries are the points
+//! where state is complete and checkpoints are exact.
+
+pub mod eval;
+
+use rand_core::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+use crate::arm::lanes::{ArmBatch, LaneKernel};
+use crate::arm::{sampler, Event};
+use crate::cmac::index::LaneEncoder;
+use crate::cmac::Encoder;
+use crate::experiment::Experiment;
+use crate::learner::{Cells, Learner, Phase, Transition};
+use crate::rng::{stream, uniform};
+use crate::tasks::{self, StepEnd, Task};
+
+/// The 11 position changes of A, rad (SPEC §1.3), indexed by action.
+pub const ACTION_VALUES: [f32; crate::cmac::ACTIONS] = [-0.4, -0.2, -0.1, -0.05, -0.025, 0.0, 0.025, 0.05, 0.1, 0.2, 0.4];
+
+/// Stream ids under a learner's seed.
+const TASK_ORDER: u64 = 1;
+const ARM: u64 = 2;
+const WEIGHTS: u64 = 3;
+
+/// A trial in progress on one arm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Trial {
+    task: usize,
+    augm: u8,
+    steps: u32,
+    /// sel(t): the module acting this step.
+    module: usize,
+    /// Cells of the current observation x.
+    cells: Cells,
+    actions: [usize; 2],
+    beta: f32,
+}
+
+/// One arm of a learner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Slot {
+    rng: Xoshiro256PlusPlus,
+    trial: Option<Trial>,
+}
+
+/// What happened in one cycle of one learner (SPEC §4.3).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CycleMetrics {
+    /// 1-based cycle number.
+    pub cycle: u32,
+    pub phase: u8,
+    pub trials: u32,
+    pub successes: u32,
+    pub collisions: u32,
+    pub timeouts: u32,
+    /// Agent steps (control periods) taken in the cycle.
+    pub steps: u64,
+    /// Trials and successes per task (the experiment's task order).
+    pub task_trials: Vec<u32>,
+    pub task_successes: Vec<u32>,
+    /// Gating outputs s at the cycle's end for every (task, augm) a task passes through,
+    /// module by module, in [`gating_columns`] order.
+    pub gating: Vec<f32>,
+    /// Bias values b at the cycle's end for every (composite task, stage augm), per joint, in
+    /// [`bias_columns`] order.
+    pub bias: Vec<f32>,
+}
+
+/// Column names of [`CycleMetrics::gating`]: `s_<task>_<augm>_m<i>`.
+pub fn gating_columns(exp: &Experiment) -> Vec<String> {
+    let mut out = Vec::new();
+    for t in exp.tasks() {
+        for u in t.stage_augms() {
+            for i in 0..exp.learner.modules {
+                out.push(format!("s_{}_{}_m{}", t.name, tasks::augm_name(u), i + 1));
+            }
+        }
+    }
+    out
+}
+
+/// Column names of [`CycleMetrics::bias`]: `b_<task>_<augm>_j<joint>`.
+pub fn bias_columns(exp: &Experiment) -> Vec<String> {
+    let mut out = Vec::new();
+    for t in exp.tasks().iter().filter(|t| t.is_composite()) {
+        for u in t.stage_augms() {
+            for j in 1..=2 {
+                out.push(format!("b_{}_{}_j{}", t.name, tasks::augm_name(u), j));
+            }
+        }
+    }
+    out
+}
+
+/// One learner's training: its learner, its arms and its place in the schedule.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    pub seed: u64,
+    pub learner: Learner,
+    order_rng: Xoshiro256PlusPlus,
+    slots: Vec<Slot>,
+    /// Cycles completed.
+    pub cycles_done: u32,
+    /// Agent steps over all cycles.
+    pub agent_steps: u64,
+    /// The current cycle's tasks, in order, and how many have started.
+    queue: Vec<usize>,
+    started: usize,
+    counts: CycleMetrics,
+}
+
+impl Run {
+    /// A learner at the start of training: random Q weights from its seed's weight stream.
+    pub fn new(exp: &Experiment, seed: u64) -> Self {
+        let learner = Learner::new(exp.learner.clone(), exp.tasks().len(), &mut stream(seed, &[WEIGHTS]));
+        Self {
+            seed,
+            learner,
+            order_rng: stream(seed, &[TASK_ORDER]),
+            slots: (0..exp.schedule.arms).map(|a| Slot { rng: stream(seed, &[ARM, a as u64]), trial: None }).collect(),
+            cycles_done: 0,
+            agent_steps: 0,
+            queue: Vec::new(),
+            started: 0,
+            counts: CycleMetrics::default(),
+        }
+    }
+
+    /// β for a trial started now: geometric from β_start to β_end over phase 1's trials,
+    /// β_end in phase 2.
+    fn beta(&self, exp: &Experiment) -> f32 {
+        let s = &exp.schedule;
+        let c = &exp.learner;
+        if s.phase(self.cycles_done) == Phase::Two || s.cycles_elemental == 0 {
+            return c.beta_end;
+        }
+        let total = (s.cycles_elemental as f64) * s.trials_per_cycle as f64;
+        let done = (self.cycles_done as f64) * s.trials_per_cycle as f64 + self.started as f64;
+        (c.beta_start as f64 * (c.beta_end as f64 / c.beta_start as f64).powf(done / total)) as f32
+    }
+
+    /// Lays out the next cycle: its tasks in random order, each equally often (±1).
+    fn begin_cycle(&mut self, exp: &Experiment) {
+        let phase = exp.schedule.phase(self.cycles_done);
+        let tasks: Vec<usize> = exp.tasks_in(phase).collect();
+        let n = exp.schedule.trials_per_cycle as usize;
+        let mut queue: Vec<usize> = (0..n).map(|k| tasks[k % tasks.len()]).collect();
+        // Fisher–Yates.
+        for i in (1..n).rev() {
+            let j = ((uniform(&mut self.order_rng) * (i + 1) as f64) as usize).min(i);
+            queue.swap(i, j);
+        }
+        self.queue = queue;
+        self.started = 0;
+        let ntasks = exp.tasks().len();
+        self.counts = CycleMetrics {
+            cycle: self.cycles_done + 1,
+            phase: if phase == Phase::One { 1 } else { 2 },
+            task_trials: vec![0; ntasks],
+            task_successes: vec![0; ntasks],
+            ..CycleMetrics::default()
+        };
+    }
+
+    fn end_cycle(&mut self, exp: &Experiment) -> CycleMetrics {
+        let mut m = std::mem::take(&mut self.counts);
+        for (ti, t) in exp.tasks().iter().enumerate() {
+            for u in t.stage_augms() {
+                m.gating.extend_from_slice(self.learner.gating_outputs(ti, u));
+                if t.is_composite() {
+                    m.bias.extend_from_slice(&self.learner.bias(ti, u));
+                }
+            }
+        }
+        self.cycles_done += 1;
+        m
+    }
+
+    pub fn finished(&self, exp: &Experiment) -> bool {
+        self.cycles_done >= exp.schedule.cycles()
+    }
+}
+
+/// The observation of true state z: z itself, or z + ε with ε ~ N(0, σ_N²) per component.
+fn observe<R: Rng>(z: [f32; 4], noise: f32, rng: &mut R) -> [f32; 4] {
+    if noise == 0.0 {
+        return z;
+    }
+    z.map(|v| {
+        let e: f64 = StandardNormal.sample(rng);
+        v + noise * e as f32
+    })
+}
+
+/// The step's end as the tasks see it. A non-finite state (never seen with sane gains) ends
+/// the trial like a collision of both links.
+fn step_end(code: u8) -> StepEnd {
+    match Event::from_code(code) {
+        None => StepEnd::Moving,
+        Some(Event::Arrival { .. }) => StepEnd::Arrived,
+        Some(Event::Collision(c)) => StepEnd::Collided { link1: c.link1, link2: c.link2 },
+        Some(Event::NonFinite) => StepEnd::Collided { link1: true, link2: true },
+    }
+}
+
+/// Learners × arms stepped in lockstep.
+pub struct Engine {
+    pub exp: Experiment,
+    tasks: Vec<Task>,
+    kernel: LaneKernel,
+    encoder: LaneEncoder,
+    pub runs: Vec<Run>,
+    batch: ArmBatch,
+}
+
+impl Engine {
+    /// An engine for the learners of `seeds`, all of experiment `exp` (validated).
+    pub fn new(exp: Experiment, seeds: &[u64]) -> Self {
+        let runs = seeds.iter().map(|&s| Run::new(&exp, s)).collect();
+        Self::with_runs(exp, runs)
+    }
+
+    /// An engine over learners already part-way through training (from checkpoints).
+    pub fn with_runs(exp: Experiment, runs: Vec<Run>) -> Self {
+        let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
+        let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
+        let batch = ArmBatch::new(runs.len() * exp.schedule.arms);
+        Self { tasks: exp.tasks(), kernel, encoder, runs, batch, exp }
+    }
+
+    /// Runs one cycle of every learner that has cycles left; returns their metrics.
+    pub fn run_cycle(&mut self) -> Vec<(usize, CycleMetrics)> {
+        let exp = &self.exp;
+        let active: Vec<usize> = (0..self.runs.len()).filter(|&r| !self.runs[r].finished(exp)).collect();
+        for &r in &active {
+            self.runs[r].begin_cycle(exp);
+        }
+        let arms = exp.schedule.arms;
+        loop {
+            // Observe and act.
+            let mut any = false;
+            for &r in &active {
+                for a in 0..arms {
+                    any |= act(exp, &self.tasks, &self.encoder, &mut self.runs[r], a, &mut self.batch, r * arms + a);
+                }
+            }
+            if !any {
+                break;
+            }
+            // Physics: the whole batch, every lane independent.
+            self.kernel.step(&mut self.batch);
+            // Learn, one arm after another.
+            for &r in &active {
+                for a in 0..arms {
+                    learn(exp, &self.tasks, &self.encoder, &mut self.runs[r], a, &self.batch, r * arms + a);
+                }
+            }
+        }
+        active.into_iter().map(|r| (r, self.runs[r].end_cycle(exp))).collect()
+    }
+
+    pub fn finished(&self) -> bool {
+        self.runs.iter().all(|r| r.finished(&self.exp))
+    }
+}
+
+/// Parks an idle lane where it collides at once (θ1 = 0 is inside the pedestal), so that it
+/// costs one substep and never holds its chunk back.
+fn park(batch: &mut ArmBatch, lane: usize) {
+    batch.set_state(lane, [0.0; 4]);
+    batch.cmd1[lane] = 0.0;
+    batch.cmd2[lane] = 0.0;
+    batch.arrival_mask[lane] = 0;
+}
+
+/// Starts a trial on arm `a` if it is idle and its learner has trials left, then chooses the
+/// arm's actions and writes its commands. Returns whether the arm is active.
+fn act(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a: usize, batch: &mut ArmBatch, lane: usize) -> bool {
+    if run.slots[a].trial.is_none() && run.started < run.queue.len() {
+        let task = run.queue[run.started];
+        let beta = run.beta(exp);
+        run.started += 1;
+        let slot = &mut run.slots[a];
+        let z = sampler::start_state(&mut slot.rng, &exp.arm, &exp.world, tasks[task].stages[0]);
+        let z = z.map(|v| v as f32);
+        batch.set_state(lane, z);
+        let cells = encoder.cells_one(observe(z, exp.learner.sensor_noise, &mut slot.rng));
+        let module = run.learner.draw_module(task, 0, &mut slot.rng);
+        slot.trial = Some(Trial { task, augm: 0, steps: 0, module, cells, actions: [0; 2], beta });
+    }
+    let slot = &mut run.slots[a];
+    let Some(t) = slot.trial.as_mut() else {
+        park(batch, lane);
+        return false;
+    };
+    t.actions = run.learner.draw_actions(t.module, &t.cells, t.beta, &mut slot.rng);
+    batch.cmd1[lane] = ACTION_VALUES[t.actions[0]];
+    batch.cmd2[lane] = ACTION_VALUES[t.actions[1]];
+    // Only the current subtask's destination ends the period: reaching another does nothing.
+    batch.arrival_mask[lane] = 1 << tasks[t.task].current(t.augm).expect("a trial in progress has a subtask");
+    true
+}
+
+/// The learning step of arm `a` after the physics, and the trial's bookkeeping.
+fn learn(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a: usize, batch: &ArmBatch, lane: usize) {
+    let phase = exp.schedule.phase(run.cycles_done);
+    let slot = &mut run.slots[a];
+    let Some(t) = slot.trial.as_mut() else { return };
+    let task = &tasks[t.task];
+    let end = step_end(batch.event[lane]);
+    let z = batch.state(lane);
+    t.steps += 1;
+    run.agent_steps += 1;
+    run.counts.steps += 1;
+    let outcome = tasks::advance(task, t.augm, end, t.steps);
+    let reward = tasks::payoff(end, [z[1], z[3]]);
+    let y = encoder.cells_one(observe(z, exp.learner.sensor_noise, &mut slot.rng));
+    let next_module = (!outcome.terminated).then(|| run.learner.draw_module(t.task, outcome.augm, &mut slot.rng));
+    run.learner.update(
+        &Transition {
+            task: t.task,
+            composite: task.is_composite(),
+            augm: t.augm,
+            next_augm: outcome.augm,
+            module: t.module,
+            actions: t.actions,
+            x: &t.cells,
+            reward,
+            terminated: outcome.terminated,
+            y: &y,
+            next_module,
+        },
+        phase,
+    );
+    if outcome.terminated || outcome.truncated {
+        let c = &mut run.counts;
+        c.trials += 1;
+        c.task_trials[t.task] += 1;
+        if outcome.success {
+            c.successes += 1;
+            c.task_successes[t.task] += 1;
+        } else if outcome.terminated {
+            c.collisions += 1;
+        } else {
+            c.timeouts += 1;
+        }
+        slot.trial = None;
+    } else {
+        t.augm = outcome.augm;
+        t.module = next_module.expect("drawn for a non-terminal step");
+        t.cells = y;
+    }
+}

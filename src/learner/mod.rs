@@ -1,0 +1,269 @@
+//! The CQ-L learner (SPEC §4; the paper's §2–§3.2, Eqs. 2 and 4–10): M Q-modules of CMACs,
+//! a gating table s[task][augm][module] and a bias table b[task][augm][joint].
+//!
+//! [`Learner::update`] is the whole learning rule of one control step, top to bottom with
+//! the paper's equation numbers; [`Learner::draw_module`] and [`Learner::draw_actions`] are
+//! the stochastic switch and the Boltzmann action selector.
+
+pub mod config;
+
+use rand_core::Rng;
+use serde::{Deserialize, Serialize};
+
+pub use config::{ConfigError, LearnerConfig, MAX_MODULES};
+
+use crate::cmac::table::JOINTS;
+use crate::cmac::{QTable, ACTIONS, TILINGS};
+use crate::rng::uniform;
+use crate::simd::exp;
+use crate::tasks::AUGM_STATES;
+
+/// Active CMAC cells of an observation, one per tiling.
+pub type Cells = [u32; TILINGS];
+
+/// Which training phase a step belongs to (SPEC §4, the paper's §6.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    /// Elemental tasks only; Q, gating and bias updated every step (composite rules aside).
+    One,
+    /// All tasks; Q-modules frozen, gating and bias updated only when augm changes.
+    Two,
+}
+
+/// One control step of one arm, as the learner sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct Transition<'a> {
+    /// The task's index in the learner's task list.
+    pub task: usize,
+    /// Composite tasks have a learnt bias; elemental ones a bias fixed at 0.
+    pub composite: bool,
+    /// Bits before (u) and after (u') the step.
+    pub augm: u8,
+    pub next_augm: u8,
+    /// sel(t), the module that chose the actions.
+    pub module: usize,
+    /// a_j, the action index of each joint.
+    pub actions: [usize; JOINTS],
+    /// Active cells of the observation x.
+    pub x: &'a Cells,
+    /// The payoff R.
+    pub reward: f32,
+    /// A collision or the final arrival: the target does not bootstrap.
+    pub terminated: bool,
+    /// Active cells of the next observation y.
+    pub y: &'a Cells,
+    /// sel(t+1), drawn from g(τ, u') when the step does not terminate.
+    pub next_module: Option<usize>,
+}
+
+/// What an update computed (returned for tests and diagnostics).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Update {
+    /// D, the desired output of the architecture, per joint.
+    pub target: [f32; JOINTS],
+    /// q_des = D − K(t).
+    pub q_des: [f32; JOINTS],
+    /// g_i, the gating prior, and h_i, the posterior (Eq. 5), per module.
+    pub prior: [f32; MAX_MODULES],
+    pub posterior: [f32; MAX_MODULES],
+    /// Which parts were updated under the paper's rules.
+    pub updated_q: bool,
+    pub updated_gating: bool,
+    pub updated_bias: bool,
+}
+
+/// A CQ-L learner: Q-modules, gating and bias.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Learner {
+    pub config: LearnerConfig,
+    pub q: QTable,
+    /// s[task][augm][module], flattened.
+    pub gating: Vec<f32>,
+    /// b[task][augm] per joint, flattened.
+    pub bias: Vec<[f32; JOINTS]>,
+    tasks: usize,
+}
+
+impl Learner {
+    /// Random Q weights in (−init_weight, init_weight), s = 0, b = 0, for `tasks` tasks.
+    pub fn new<R: Rng>(config: LearnerConfig, tasks: usize, rng: &mut R) -> Self {
+        let q = QTable::random(config.modules, config.init_weight as f64, rng);
+        Self::with_table(config, tasks, q)
+    }
+
+    /// A learner with the given Q table, s = 0, b = 0.
+    pub fn with_table(config: LearnerConfig, tasks: usize, q: QTable) -> Self {
+        let m = config.modules;
+        assert_eq!(q.modules(), m);
+        Self { config, q, gating: vec![0.0; tasks * AUGM_STATES * m], bias: vec![[0.0; JOINTS]; tasks * AUGM_STATES], tasks }
+    }
+
+    pub fn tasks(&self) -> usize {
+        self.tasks
+    }
+
+    fn row(&self, task: usize, augm: u8) -> usize {
+        debug_assert!(task < self.tasks && (augm as usize) < AUGM_STATES);
+        task * AUGM_STATES + augm as usize
+    }
+
+    /// The gating outputs s[task][augm][·].
+    pub fn gating_outputs(&self, task: usize, augm: u8) -> &[f32] {
+        let m = self.config.modules;
+        let r = self.row(task, augm) * m;
+        &self.gating[r..r + m]
+    }
+
+    fn gating_outputs_mut(&mut self, task: usize, augm: u8) -> &mut [f32] {
+        let m = self.config.modules;
+        let r = self.row(task, augm) * m;
+        &mut self.gating[r..r + m]
+    }
+
+    /// g = softmax(s[task][augm]), the prior of the stochastic switch.
+    pub fn prior(&self, task: usize, augm: u8) -> [f32; MAX_MODULES] {
+        softmax(self.gating_outputs(task, augm), 1.0)
+    }
+
+    /// b(task, augm).
+    pub fn bias(&self, task: usize, augm: u8) -> [f32; JOINTS] {
+        self.bias[self.row(task, augm)]
+    }
+
+    /// sel drawn from g(task, augm).
+    pub fn draw_module<R: Rng>(&self, task: usize, augm: u8, rng: &mut R) -> usize {
+        draw(&self.prior(task, augm)[..self.config.modules], rng)
+    }
+
+    /// The module with the largest gating output (the first on a tie).
+    pub fn greedy_module(&self, task: usize, augm: u8) -> usize {
+        argmax(self.gating_outputs(task, augm))
+    }
+
+    /// a_j drawn from P(a) ∝ exp(β q_{module, j}(x, a)) for each joint (Eq. 2).
+    pub fn draw_actions<R: Rng>(&self, module: usize, x: &Cells, beta: f32, rng: &mut R) -> [usize; JOINTS] {
+        std::array::from_fn(|j| {
+            let q = self.q.q_all(module, j, x);
+            draw(&softmax::<ACTIONS>(&q, beta), rng)
+        })
+    }
+
+    /// argmax_a q_{module, j}(x, a) for each joint.
+    pub fn greedy_actions(&self, module: usize, x: &Cells) -> [usize; JOINTS] {
+        std::array::from_fn(|j| argmax(&self.q.q_all(module, j, x)))
+    }
+
+    /// The learning rule of one control step (SPEC §4 steps 4–6), under the paper's rules on
+    /// which parts learn when.
+    pub fn update(&mut self, t: &Transition<'_>, phase: Phase) -> Update {
+        let m = self.config.modules;
+        let sigma2 = self.config.sigma * self.config.sigma;
+        let changed = t.next_augm != t.augm;
+
+        // Step 4: the target D = R + max_l q_{sel(t+1)}(y, l) + b(τ, u'), or R when terminal.
+        let mut target = [t.reward; JOINTS];
+        if !t.terminated {
+            let next = t.next_module.expect("a non-terminal step draws sel(t+1)");
+            let b_next = if t.composite { self.bias(t.task, t.next_augm) } else { [0.0; JOINTS] };
+            for j in 0..JOINTS {
+                let q_next = self.q.q_all(next, j, t.y);
+                target[j] += q_next.iter().copied().fold(f32::NEG_INFINITY, f32::max) + b_next[j];
+            }
+        }
+        // K(t) = b(τ, u); Q̂(t) = q_sel(x, a) + K(t); q_des = D − K(t).
+        let k = if t.composite { self.bias(t.task, t.augm) } else { [0.0; JOINTS] };
+        let q_des: [f32; JOINTS] = std::array::from_fn(|j| target[j] - k[j]);
+
+        // Step 5: each module's prediction q_i = [q_{i,1}(x, a_1), q_{i,2}(x, a_2)], its
+        // Gaussian likelihood (Eq. 4) and the posterior h_i = g_i p_i / Σ g_j p_j (Eq. 5),
+        // in log space: log h_i = s_i − ‖q_des − q_i‖² / 2σ² − logsumexp(·).
+        let mut q_i = [[0.0f32; JOINTS]; MAX_MODULES];
+        let mut log_h = [f32::NEG_INFINITY; MAX_MODULES];
+        let s = self.gating_outputs(t.task, t.augm);
+        for i in 0..m {
+            q_i[i] = std::array::from_fn(|j| self.q.q(i, j, t.x, t.actions[j]));
+            let dist2: f32 = (0..JOINTS).map(|j| (q_des[j] - q_i[i][j]).powi(2)).sum();
+            log_h[i] = s[i] - dist2 / (2.0 * sigma2);
+        }
+        let prior = softmax(s, 1.0);
+        let posterior = softmax(&log_h[..m], 1.0);
+
+        // Step 6: which parts learn (the paper's §3.2 and §6.3). In a composite task the
+        // Q-modules learn only in steps that keep augm and the bias only in steps that change
+        // it; an elemental task's arrival is an ordinary terminal Q update. Phase 2 freezes Q
+        // and lets gating and bias learn only when augm changes.
+        let (updated_q, updated_gating) = match phase {
+            Phase::One => (!(t.composite && changed), true),
+            Phase::Two => (false, changed),
+        };
+        let updated_bias = t.composite && changed;
+
+        if updated_q {
+            // Eqs. 6 and 8: q_{i,j}(x, a_j) += α_Q (1/σ²) h_i (q_des,j − q_{i,j}(x, a_j)).
+            for i in 0..m {
+                for j in 0..JOINTS {
+                    let step = self.config.q_rate * posterior[i];
+                    self.q.learn(i, j, t.x, t.actions[j], step, q_des[j] - q_i[i][j]);
+                }
+            }
+        }
+        if updated_gating {
+            // Eqs. 7 and 9: s_i += α_g (h_i − g_i).
+            let rate = self.config.gating_rate;
+            for (i, s) in self.gating_outputs_mut(t.task, t.augm).iter_mut().enumerate() {
+                *s += rate * (posterior[i] - prior[i]);
+            }
+        }
+        if updated_bias {
+            // Eq. 10: b(τ, u) += α_b (D − Q̂(t)), Q̂(t) = q_sel(x, a) + b(τ, u).
+            let rate = self.config.bias_rate;
+            let row = self.row(t.task, t.augm);
+            for j in 0..JOINTS {
+                let predicted = q_i[t.module][j] + k[j];
+                self.bias[row][j] += rate * (target[j] - predicted);
+            }
+        }
+        Update { target, q_des, prior, posterior, updated_q, updated_gating, updated_bias }
+    }
+}
+
+/// softmax(β v) in the first v.len() entries of an N-array (the rest are 0).
+pub fn softmax<const N: usize>(v: &[f32], beta: f32) -> [f32; N] {
+    debug_assert!(v.len() <= N);
+    let mut out = [0.0f32; N];
+    let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let mut sum = 0.0;
+    for (o, &x) in out.iter_mut().zip(v) {
+        *o = exp(beta * (x - max));
+        sum += *o;
+    }
+    for o in &mut out[..v.len()] {
+        *o /= sum;
+    }
+    out
+}
+
+/// An index drawn with probabilities `p` (summing to 1).
+pub fn draw<R: Rng>(p: &[f32], rng: &mut R) -> usize {
+    let u = uniform(rng) as f32;
+    let mut acc = 0.0;
+    for (i, &pi) in p.iter().enumerate() {
+        acc += pi;
+        if u < acc {
+            return i;
+        }
+    }
+    // Rounding left u above the last partial sum: the last index with mass.
+    p.iter().rposition(|&pi| pi > 0.0).unwrap_or(0)
+}
+
+/// The first index of the largest value.
+pub fn argmax(v: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &x) in v.iter().enumerate() {
+        if x > v[best] {
+            best = i;
+        }
+    }
+    best
+}
