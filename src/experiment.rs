@@ -169,3 +169,55 @@ impl Experiment {
         Ok(())
     }
 }
+
+impl Experiment {
+    /// Sets one field by its dotted path (`learner.q_rate`, `schedule.arms`, `world.tolerance`)
+    /// to a JSON value (a bare word is taken as a string). The result is validated.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), String> {
+        let mut tree = serde_json::to_value(&*self).expect("an experiment serialises");
+        let mut at = &mut tree;
+        for part in key.split('.') {
+            at = match at {
+                serde_json::Value::Object(map) => map.get_mut(part),
+                serde_json::Value::Array(list) => part.parse::<usize>().ok().and_then(|i| list.get_mut(i)),
+                _ => None,
+            }
+            .ok_or_else(|| format!("--set {key}: no such parameter (see manifest.json's \"experiment\" for the names)"))?;
+        }
+        *at = serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.into()));
+        let updated: Experiment = serde_json::from_value(tree).map_err(|e| format!("--set {key}={value}: {e}"))?;
+        updated.validate().map_err(|e| format!("--set {key}={value}: {e}"))?;
+        *self = updated;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ablations_change_only_what_they_name() {
+        let base = Experiment::new(Ablation::Baseline, Scale::Quick);
+        assert_eq!(Experiment::new(Ablation::SixModules, Scale::Quick).learner.modules, 6);
+        assert_eq!(Experiment::new(Ablation::TwelveComposites, Scale::Quick).composite.len(), 12);
+        let noise = Experiment::new(Ablation::Noise, Scale::Quick);
+        assert_eq!(noise.learner.sensor_noise, 0.125);
+        assert_eq!(Experiment { ablation: Ablation::Baseline, learner: base.learner.clone(), ..noise }, base);
+        let paper = Scale::Paper.schedule();
+        assert_eq!((paper.trials_per_cycle, paper.cycles_elemental, paper.cycles_composite), (5000, 200, 100));
+    }
+
+    #[test]
+    fn set_changes_a_field_and_names_bad_ones() {
+        let mut e = Experiment::new(Ablation::Baseline, Scale::Quick);
+        e.set("learner.q_rate", "0.5").unwrap();
+        assert_eq!(e.learner.q_rate, 0.5);
+        e.set("schedule.arms", "4").unwrap();
+        assert_eq!(e.schedule.arms, 4);
+        assert!(e.set("learner.qrate", "0.5").unwrap_err().contains("no such parameter"));
+        assert!(e.set("learner.sigma", "-1").unwrap_err().contains("learner.sigma"));
+        assert!(e.set("schedule.trials_per_cycle", "0").unwrap_err().contains("trials_per_cycle"));
+        assert!(e.set("learner.modules", "x").unwrap_err().contains("learner.modules=x"));
+    }
+}

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use cqlarm::arm::{ArmParams, World};
+use cqlarm::experiment::{Ablation, Experiment, Scale};
 use cqlarm::simulate::{self, Precision};
 
 #[derive(Parser)]
@@ -33,6 +34,58 @@ enum Command {
         #[arg(long, value_enum, default_value = "f64")]
         precision: Precision,
     },
+    /// Train one CQ-L learner (SPEC §4) and write its run directory.
+    ///
+    /// Phase 1 presents the elemental tasks, phase 2 all tasks; the run directory gets
+    /// manifest.json, metrics.csv (one row per cycle), checkpoint.bin and summary.json
+    /// (greedy success on held-out starts, the modules chosen, the decomposition).
+    Train {
+        /// The learner's seed: every random draw comes from streams derived from it.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// paper: 5,000 trials × (200 + 100) cycles; quick: 1,000 × (60 + 20).
+        #[arg(long, value_enum, default_value = "paper")]
+        scale: Scale,
+        /// baseline, six-modules, twelve-composites or noise (the paper's §7).
+        #[arg(long, value_enum, default_value = "baseline")]
+        ablation: Ablation,
+        /// The run directory (created; one that already holds a run is refused).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Trials per cycle (overrides the scale's).
+        #[arg(long)]
+        trials_per_cycle: Option<u32>,
+        /// Cycles of phase 1, elemental tasks only (overrides the scale's).
+        #[arg(long)]
+        cycles_elemental: Option<u32>,
+        /// Cycles of phase 2, all tasks (overrides the scale's).
+        #[arg(long)]
+        cycles_composite: Option<u32>,
+        /// Arms per learner (1, the default, is the paper's sequential algorithm).
+        #[arg(long)]
+        arms: Option<usize>,
+        /// Held-out start states per task for the greedy success rate.
+        #[arg(long)]
+        eval_starts: Option<usize>,
+        /// A world file (TOML); the built-in default world without it.
+        #[arg(long)]
+        world: Option<PathBuf>,
+        /// Set any parameter by its path in manifest.json's "experiment", e.g.
+        /// `--set learner.q_rate=0.5` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Greedy success of a saved learner (its run directory's checkpoint) on held-out starts.
+    Eval {
+        /// A run directory written by `train`.
+        run_dir: PathBuf,
+        /// Held-out start states per task (default: the run's own).
+        #[arg(long)]
+        starts: Option<usize>,
+    },
     /// Check the world (inverse-kinematic solutions, blocked paths) and draw it (Figure 2).
     World {
         /// A world file (TOML, see examples/world.toml); the built-in default without it.
@@ -48,7 +101,22 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // clap's message on one line: the error and the valid values, without the hint.
+            let text = e.render().to_string();
+            let line: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with("For more information")).collect();
+            eprintln!("{}", line.join(" "));
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli) {
         Ok(code) => code,
         Err(message) => {
             eprintln!("error: {message}");
@@ -61,7 +129,75 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
     match cli.command {
         Command::Simulate { case, precision } => simulate_cmd(case, precision),
         Command::World { world, png, svg } => world_cmd(world, png, svg),
+        Command::Train {
+            seed,
+            scale,
+            ablation,
+            out,
+            trials_per_cycle,
+            cycles_elemental,
+            cycles_composite,
+            arms,
+            eval_starts,
+            world,
+            sets,
+            quiet,
+        } => {
+            let mut exp = Experiment::new(ablation, scale);
+            let s = &mut exp.schedule;
+            s.trials_per_cycle = trials_per_cycle.unwrap_or(s.trials_per_cycle);
+            s.cycles_elemental = cycles_elemental.unwrap_or(s.cycles_elemental);
+            s.cycles_composite = cycles_composite.unwrap_or(s.cycles_composite);
+            s.arms = arms.unwrap_or(s.arms);
+            exp.eval_starts = eval_starts.unwrap_or(exp.eval_starts);
+            if let Some(path) = world {
+                exp.world = World::load(&path).map_err(|e| e.to_string())?;
+            }
+            for kv in &sets {
+                let (key, value) = kv.split_once('=').ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
+                exp.set(key, value)?;
+            }
+            exp.validate().map_err(|e| e.to_string())?;
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{}-seed{seed}", ablation.name())));
+            train_cmd(&exp, seed, &out, quiet)
+        }
+        Command::Eval { run_dir, starts } => {
+            let summary = cqlarm::train::evaluate_dir(&run_dir, starts).map_err(|e| e.to_string())?;
+            emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
+        }
     }
+}
+
+/// Prints `text` and a newline to standard output; a closed pipe (`| head`) is not an error.
+fn emit(text: &str) -> Result<ExitCode, String> {
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|_| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("cannot write to standard output: {e}")),
+        _ => Ok(ExitCode::SUCCESS),
+    }
+}
+
+fn train_cmd(exp: &Experiment, seed: u64, out: &std::path::Path, quiet: bool) -> Result<ExitCode, String> {
+    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(exp.schedule.cycles() as u64) };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] cycle {pos}/{len} {msg} (ETA {eta})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let summary = cqlarm::train::train(exp, seed, out, |p| {
+        let m = p.metrics;
+        bar.set_position(m.cycle as u64);
+        bar.set_message(format!(
+            "phase {}, success {:.2}, {:.0}k agent steps/s",
+            m.phase,
+            m.successes as f64 / m.trials.max(1) as f64,
+            p.agent_steps as f64 / p.seconds.max(1e-9) / 1e3
+        ));
+    })
+    .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    eprintln!("wrote {}", out.display());
+    emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
 }
 
 fn simulate_cmd(case: PathBuf, precision: Precision) -> Result<ExitCode, String> {
@@ -100,28 +236,28 @@ fn world_cmd(path: Option<PathBuf>, png: Option<PathBuf>, svg: Option<PathBuf>) 
         None => World::default(),
     };
     let arm = ArmParams::default();
-    match &path {
-        Some(p) => println!("world: {}", p.display()),
-        None => println!("world: built-in default (examples/world.toml)"),
-    }
+    let mut report = vec![match &path {
+        Some(p) => format!("world: {}", p.display()),
+        None => "world: built-in default (examples/world.toml)".to_string(),
+    }];
     for (k, d) in world.destinations.iter().enumerate() {
         let solutions = world.free_ik_solutions(&arm, *d);
         let shown: Vec<String> = solutions.iter().map(|[a, b]| format!("({a:.3}, {b:.3})")).collect();
-        println!(
+        report.push(format!(
             "D{} ({}, {}): {} collision-free inverse-kinematic solution(s) (θ1, θ2) {}",
             k + 1,
             d[0],
             d[1],
             solutions.len(),
             shown.join(" ")
-        );
+        ));
     }
     let starts = 500;
     let blocked = world.blocked_path_fraction(&arm, starts, 1);
-    println!("straight joint-space paths from {starts} random starts blocked by obstacles: {:.1}%", 100.0 * blocked);
+    report.push(format!("straight joint-space paths from {starts} random starts blocked by obstacles: {:.1}%", 100.0 * blocked));
     for target in png.iter().chain(svg.iter()) {
         cqlarm::report::world::draw_world(&arm, &world, target).map_err(|e| e.to_string())?;
-        println!("wrote {}", target.display());
+        report.push(format!("wrote {}", target.display()));
     }
-    Ok(ExitCode::SUCCESS)
+    emit(&report.join("\n"))
 }

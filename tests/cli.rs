@@ -175,9 +175,95 @@ fn world_checks_and_draws_the_default_world() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in [&["--help"][..], &["simulate", "--help"], &["world", "--help"]] {
+    for sub in [&["--help"][..], &["simulate", "--help"], &["world", "--help"], &["train", "--help"], &["eval", "--help"]] {
         let out = cqlarm(sub);
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
     }
+}
+
+/// `train` with a tiny schedule: 2 + 1 cycles of 60 trials.
+fn tiny_train(out: &std::path::Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "train", "--seed", "5", "--scale", "quick", "--trials-per-cycle", "60", "--cycles-elemental", "2",
+        "--cycles-composite", "1", "--eval-starts", "40", "--quiet", "--out",
+    ];
+    args.push(out.to_str().unwrap());
+    args.extend_from_slice(extra);
+    cqlarm(&args)
+}
+
+#[test]
+fn train_writes_a_complete_run_directory_and_eval_reads_it() {
+    let dir = scratch("train");
+    let out = dir.join("run");
+    let o = tiny_train(&out, &["--set", "learner.q_rate=0.6"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(
+        manifest["architecture"],
+        serde_json::json!({"modules": 3, "cmacs": 66, "weights_per_cmac": 20736, "weights_total": 1368576})
+    );
+    assert_eq!(manifest["seed"], 5);
+    assert_eq!(manifest["experiment"]["learner"]["q_rate"], 0.6);
+    assert_eq!(manifest["experiment"]["schedule"]["trials_per_cycle"], 60);
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 4, "a header and one row per cycle");
+    for col in ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "successes_T1", "successes_C3", "s_C3_011_m3", "b_C1_001_j2"] {
+        assert!(rows[0].split(',').any(|c| c == col), "column {col}");
+    }
+    assert!(rows[3].starts_with("3,2,60,"));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let on_disk: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary, on_disk);
+    for key in ["T1", "T2", "T3", "C1", "C2", "C3"] {
+        let s = summary["greedy_success"][key].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&s));
+    }
+    assert!(summary["module_of"]["T2"].as_u64().unwrap() >= 1);
+    assert!(summary["decomposed"]["C1"].is_boolean());
+    assert!(summary["agent_steps"].as_u64().unwrap() > 180);
+    assert!(summary["seconds"].as_f64().unwrap() > 0.0);
+    // eval: the same greedy success from the checkpoint.
+    let e = cqlarm(&["eval", out.to_str().unwrap()]);
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    let evaluated: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+    assert_eq!(evaluated["greedy_success"], summary["greedy_success"]);
+    assert_eq!(evaluated["decomposed"], summary["decomposed"]);
+}
+
+/// A failing command: non-zero exit and one line on stderr, returned.
+fn one_line_failure(o: &Output) -> String {
+    assert!(!o.status.success());
+    let err = String::from_utf8(o.stderr.clone()).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    err
+}
+
+#[test]
+fn train_rejects_bad_input_with_one_line() {
+    let dir = scratch("train-bad");
+    let e = one_line_failure(&cqlarm(&["train", "--ablation", "gravity", "--quiet"]));
+    assert!(e.contains("gravity") && e.contains("six-modules") && e.contains("twelve-composites"), "{e}");
+    let a = dir.join("a");
+    let e = one_line_failure(&cqlarm(&["train", "--trials-per-cycle", "0", "--quiet", "--out", a.to_str().unwrap()]));
+    assert!(e.contains("trials_per_cycle must be at least 1"), "{e}");
+    let e = one_line_failure(&tiny_train(&dir.join("b"), &["--set", "learner.sigma=0"]));
+    assert!(e.contains("learner.sigma"), "{e}");
+    let e = one_line_failure(&tiny_train(&dir.join("c"), &["--set", "learner.colour=3"]));
+    assert!(e.contains("no such parameter"), "{e}");
+    let blocker = dir.join("file");
+    std::fs::write(&blocker, "not a directory").unwrap();
+    let e = one_line_failure(&tiny_train(&blocker.join("run"), &[]));
+    assert!(e.contains("cannot write"), "{e}");
+    // A directory that already holds a run is refused and left as it was.
+    let out = dir.join("done");
+    assert!(tiny_train(&out, &[]).status.success());
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    let e = one_line_failure(&tiny_train(&out, &[]));
+    assert!(e.contains("already holds a run"), "{e}");
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+    let e = one_line_failure(&cqlarm(&["eval", dir.join("nothing").to_str().unwrap()]));
+    assert!(e.contains("cannot read") && e.contains("manifest.json"), "{e}");
 }

@@ -14,13 +14,7 @@ use cqlarm::engine::Engine;
 use cqlarm::experiment::{Ablation, Experiment, Scale};
 
 fn set(exp: &mut Experiment, key: &str, value: &str) {
-    let mut v = serde_json::to_value(&*exp).unwrap();
-    let mut at = &mut v;
-    for part in key.split('.') {
-        at = at.get_mut(part).unwrap_or_else(|| panic!("no field {key}"));
-    }
-    *at = serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.into()));
-    *exp = serde_json::from_value(v).unwrap_or_else(|e| panic!("{key}={value}: {e}"));
+    exp.set(key, value).unwrap_or_else(|e| panic!("{e}"));
 }
 
 fn main() {

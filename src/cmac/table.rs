@@ -96,12 +96,38 @@ impl QTable {
         }
     }
 
-    /// Every weight, module by module (for checkpoints and GPU upload).
+    /// Every cell, module by module (for GPU upload).
     pub fn as_slice(&self) -> &[Cell] {
         &self.cells
     }
 
-    pub fn as_mut_slice(&mut self) -> &mut [Cell] {
-        &mut self.cells
+    /// The 11 real weights of every cell in layout order, as little-endian bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.cells.len() * ACTIONS * 4);
+        for c in &self.cells {
+            for w in &c.0[..ACTIONS] {
+                out.extend_from_slice(&w.to_le_bytes());
+            }
+        }
+        out
+    }
+
+    /// The table of `to_bytes`; `None` if the length does not fit `modules`.
+    pub fn from_bytes(modules: usize, bytes: &[u8]) -> Option<Self> {
+        let n = modules * JOINTS * TILINGS * CELLS;
+        if bytes.len() != n * ACTIONS * 4 {
+            return None;
+        }
+        let cells = bytes
+            .chunks_exact(ACTIONS * 4)
+            .map(|chunk| {
+                let mut c = [0.0f32; STRIDE];
+                for (w, b) in c.iter_mut().zip(chunk.chunks_exact(4)) {
+                    *w = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+                }
+                Cell(c)
+            })
+            .collect();
+        Some(Self { modules, cells })
     }
 }

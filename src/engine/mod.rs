@@ -195,6 +195,55 @@ impl Run {
     }
 }
 
+/// Everything of a [`Run`] at a cycle boundary except its Q weights (checkpoints).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunState {
+    pub seed: u64,
+    pub cycles_done: u32,
+    pub agent_steps: u64,
+    pub gating: Vec<f32>,
+    pub bias: Vec<[f32; 2]>,
+    order_rng: Xoshiro256PlusPlus,
+    arm_rngs: Vec<Xoshiro256PlusPlus>,
+}
+
+impl Run {
+    /// The state to checkpoint; only valid between cycles (no trial in progress).
+    pub fn state(&self) -> RunState {
+        assert!(self.slots.iter().all(|s| s.trial.is_none()), "checkpoints are taken between cycles");
+        RunState {
+            seed: self.seed,
+            cycles_done: self.cycles_done,
+            agent_steps: self.agent_steps,
+            gating: self.learner.gating.clone(),
+            bias: self.learner.bias.clone(),
+            order_rng: self.order_rng.clone(),
+            arm_rngs: self.slots.iter().map(|s| s.rng.clone()).collect(),
+        }
+    }
+
+    /// A run continued from a checkpoint's state and Q weights.
+    pub fn restore(exp: &Experiment, state: RunState, q: crate::cmac::QTable) -> Result<Run, String> {
+        let mut learner = Learner::with_table(exp.learner.clone(), exp.tasks().len(), q);
+        if state.gating.len() != learner.gating.len() || state.bias.len() != learner.bias.len() || state.arm_rngs.len() != exp.schedule.arms {
+            return Err("the checkpoint's tables do not match the experiment".into());
+        }
+        learner.gating = state.gating;
+        learner.bias = state.bias;
+        Ok(Run {
+            seed: state.seed,
+            learner,
+            order_rng: state.order_rng,
+            slots: state.arm_rngs.into_iter().map(|rng| Slot { rng, trial: None }).collect(),
+            cycles_done: state.cycles_done,
+            agent_steps: state.agent_steps,
+            queue: Vec::new(),
+            started: 0,
+            counts: CycleMetrics::default(),
+        })
+    }
+}
+
 /// The observation of true state z: z itself, or z + ε with ε ~ N(0, σ_N²) per component.
 fn observe<R: Rng>(z: [f32; 4], noise: f32, rng: &mut R) -> [f32; 4] {
     if noise == 0.0 {

@@ -34,11 +34,11 @@ impl Default for LearnerConfig {
     fn default() -> Self {
         Self {
             modules: 3,
-            q_rate: 0.3,
+            q_rate: 0.7,
             sigma: 0.2,
             gating_rate: 0.02,
             bias_rate: 0.1,
-            beta_start: 10.0,
+            beta_start: 20.0,
             beta_end: 200.0,
             init_weight: 0.01,
             sensor_noise: 0.0,

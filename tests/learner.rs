@@ -1,0 +1,222 @@
+//! The CMAC and the CQ-L learning rule (SPEC §3–§4) against hand computations on small
+//! tables: the posterior (Eq. 5), the Q, gating and bias updates (Eqs. 8–10) and the paper's
+//! rules on when each applies.
+
+use cqlarm::cmac::{Encoder, QTable, TILINGS};
+use cqlarm::learner::{Cells, Learner, LearnerConfig, Phase, Transition};
+use cqlarm::rng::{stream, uniform};
+
+fn config() -> LearnerConfig {
+    LearnerConfig { q_rate: 0.5, sigma: 0.3, gating_rate: 0.1, bias_rate: 0.2, ..LearnerConfig::default() }
+}
+
+/// Cells of two inputs that share no cell in any tiling.
+const X: Cells = [10, 20, 30, 40];
+const Y: Cells = [11, 21, 31, 41];
+
+/// A learner whose module i predicts, at x, q_{i,j}(x, a) = values[i][j] for the action
+/// used; at y each module's best action value is `next[i]`. Gating outputs s as given.
+fn learner(values: [[f32; 2]; 3], next: [f32; 3], s_row: [f32; 3]) -> Learner {
+    let mut q = QTable::zeros(3);
+    for i in 0..3 {
+        for j in 0..2 {
+            // A step of α = 1 from zero sets the output to the error exactly.
+            q.learn(i, j, &X, 4, 1.0, values[i][j]);
+            q.learn(i, j, &Y, 7, 1.0, next[i]);
+        }
+    }
+    let mut l = Learner::with_table(config(), 4, q);
+    for (task, augm) in [(0usize, 0u8), (3, 0b001), (3, 0b000)] {
+        let r = (task * 8 + augm as usize) * 3;
+        l.gating[r..r + 3].copy_from_slice(&s_row);
+    }
+    l
+}
+
+fn step(task: usize, composite: bool, augm: u8, next_augm: u8, terminated: bool) -> Transition<'static> {
+    Transition {
+        task,
+        composite,
+        augm,
+        next_augm,
+        module: 1,
+        actions: [4, 4],
+        x: &X,
+        reward: -0.025,
+        terminated,
+        y: &Y,
+        next_module: (!terminated).then_some(2),
+    }
+}
+
+fn close(a: f32, b: f64, what: &str) {
+    assert!((a as f64 - b).abs() < 1e-5, "{what}: {a} vs {b}");
+}
+
+#[test]
+fn posterior_matches_equation_5_by_hand() {
+    let values = [[0.1, 0.2], [0.5, 0.4], [-0.2, 0.0]];
+    let next = [0.3, 0.6, 0.45];
+    let s = [0.5, -0.2, 0.1];
+    let mut l = learner(values, next, s);
+    let u = l.update(&step(0, false, 0, 0, false), Phase::One);
+    // D = R + max_l q_{sel(t+1)=2}(y, l) = −0.025 + 0.45 (bias 0: elemental).
+    let d = -0.025 + 0.45;
+    close(u.target[0], d, "D1");
+    close(u.target[1], d, "D2");
+    let g: Vec<f64> = {
+        let e: Vec<f64> = s.iter().map(|&v| (v as f64).exp()).collect();
+        let z: f64 = e.iter().sum();
+        e.iter().map(|v| v / z).collect()
+    };
+    let sigma2 = 0.3f64 * 0.3;
+    let p: Vec<f64> = values
+        .iter()
+        .map(|q| (-((d - q[0] as f64).powi(2) + (d - q[1] as f64).powi(2)) / (2.0 * sigma2)).exp())
+        .collect();
+    let z: f64 = (0..3).map(|i| g[i] * p[i]).sum();
+    for i in 0..3 {
+        close(u.prior[i], g[i], "g");
+        close(u.posterior[i], g[i] * p[i] / z, "h");
+    }
+}
+
+#[test]
+fn q_gating_and_bias_updates_follow_equations_8_to_10() {
+    let values = [[0.1, 0.2], [0.5, 0.4], [-0.2, 0.0]];
+    let next = [0.3, 0.6, 0.45];
+    let mut l = learner(values, next, [0.5, -0.2, 0.1]);
+    let before = l.clone();
+    let u = l.update(&step(0, false, 0, 0, false), Phase::One);
+    assert!(u.updated_q && u.updated_gating && !u.updated_bias);
+    for i in 0..3 {
+        for j in 0..2 {
+            // Eq. 8 on a CMAC output: the output moves by α_Q/σ² · h_i · (q_des − q_i).
+            let expect = values[i][j] as f64 + 0.5 * u.posterior[i] as f64 * (u.q_des[j] as f64 - values[i][j] as f64);
+            close(l.q.q(i, j, &X, 4), expect, "q");
+            // Other actions and other inputs are untouched.
+            assert_eq!(l.q.q(i, j, &X, 5), before.q.q(i, j, &X, 5));
+            assert_eq!(l.q.q(i, j, &Y, 7), before.q.q(i, j, &Y, 7));
+        }
+        // Eq. 9: s_i += α_g (h_i − g_i).
+        let expect = before.gating_outputs(0, 0)[i] as f64 + 0.1 * (u.posterior[i] as f64 - u.prior[i] as f64);
+        close(l.gating_outputs(0, 0)[i], expect, "s");
+    }
+
+    // A composite task's subtask arrival: bias learns (Eq. 10), Q does not.
+    let mut l = learner(values, next, [0.5, -0.2, 0.1]);
+    let row = 3 * 8;
+    l.bias[row + 0b001] = [0.05, -0.1]; // b(τ, u') used in the target
+    l.bias[row] = [0.2, 0.1]; // K(t) = b(τ, u)
+    let before = l.clone();
+    let u = l.update(&step(3, true, 0b000, 0b001, false), Phase::One);
+    assert!(!u.updated_q && u.updated_gating && u.updated_bias);
+    assert_eq!(l.q, before.q, "no Q update when augm changes in a composite task");
+    for j in 0..2 {
+        let d = -0.025 + 0.45 + [0.05, -0.1][j];
+        close(u.target[j], d, "D with b(τ, u')");
+        close(u.q_des[j], d - [0.2, 0.1][j], "q_des = D − K");
+        // Q̂(t) = q_sel(x, a) + b(τ, u); sel = module 1.
+        let q_hat = values[1][j] as f64 + [0.2, 0.1][j];
+        close(l.bias[row][j], [0.2, 0.1][j] + 0.2 * (d - q_hat), "b");
+    }
+    assert_eq!(l.bias[row + 0b001], [0.05, -0.1], "only b(τ, u) moves");
+}
+
+#[test]
+fn composite_steps_that_keep_augm_update_q_but_not_bias() {
+    let mut l = learner([[0.1, 0.2], [0.5, 0.4], [-0.2, 0.0]], [0.3, 0.6, 0.45], [0.0; 3]);
+    let before = l.clone();
+    let u = l.update(&step(3, true, 0b001, 0b001, false), Phase::One);
+    assert!(u.updated_q && u.updated_gating && !u.updated_bias);
+    assert_ne!(l.q, before.q);
+    assert_eq!(l.bias, before.bias);
+}
+
+#[test]
+fn elemental_arrival_is_an_ordinary_terminal_q_update() {
+    let values = [[0.1, 0.2], [0.5, 0.4], [-0.2, 0.0]];
+    let mut l = learner(values, [0.3, 0.6, 0.45], [0.0; 3]);
+    let mut t = step(0, false, 0b000, 0b001, true);
+    t.reward = 0.9;
+    let u = l.update(&t, Phase::One);
+    // Terminal: D = R, no bootstrap, no bias; Q and gating learn.
+    assert_eq!(u.target, [0.9, 0.9]);
+    assert!(u.updated_q && u.updated_gating && !u.updated_bias);
+    for i in 0..3 {
+        let expect = values[i][0] as f64 + 0.5 * u.posterior[i] as f64 * (0.9 - values[i][0] as f64);
+        close(l.q.q(i, 0, &X, 4), expect, "q after arrival");
+    }
+}
+
+#[test]
+fn phase_two_freezes_q_and_gates_gating_and_bias_on_arrivals() {
+    let base = learner([[0.1, 0.2], [0.5, 0.4], [-0.2, 0.0]], [0.3, 0.6, 0.45], [0.3, 0.0, -0.3]);
+    // An ordinary step: nothing learns.
+    let mut l = base.clone();
+    let u = l.update(&step(3, true, 0b001, 0b001, false), Phase::Two);
+    assert!(!u.updated_q && !u.updated_gating && !u.updated_bias);
+    assert_eq!(l, base);
+    let mut l = base.clone();
+    l.update(&step(0, false, 0, 0, false), Phase::Two);
+    assert_eq!(l, base, "elemental step without arrival");
+    // A composite subtask arrival: gating and bias learn, Q stays.
+    let mut l = base.clone();
+    let u = l.update(&step(3, true, 0b000, 0b001, false), Phase::Two);
+    assert!(!u.updated_q && u.updated_gating && u.updated_bias);
+    assert_eq!(l.q, base.q);
+    assert_ne!(l.gating, base.gating);
+    assert_ne!(l.bias, base.bias);
+    // An elemental arrival: gating learns, Q and bias (fixed at 0) do not.
+    let mut l = base.clone();
+    let u = l.update(&step(0, false, 0b000, 0b001, true), Phase::Two);
+    assert!(!u.updated_q && u.updated_gating && !u.updated_bias);
+    assert_eq!(l.q, base.q);
+    assert!(l.bias.iter().all(|b| *b == [0.0, 0.0]));
+}
+
+#[test]
+fn cmac_step_touches_exactly_k_weights_and_moves_the_output_by_alpha_times_error() {
+    let mut rng = stream(4, &[]);
+    let mut q = QTable::random(1, 0.01, &mut rng);
+    let before = q.clone();
+    let x: Cells = [5, 600, 3000, 5183];
+    let q0 = q.q(0, 1, &x, 3);
+    q.learn(0, 1, &x, 3, 0.4, 0.25);
+    close(q.q(0, 1, &x, 3), q0 as f64 + 0.4 * 0.25, "output after one step");
+    let changed = q.as_slice().iter().zip(before.as_slice()).map(|(a, b)| a.0.iter().zip(&b.0).filter(|(u, v)| u != v).count()).sum::<usize>();
+    assert_eq!(changed, TILINGS);
+}
+
+#[test]
+fn two_inputs_share_a_weight_iff_they_share_a_cell() {
+    let e = Encoder::new([std::f64::consts::FRAC_PI_4, 7.0 * std::f64::consts::FRAC_PI_4], [-2.356, 2.356]).lanes();
+    let mut rng = stream(6, &[]);
+    for _ in 0..2000 {
+        let x = [0.8 + 4.7 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng)].map(|v| v as f32);
+        // A neighbour at most one cell away along each input.
+        let x2: [f32; 4] = std::array::from_fn(|d| x[d] + (uniform(&mut rng) as f32 - 0.5) * if d % 2 == 0 { 0.8 } else { 6.0 });
+        let (cx, cy) = (e.cells_one(x), e.cells_one(x2));
+        let shared = (0..TILINGS).filter(|&k| cx[k] == cy[k]).count();
+        // Learning at x moves the output at x2 by α·err·(shared tilings)/K.
+        let mut q = QTable::zeros(1);
+        q.learn(0, 0, &cx, 0, 1.0, 1.0);
+        close(q.q(0, 0, &cy, 0), shared as f64 / TILINGS as f64, "generalisation to a neighbour");
+    }
+}
+
+#[test]
+fn zero_initial_weights_never_specialise() {
+    // With all Q weights equal, every module predicts the same: the posterior equals the
+    // prior and the gating never moves (why the SPEC starts Q at small random values).
+    let mut l = Learner::with_table(config(), 4, QTable::zeros(3));
+    for k in 0..50 {
+        let mut t = step(0, false, 0, 0, k % 7 == 0);
+        t.reward = if k % 7 == 0 { 0.9 } else { -0.025 };
+        let u = l.update(&t, Phase::One);
+        for i in 0..3 {
+            close(u.posterior[i], u.prior[i] as f64, "posterior = prior");
+        }
+    }
+    assert!(l.gating_outputs(0, 0).iter().all(|&s| s.abs() < 1e-6));
+}

@@ -1,0 +1,121 @@
+//! Training as a whole: the quick schedule learns and decomposes (a statistical test with
+//! fixed seeds), the determinism contract (SPEC §5), checkpoints that resume exactly.
+
+use rayon::prelude::*;
+
+use cqlarm::engine::eval::{decomposition, greedy_success};
+use cqlarm::engine::{Engine, Run};
+use cqlarm::experiment::{Ablation, Experiment, Scale};
+use cqlarm::output::RunDir;
+
+/// A small schedule for the exactness tests: 2 + 1 cycles of 150 trials.
+fn tiny(ablation: Ablation) -> Experiment {
+    let mut e = Experiment::new(ablation, Scale::Quick);
+    e.schedule.trials_per_cycle = 150;
+    e.schedule.cycles_elemental = 2;
+    e.schedule.cycles_composite = 1;
+    e.eval_starts = 50;
+    e
+}
+
+fn train(exp: &Experiment, seeds: &[u64]) -> (Engine, Vec<Vec<cqlarm::engine::CycleMetrics>>) {
+    let mut engine = Engine::new(exp.clone(), seeds);
+    let mut rows = vec![Vec::new(); seeds.len()];
+    while !engine.finished() {
+        for (r, m) in engine.run_cycle() {
+            rows[r].push(m);
+        }
+    }
+    (engine, rows)
+}
+
+/// Property: at the quick scale (1,000 trials × (60 + 20) cycles), every one of 8 fixed
+/// seeds reaches greedy success ≥ 0.7 on each elemental task (the random policy's is about
+/// 0.015), and at least 7 of the 8 decompose all three composites. Seeds 100–107 were not
+/// used to calibrate the defaults.
+#[test]
+fn quick_schedule_learns_and_decomposes_on_seven_of_eight_seeds() {
+    let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
+    let seeds: Vec<u64> = (100..108).collect();
+    let results: Vec<(u64, Vec<f64>, bool)> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let (engine, _) = train(&exp, &[seed]);
+            let learner = &engine.runs[0].learner;
+            let success = greedy_success(&exp, learner);
+            let decomposed = decomposition(&exp, learner).decomposed.iter().all(|&d| d);
+            (seed, success, decomposed)
+        })
+        .collect();
+    for (seed, success, _) in &results {
+        for (task, s) in exp.elemental.iter().zip(success) {
+            assert!(*s >= 0.7, "seed {seed}: greedy success on {} is {s}", task.name);
+        }
+    }
+    let decomposed = results.iter().filter(|r| r.2).count();
+    assert!(decomposed >= 7, "decomposed on {decomposed} of 8 seeds: {results:?}");
+}
+
+#[test]
+fn a_learner_is_bitwise_identical_alone_and_among_others() {
+    let exp = tiny(Ablation::Baseline);
+    let (alone, alone_rows) = train(&exp, &[9]);
+    let (crowd, crowd_rows) = train(&exp, &[4, 9, 13]);
+    assert_eq!(crowd.runs[1], alone.runs[0]);
+    assert_eq!(crowd_rows[1], alone_rows[0]);
+    assert_ne!(crowd.runs[0].learner, alone.runs[0].learner, "another seed learns differently");
+    let (again, _) = train(&exp, &[9]);
+    assert_eq!(again.runs[0], alone.runs[0]);
+}
+
+#[test]
+fn several_arms_per_learner_share_its_trials() {
+    let mut exp = tiny(Ablation::Baseline);
+    exp.schedule.arms = 4;
+    let (engine, rows) = train(&exp, &[2]);
+    assert!(rows[0].iter().all(|m| m.trials == 150));
+    let (again, _) = train(&exp, &[2]);
+    assert_eq!(again.runs[0], engine.runs[0]);
+}
+
+#[test]
+fn a_checkpoint_resumes_bit_identically() {
+    let exp = tiny(Ablation::Noise);
+    let (whole, whole_rows) = train(&exp, &[21]);
+    // Two cycles, a checkpoint written and read back, then the rest.
+    let mut engine = Engine::new(exp.clone(), &[21]);
+    let mut rows = Vec::new();
+    for _ in 0..2 {
+        rows.extend(engine.run_cycle().into_iter().map(|(_, m)| m));
+    }
+    let dir = std::env::temp_dir().join(format!("cqlarm-ckpt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let rd = RunDir::create(&dir).unwrap();
+    rd.write_checkpoint(&engine.runs[0], &rows).unwrap();
+    let (run, read_rows): (Run, _) = rd.read_checkpoint(&exp).unwrap();
+    assert_eq!(read_rows, rows);
+    let mut resumed = Engine::with_runs(exp.clone(), vec![run]);
+    while !resumed.finished() {
+        rows.extend(resumed.run_cycle().into_iter().map(|(_, m)| m));
+    }
+    assert_eq!(resumed.runs[0], whole.runs[0]);
+    assert_eq!(rows, whole_rows[0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_ablation_trains_with_its_own_architecture() {
+    for ablation in Ablation::ALL {
+        let exp = tiny(ablation);
+        let (engine, rows) = train(&exp, &[1]);
+        let run = &engine.runs[0];
+        assert_eq!(run.learner.q.modules(), exp.learner.modules);
+        assert_eq!(rows[0].len(), 3);
+        // Phase 2 presents every task, the composites included.
+        let last = &rows[0][2];
+        assert_eq!(last.phase, 2);
+        assert!(last.task_trials.iter().all(|&n| n > 0), "{ablation:?}: {:?}", last.task_trials);
+        assert_eq!(last.trials, last.successes + last.collisions + last.timeouts);
+        assert_eq!(last.gating.len(), cqlarm::engine::gating_columns(&exp).len());
+    }
+}
