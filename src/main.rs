@@ -86,6 +86,17 @@ enum Command {
         #[arg(long)]
         starts: Option<usize>,
     },
+    /// Write report.md with the paper's Figures 2, 4, 5 and 6 from run directories.
+    ///
+    /// DIR is a run directory or a folder holding several (up to 3 levels down); seeds of
+    /// the same ablation are drawn as their mean with a min–max band.
+    Report {
+        /// A run directory, or a folder of them.
+        dir: PathBuf,
+        /// Where report.md and the figures go (default: DIR/report).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Check the world (inverse-kinematic solutions, blocked paths) and draw it (Figure 2).
     World {
         /// A world file (TOML, see examples/world.toml); the built-in default without it.
@@ -160,6 +171,11 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             exp.validate().map_err(|e| e.to_string())?;
             let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{}-seed{seed}", ablation.name())));
             train_cmd(&exp, seed, &out, quiet)
+        }
+        Command::Report { dir, out } => {
+            let out = out.unwrap_or_else(|| dir.join("report"));
+            let written = cqlarm::report::report(&dir, &out).map_err(|e| e.to_string())?;
+            emit(&written.iter().map(|p| format!("wrote {}", p.display())).collect::<Vec<_>>().join("\n"))
         }
         Command::Eval { run_dir, starts } => {
             let summary = cqlarm::train::evaluate_dir(&run_dir, starts).map_err(|e| e.to_string())?;

@@ -175,7 +175,7 @@ fn world_checks_and_draws_the_default_world() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in [&["--help"][..], &["simulate", "--help"], &["world", "--help"], &["train", "--help"], &["eval", "--help"]] {
+    for sub in [&["--help"][..], &["simulate", "--help"], &["world", "--help"], &["train", "--help"], &["eval", "--help"], &["report", "--help"]] {
         let out = cqlarm(sub);
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
@@ -184,10 +184,13 @@ fn every_subcommand_has_help() {
 
 /// `train` with a tiny schedule: 2 + 1 cycles of 60 trials.
 fn tiny_train(out: &std::path::Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "train", "--seed", "5", "--scale", "quick", "--trials-per-cycle", "60", "--cycles-elemental", "2",
+    let seed = if extra.contains(&"--seed") { vec![] } else { vec!["--seed", "5"] };
+    let mut args = vec!["train"];
+    args.extend(seed);
+    args.extend([
+        "--scale", "quick", "--trials-per-cycle", "60", "--cycles-elemental", "2",
         "--cycles-composite", "1", "--eval-starts", "40", "--quiet", "--out",
-    ];
+    ]);
     args.push(out.to_str().unwrap());
     args.extend_from_slice(extra);
     cqlarm(&args)
@@ -266,4 +269,25 @@ fn train_rejects_bad_input_with_one_line() {
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
     let e = one_line_failure(&cqlarm(&["eval", dir.join("nothing").to_str().unwrap()]));
     assert!(e.contains("cannot read") && e.contains("manifest.json"), "{e}");
+}
+
+#[test]
+fn report_draws_figures_for_a_folder_of_runs() {
+    let dir = scratch("report");
+    for seed in ["1", "2"] {
+        let out = dir.join("runs").join(format!("seed{seed}"));
+        let o = tiny_train(&out, &["--seed", seed]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let out = dir.join("report");
+    let o = cqlarm(&["report", dir.join("runs").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["fig2_world.png", "fig4_outcomes.png", "fig5_gating_baseline.png", "fig6_steps.png"] {
+        let bytes = std::fs::read(out.join(f)).unwrap();
+        assert_eq!(&bytes[..4], b"\x89PNG", "{f}");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("2 run(s)") && md.contains("| 1 | 3 |") && md.contains("| 2 | 3 |") && md.contains("mean [min, max]"), "{md}");
+    let e = one_line_failure(&cqlarm(&["report", dir.join("nothing").to_str().unwrap()]));
+    assert!(e.contains("no run directories"), "{e}");
 }

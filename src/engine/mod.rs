@@ -414,3 +414,50 @@ fn learn(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run,
         t.cells = y;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::{Ablation, Scale};
+
+    #[test]
+    fn only_the_current_subtasks_destination_can_end_a_period() {
+        // Out-of-order arrival does nothing: the kernel checks the current subtask only.
+        let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
+        let tasks = exp.tasks();
+        let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
+        let mut run = Run::new(&exp, 0);
+        let mut batch = ArmBatch::new(1);
+        let c1 = tasks.iter().position(|t| t.name == "C1").unwrap();
+        for (augm, mask) in [(0b000, 0b001), (0b001, 0b100)] {
+            run.slots[0].trial = Some(Trial { task: c1, augm, steps: 0, module: 0, cells: [0; 4], actions: [0; 2], beta: 1.0 });
+            assert!(act(&exp, &tasks, &encoder, &mut run, 0, &mut batch, 0));
+            assert_eq!(batch.arrival_mask[0], mask);
+        }
+    }
+
+    #[test]
+    fn beta_rises_geometrically_over_phase_one_and_holds_in_phase_two() {
+        let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
+        let mut run = Run::new(&exp, 0);
+        assert_eq!(run.beta(&exp), exp.learner.beta_start);
+        run.cycles_done = exp.schedule.cycles_elemental / 2;
+        let mid = (exp.learner.beta_start * exp.learner.beta_end).sqrt();
+        assert!((run.beta(&exp) - mid).abs() < 1e-3 * mid);
+        run.cycles_done = exp.schedule.cycles_elemental;
+        assert_eq!(run.beta(&exp), exp.learner.beta_end);
+    }
+
+    #[test]
+    fn a_cycle_presents_each_phase_task_equally_often() {
+        let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
+        let mut run = Run::new(&exp, 0);
+        run.begin_cycle(&exp);
+        let counts: Vec<usize> = (0..6).map(|t| run.queue.iter().filter(|&&q| q == t).count()).collect();
+        assert_eq!(counts, vec![334, 333, 333, 0, 0, 0]);
+        run.cycles_done = exp.schedule.cycles_elemental;
+        run.begin_cycle(&exp);
+        let counts: Vec<usize> = (0..6).map(|t| run.queue.iter().filter(|&&q| q == t).count()).collect();
+        assert!(counts.iter().all(|&c| c == 166 || c == 167), "{counts:?}");
+    }
+}
