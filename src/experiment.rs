@@ -49,6 +49,18 @@ pub enum Scale {
 }
 
 impl Scale {
+    /// α_g at this scale. The gating's time constant is counted in trials, so the shorter
+    /// schedule needs a larger rate: 0.002 decomposes within ~10 of the paper's cycles and
+    /// lets the gating diverge with the success curve as in the paper's Figures 4–5; at the
+    /// quick scale (25× fewer phase-2 trials) it is too slow and 0.02 is used
+    /// (experiments/calibration, experiments/paper).
+    pub fn gating_rate(self) -> f32 {
+        match self {
+            Scale::Paper => 0.002,
+            Scale::Quick => 0.02,
+        }
+    }
+
     pub fn schedule(self) -> Schedule {
         match self {
             Scale::Paper => Schedule { trials_per_cycle: 5000, cycles_elemental: 200, cycles_composite: 100, arms: 1 },
@@ -128,6 +140,7 @@ impl Experiment {
             composite: tasks::paper_composites(),
             eval_starts: 500,
         };
+        e.learner.gating_rate = scale.gating_rate();
         match ablation {
             Ablation::Baseline => {}
             Ablation::SixModules => e.learner.modules = 6,

@@ -21,5 +21,6 @@ pub mod report;
 pub mod rng;
 pub mod simd;
 pub mod simulate;
+pub mod sweep;
 pub mod tasks;
 pub mod train;

@@ -43,37 +43,56 @@ enum Command {
         /// The learner's seed: every random draw comes from streams derived from it.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// paper: 5,000 trials × (200 + 100) cycles; quick: 1,000 × (60 + 20).
-        #[arg(long, value_enum, default_value = "paper")]
-        scale: Scale,
         /// baseline, six-modules, twelve-composites or noise (the paper's §7).
         #[arg(long, value_enum, default_value = "baseline")]
         ablation: Ablation,
         /// The run directory (created; one that already holds a run is refused).
+        /// Default: runs/train/<ablation>-seed<S>.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Trials per cycle (overrides the scale's).
+        #[command(flatten)]
+        config: ExperimentArgs,
+        /// No progress bar.
         #[arg(long)]
-        trials_per_cycle: Option<u32>,
-        /// Cycles of phase 1, elemental tasks only (overrides the scale's).
+        quiet: bool,
+    },
+    /// Train seeds × ablations in lockstep, one run directory per learner, and summarise.
+    ///
+    /// Writes DIR/manifest.json (the plan), DIR/<ablation>/seed-<s>/ (as `train`), and
+    /// DIR/summary.csv (one row per learner). Checkpoints at cycle boundaries let
+    /// `--resume` continue a killed sweep to the same result.
+    Sweep {
+        /// Number of seeds: learners get seeds first-seed .. first-seed + N − 1.
         #[arg(long)]
-        cycles_elemental: Option<u32>,
-        /// Cycles of phase 2, all tasks (overrides the scale's).
+        seeds: u64,
+        /// The first seed.
+        #[arg(long, default_value_t = 0)]
+        first_seed: u64,
+        /// Ablations to run (repeatable): baseline, six-modules, twelve-composites, noise, or
+        /// all. Default: baseline.
+        #[arg(long = "ablation", value_enum)]
+        ablations: Vec<AblationArg>,
+        /// The sweep directory. Default: runs/sweep.
+        #[arg(long, default_value = "runs/sweep")]
+        out: PathBuf,
+        /// Worker threads (default: one per core).
         #[arg(long)]
-        cycles_composite: Option<u32>,
-        /// Arms per learner (1, the default, is the paper's sequential algorithm).
+        threads: Option<usize>,
+        /// Continue the sweep in --out from its checkpoints (the configuration must match).
         #[arg(long)]
-        arms: Option<usize>,
-        /// Held-out start states per task for the greedy success rate.
+        resume: bool,
+        /// Run only shard i of n (0-based: learner k belongs to shard k mod n), e.g. for a
+        /// Slurm job array: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
         #[arg(long)]
-        eval_starts: Option<usize>,
-        /// A world file (TOML); the built-in default world without it.
+        shard: Option<cqlarm::sweep::Shard>,
+        /// Print the plan (learners, memory, estimated agent steps and time) and stop.
         #[arg(long)]
-        world: Option<PathBuf>,
-        /// Set any parameter by its path in manifest.json's "experiment", e.g.
-        /// `--set learner.q_rate=0.5` (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
+        dry_run: bool,
+        /// Write each learner's checkpoint every this many cycles (and at its end).
+        #[arg(long, default_value_t = cqlarm::train::CHECKPOINT_EVERY)]
+        checkpoint_every: u32,
+        #[command(flatten)]
+        config: ExperimentArgs,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -111,6 +130,67 @@ enum Command {
     },
 }
 
+/// The experiment a `train` or `sweep` runs: a scale and overrides.
+#[derive(clap::Args, Clone)]
+struct ExperimentArgs {
+    /// paper: 5,000 trials × (200 + 100) cycles; quick: 1,000 × (60 + 20).
+    #[arg(long, value_enum, default_value = "paper")]
+    scale: Scale,
+    /// Trials per cycle (overrides the scale's).
+    #[arg(long)]
+    trials_per_cycle: Option<u32>,
+    /// Cycles of phase 1, elemental tasks only (overrides the scale's).
+    #[arg(long)]
+    cycles_elemental: Option<u32>,
+    /// Cycles of phase 2, all tasks (overrides the scale's).
+    #[arg(long)]
+    cycles_composite: Option<u32>,
+    /// Arms per learner (1, the default, is the paper's sequential algorithm).
+    #[arg(long)]
+    arms: Option<usize>,
+    /// Held-out start states per task for the greedy success rate.
+    #[arg(long)]
+    eval_starts: Option<usize>,
+    /// A world file (TOML); the built-in default world without it.
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Set any parameter by its path in manifest.json's "experiment", e.g.
+    /// `--set learner.q_rate=0.5` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+impl ExperimentArgs {
+    fn experiment(&self, ablation: Ablation) -> Result<Experiment, String> {
+        let mut exp = Experiment::new(ablation, self.scale);
+        let s = &mut exp.schedule;
+        s.trials_per_cycle = self.trials_per_cycle.unwrap_or(s.trials_per_cycle);
+        s.cycles_elemental = self.cycles_elemental.unwrap_or(s.cycles_elemental);
+        s.cycles_composite = self.cycles_composite.unwrap_or(s.cycles_composite);
+        s.arms = self.arms.unwrap_or(s.arms);
+        exp.eval_starts = self.eval_starts.unwrap_or(exp.eval_starts);
+        if let Some(path) = &self.world {
+            exp.world = World::load(path).map_err(|e| e.to_string())?;
+        }
+        for kv in &self.sets {
+            let (key, value) = kv.split_once('=').ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
+            exp.set(key, value)?;
+        }
+        exp.validate().map_err(|e| e.to_string())?;
+        Ok(exp)
+    }
+}
+
+/// `--ablation` of a sweep: one of the ablations, or all of them.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum AblationArg {
+    Baseline,
+    SixModules,
+    TwelveComposites,
+    Noise,
+    All,
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -140,37 +220,43 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
     match cli.command {
         Command::Simulate { case, precision } => simulate_cmd(case, precision),
         Command::World { world, png, svg } => world_cmd(world, png, svg),
-        Command::Train {
-            seed,
-            scale,
-            ablation,
-            out,
-            trials_per_cycle,
-            cycles_elemental,
-            cycles_composite,
-            arms,
-            eval_starts,
-            world,
-            sets,
-            quiet,
-        } => {
-            let mut exp = Experiment::new(ablation, scale);
-            let s = &mut exp.schedule;
-            s.trials_per_cycle = trials_per_cycle.unwrap_or(s.trials_per_cycle);
-            s.cycles_elemental = cycles_elemental.unwrap_or(s.cycles_elemental);
-            s.cycles_composite = cycles_composite.unwrap_or(s.cycles_composite);
-            s.arms = arms.unwrap_or(s.arms);
-            exp.eval_starts = eval_starts.unwrap_or(exp.eval_starts);
-            if let Some(path) = world {
-                exp.world = World::load(&path).map_err(|e| e.to_string())?;
-            }
-            for kv in &sets {
-                let (key, value) = kv.split_once('=').ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
-                exp.set(key, value)?;
-            }
-            exp.validate().map_err(|e| e.to_string())?;
+        Command::Train { seed, ablation, out, config, quiet } => {
+            let exp = config.experiment(ablation)?;
             let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{}-seed{seed}", ablation.name())));
             train_cmd(&exp, seed, &out, quiet)
+        }
+        Command::Sweep { seeds, first_seed, ablations, out, threads, resume, shard, dry_run, checkpoint_every, config, quiet } => {
+            if seeds == 0 {
+                return Err("--seeds must be at least 1".into());
+            }
+            let mut chosen: Vec<Ablation> = Vec::new();
+            for a in if ablations.is_empty() { vec![AblationArg::Baseline] } else { ablations } {
+                let add: Vec<Ablation> = match a {
+                    AblationArg::Baseline => vec![Ablation::Baseline],
+                    AblationArg::SixModules => vec![Ablation::SixModules],
+                    AblationArg::TwelveComposites => vec![Ablation::TwelveComposites],
+                    AblationArg::Noise => vec![Ablation::Noise],
+                    AblationArg::All => Ablation::ALL.to_vec(),
+                };
+                for a in add {
+                    if !chosen.contains(&a) {
+                        chosen.push(a);
+                    }
+                }
+            }
+            let experiments = chosen.iter().map(|&a| config.experiment(a)).collect::<Result<Vec<_>, _>>()?;
+            let seed_list: Vec<u64> = (first_seed..first_seed + seeds).collect();
+            let plan = cqlarm::sweep::Plan::new(experiments, seed_list, shard, checkpoint_every);
+            if let Some(t) = threads {
+                if t == 0 {
+                    return Err("--threads must be at least 1".into());
+                }
+                rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("--threads {t}: {e}"))?;
+            }
+            if dry_run {
+                return emit(&dry_run_text(&plan, &out));
+            }
+            sweep_cmd(&plan, &out, resume, quiet)
         }
         Command::Report { dir, out } => {
             let out = out.unwrap_or_else(|| dir.join("report"));
@@ -193,13 +279,78 @@ fn emit(text: &str) -> Result<ExitCode, String> {
     }
 }
 
-fn train_cmd(exp: &Experiment, seed: u64, out: &std::path::Path, quiet: bool) -> Result<ExitCode, String> {
-    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(exp.schedule.cycles() as u64) };
+fn progress_bar(len: u64, quiet: bool, unit: &str) -> indicatif::ProgressBar {
+    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(len) };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] cycle {pos}/{len} {msg} (ETA {eta})")
+        indicatif::ProgressStyle::with_template(&format!("{{elapsed_precise}} [{{bar:30}}] {unit} {{pos}}/{{len}} {{msg}} (ETA {{eta}})"))
             .expect("a valid template")
             .progress_chars("=> "),
     );
+    bar
+}
+
+fn sweep_cmd(plan: &cqlarm::sweep::Plan, out: &std::path::Path, resume: bool, quiet: bool) -> Result<ExitCode, String> {
+    let bar = progress_bar(plan.learner_cycles(), quiet, "learner-cycles");
+    let summaries = cqlarm::sweep::run(plan, out, resume, |p| {
+        bar.set_position(p.learner_cycles_done);
+        bar.set_message(format!("{:.0}k agent steps/s", p.agent_steps as f64 / p.seconds.max(1e-9) / 1e3));
+    })
+    .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    let decomposed = summaries.iter().filter(|s| s.decomposed.values().all(|v| v.as_bool() == Some(true))).count();
+    eprintln!("wrote {} ({} learners, {decomposed} decomposed every composite)", out.join("summary.csv").display(), summaries.len());
+    emit(&std::fs::read_to_string(out.join("summary.csv")).map_err(|e| e.to_string())?.trim_end().to_string())
+}
+
+fn dry_run_text(plan: &cqlarm::sweep::Plan, out: &std::path::Path) -> String {
+    use cqlarm::sweep::Plan;
+    let mut lines = Vec::new();
+    let exp0 = &plan.experiments[0];
+    let s = &exp0.schedule;
+    lines.push(format!(
+        "sweep plan: {} learner(s) of {} seed(s) × {} ablation(s) [{}]{}",
+        plan.learners.len(),
+        plan.seeds.len(),
+        plan.experiments.len(),
+        plan.experiments.iter().map(|e| e.ablation.name()).collect::<Vec<_>>().join(", "),
+        plan.shard.map(|sh| format!(", shard {}/{}", sh.index, sh.count)).unwrap_or_default()
+    ));
+    lines.push(format!(
+        "schedule: {} trials × ({} elemental + {} composite) cycles, {} arm(s) per learner",
+        s.trials_per_cycle, s.cycles_elemental, s.cycles_composite, s.arms
+    ));
+    let bytes: usize = plan.learners.iter().map(|l| Plan::learner_bytes(plan.experiments.iter().find(|e| e.ablation == l.ablation).unwrap())).sum();
+    lines.push(format!("memory: {:.1} MB of learner tables ({:.1} MB per 3-module learner)", bytes as f64 / 1e6, Plan::learner_bytes(exp0) as f64 / 1e6 * 3.0 / exp0.learner.modules as f64));
+    let steps = plan.estimated_agent_steps();
+    let rate = probe_rate(plan);
+    lines.push(format!(
+        "estimated agent steps: {:.2e}; at {:.0}k agent steps/s (measured now on {} thread(s)) ≈ {:.1} min",
+        steps,
+        rate / 1e3,
+        rayon::current_num_threads(),
+        steps / rate / 60.0
+    ));
+    lines.push(format!("output: {}/<ablation>/seed-<s>/ (manifest.json, metrics.csv, checkpoint.bin, summary.json), {}/summary.csv", out.display(), out.display()));
+    lines.join("\n")
+}
+
+/// Agent steps per second of this plan's engine on this machine now: a short probe.
+fn probe_rate(plan: &cqlarm::sweep::Plan) -> f64 {
+    let mut exp = plan.experiments[0].clone();
+    exp.schedule.trials_per_cycle = 300;
+    exp.schedule.cycles_elemental = 1;
+    exp.schedule.cycles_composite = 0;
+    let learners = plan.learners.len().clamp(1, 8 * rayon::current_num_threads()) as u64;
+    let seeds: Vec<u64> = (0..learners).collect();
+    let mut engine = cqlarm::engine::Engine::new(exp, &seeds);
+    let start = std::time::Instant::now();
+    engine.run_cycle();
+    let steps: u64 = engine.runs.iter().map(|r| r.agent_steps).sum();
+    steps as f64 / start.elapsed().as_secs_f64()
+}
+
+fn train_cmd(exp: &Experiment, seed: u64, out: &std::path::Path, quiet: bool) -> Result<ExitCode, String> {
+    let bar = progress_bar(exp.schedule.cycles() as u64, quiet, "cycle");
     let summary = cqlarm::train::train(exp, seed, out, |p| {
         let m = p.metrics;
         bar.set_position(m.cycle as u64);

@@ -119,3 +119,18 @@ fn every_ablation_trains_with_its_own_architecture() {
         assert_eq!(last.gating.len(), cqlarm::engine::gating_columns(&exp).len());
     }
 }
+
+#[test]
+fn grouping_of_learners_does_not_change_results() {
+    let exp = tiny(Ablation::SixModules);
+    let seeds = [3, 1, 4, 1, 5];
+    let (reference, _) = train(&exp, &seeds);
+    for group in [1, 2, 5] {
+        let mut engine = Engine::new(exp.clone(), &seeds);
+        engine.set_group(group);
+        while !engine.finished() {
+            engine.run_cycle();
+        }
+        assert_eq!(engine.runs, reference.runs, "groups of {group}");
+    }
+}

@@ -3,9 +3,15 @@
 //! Tiling k (0 ≤ k < K) has cells of width K·Δ offset by k·Δ (Albus' uniform offsets):
 //! along input d its cell is ⌊(x_d − lo_d)/(K·Δ_d) + k/K⌋, clamped to the Q_d cells, and
 //! the four per-input cells combine into one index in 0..5,184. Velocities are clamped to
-//! ±10 rad/s first. The position cells (12 × 0.5 rad = 6 rad) are centred on the joint's
-//! allowed range (4.71 rad), leaving a margin for sensor noise; the velocity cells
-//! (6 × 4 rad/s = 24 rad/s) are centred on zero.
+//! ±10 rad/s first.
+//!
+//! Placement: tiling k covers [lo − kΔ, lo − kΔ + Q·K·Δ), so all K tilings together cover
+//! [lo, lo + (Q·K − K + 1)Δ) — 5.625 rad for a position, 21 rad/s for a velocity. That span
+//! is centred on the input's range (the joint's allowed range, or ±10 rad/s) with the centre
+//! on a cell boundary: the boundaries of the K tilings then fall on a Δ grid through the
+//! centre, which cuts ±10 rad/s into exactly 20 velocity states and the 3π/2 allowed range
+//! into 38 position states (38 × 20 × 38 × 20 = 577,600), with a margin of 0.39–0.52 rad
+//! beyond each joint limit for sensor noise.
 
 use super::{CELLS, DELTA_POSITION, DELTA_VELOCITY, QP, QV, VELOCITY_LIMIT};
 use crate::simd::{F32s, W};
@@ -33,11 +39,16 @@ const CELLS_PER_INPUT: [usize; 4] = [QP, QV, QP, QV];
 impl Encoder {
     /// The encoder for joint ranges θ1 ∈ `theta1_range`, θ2 ∈ `theta2_range`.
     pub fn new(theta1_range: [f64; 2], theta2_range: [f64; 2]) -> Self {
+        // lo = centre − Δ ⌊(Q K − (K − 1)) / 2⌋: the common coverage centred, the centre a boundary.
+        let lo = |centre: f64, delta: f64, q: usize| centre - delta * ((q * TILINGS - (TILINGS - 1)) / 2) as f64;
         let centre = |r: [f64; 2]| 0.5 * (r[0] + r[1]);
-        let span_p = QP as f64 * WIDTH[0];
-        let span_v = QV as f64 * WIDTH[1];
         Self {
-            lo: [centre(theta1_range) - span_p / 2.0, -span_v / 2.0, centre(theta2_range) - span_p / 2.0, -span_v / 2.0],
+            lo: [
+                lo(centre(theta1_range), DELTA_POSITION, QP),
+                lo(0.0, DELTA_VELOCITY, QV),
+                lo(centre(theta2_range), DELTA_POSITION, QP),
+                lo(0.0, DELTA_VELOCITY, QV),
+            ],
         }
     }
 
@@ -137,6 +148,39 @@ mod tests {
         assert_eq!(positions * 20 * positions * 20, 577_600);
     }
 
+    /// Distinct cell tuples met along one input swept over [a, b] (others fixed).
+    fn states_along(e: &Encoder, d: usize, a: f64, b: f64) -> usize {
+        let n = 200_000;
+        let mut seen = 1;
+        let mut prev = None;
+        for i in 0..=n {
+            let mut x = [3.0, 0.0, 0.0, 0.0];
+            x[d] = a + (b - a) * i as f64 / n as f64;
+            let c = e.cells(&x);
+            if prev.is_some_and(|p| p != c) {
+                seen += 1;
+            }
+            prev = Some(c);
+        }
+        seen
+    }
+
+    #[test]
+    fn the_coding_distinguishes_38_positions_and_20_velocities() {
+        let e = encoder();
+        let eps = 1e-9;
+        assert_eq!(states_along(&e, 1, -10.0, 10.0 - eps), 20);
+        assert_eq!(states_along(&e, 3, -10.0, 10.0 - eps), 20);
+        let (lo1, hi1) = (std::f64::consts::FRAC_PI_4 + eps, 7.0 * std::f64::consts::FRAC_PI_4 - eps);
+        assert_eq!(states_along(&e, 0, lo1, hi1), 38);
+        assert_eq!(states_along(&e, 2, -2.356194490192345 + eps, 2.356194490192345 - eps), 38);
+        // The coding keeps resolving Δ steps for 0.375 rad beyond each joint limit (a margin
+        // for sensor noise): 3 more states on each side, nothing clamped yet.
+        for (d, a, b) in [(0, lo1 - 0.375, lo1), (0, hi1, hi1 + 0.375), (2, -2.3562 - 0.375, -2.3562), (2, 2.3562, 2.3562 + 0.375)] {
+            assert!(states_along(&e, d, a, b) >= 3, "input {d} over [{a}, {b}]");
+        }
+    }
+
     #[test]
     fn each_tiling_gives_one_cell_in_range() {
         let e = encoder();
@@ -154,7 +198,7 @@ mod tests {
         assert_eq!(e.cells(&[100.0, 50.0, -100.0, -50.0]), e.cells(&[20.0, 10.0, -20.0, -10.0]));
         // Velocities are clamped to ±10 rad/s before coding: 10 and 15 share every cell.
         assert_eq!(e.cells(&[3.0, 15.0, 0.0, -15.0]), e.cells(&[3.0, 10.0, 0.0, -10.0]));
-        assert_ne!(e.cells(&[3.0, 9.0, 0.0, 0.0]), e.cells(&[3.0, 10.0, 0.0, 0.0]));
+        assert_ne!(e.cells(&[3.0, 9.5, 0.0, 0.0]), e.cells(&[3.0, 8.5, 0.0, 0.0]));
     }
 
     #[test]

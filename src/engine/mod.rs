@@ -266,14 +266,24 @@ fn step_end(code: u8) -> StepEnd {
     }
 }
 
+/// Lanes a group of learners fills: one SIMD chunk of the physics kernel.
+const GROUP_LANES: usize = crate::simd::W;
+
 /// Learners × arms stepped in lockstep.
+///
+/// The learners are split into groups of about [`GROUP_LANES`] arms; a group runs a whole
+/// cycle in its own batch, period by period, and groups run in parallel on rayon's pool.
+/// Groups never share state, so a learner's results do not depend on the grouping, the
+/// thread count or its neighbours.
 pub struct Engine {
     pub exp: Experiment,
     tasks: Vec<Task>,
     kernel: LaneKernel,
     encoder: LaneEncoder,
     pub runs: Vec<Run>,
-    batch: ArmBatch,
+    /// Learners per group, and each group's batch.
+    group: usize,
+    batches: Vec<ArmBatch>,
 }
 
 impl Engine {
@@ -287,43 +297,70 @@ impl Engine {
     pub fn with_runs(exp: Experiment, runs: Vec<Run>) -> Self {
         let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
         let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
-        let batch = ArmBatch::new(runs.len() * exp.schedule.arms);
-        Self { tasks: exp.tasks(), kernel, encoder, runs, batch, exp }
+        let group = GROUP_LANES.div_ceil(exp.schedule.arms).max(1);
+        let mut engine = Self { tasks: exp.tasks(), kernel, encoder, runs, group, batches: Vec::new(), exp };
+        engine.set_group(group);
+        engine
+    }
+
+    /// Sets the learners per group (at least 1); results do not change, only speed.
+    pub fn set_group(&mut self, learners: usize) {
+        self.group = learners.max(1);
+        let arms = self.exp.schedule.arms;
+        self.batches = self.runs.chunks(self.group).map(|g| ArmBatch::new(g.len() * arms)).collect();
     }
 
     /// Runs one cycle of every learner that has cycles left; returns their metrics.
     pub fn run_cycle(&mut self) -> Vec<(usize, CycleMetrics)> {
-        let exp = &self.exp;
-        let active: Vec<usize> = (0..self.runs.len()).filter(|&r| !self.runs[r].finished(exp)).collect();
-        for &r in &active {
-            self.runs[r].begin_cycle(exp);
-        }
-        let arms = exp.schedule.arms;
-        loop {
-            // Observe and act.
-            let mut any = false;
-            for &r in &active {
-                for a in 0..arms {
-                    any |= act(exp, &self.tasks, &self.encoder, &mut self.runs[r], a, &mut self.batch, r * arms + a);
-                }
-            }
-            if !any {
-                break;
-            }
-            // Physics: the whole batch, every lane independent.
-            self.kernel.step(&mut self.batch);
-            // Learn, one arm after another.
-            for &r in &active {
-                for a in 0..arms {
-                    learn(exp, &self.tasks, &self.encoder, &mut self.runs[r], a, &self.batch, r * arms + a);
-                }
-            }
-        }
-        active.into_iter().map(|r| (r, self.runs[r].end_cycle(exp))).collect()
+        use rayon::prelude::*;
+        let (exp, tasks, kernel, encoder) = (&self.exp, &self.tasks, &self.kernel, &self.encoder);
+        let done: Vec<bool> = self.runs.iter().map(|r| r.finished(exp)).collect();
+        self.runs
+            .par_chunks_mut(self.group)
+            .zip(self.batches.par_iter_mut())
+            .for_each(|(runs, batch)| cycle_group(exp, tasks, kernel, encoder, runs, batch));
+        self.runs
+            .iter_mut()
+            .enumerate()
+            .filter(|(r, _)| !done[*r])
+            .map(|(r, run)| (r, run.end_cycle(exp)))
+            .collect()
     }
 
     pub fn finished(&self) -> bool {
         self.runs.iter().all(|r| r.finished(&self.exp))
+    }
+}
+
+/// One cycle of a group of learners in their own batch: every period each active arm acts,
+/// the batch goes through the physics, and each learner learns from its arms in order.
+fn cycle_group(exp: &Experiment, tasks: &[Task], kernel: &LaneKernel, encoder: &LaneEncoder, runs: &mut [Run], batch: &mut ArmBatch) {
+    let arms = exp.schedule.arms;
+    let active: Vec<usize> = (0..runs.len()).filter(|&r| !runs[r].finished(exp)).collect();
+    for &r in &active {
+        runs[r].begin_cycle(exp);
+    }
+    for r in (0..runs.len()).filter(|r| !active.contains(r)) {
+        for a in 0..arms {
+            park(batch, r * arms + a);
+        }
+    }
+    loop {
+        let mut any = false;
+        for &r in &active {
+            for a in 0..arms {
+                any |= act(exp, tasks, encoder, &mut runs[r], a, batch, r * arms + a);
+            }
+        }
+        if !any {
+            break;
+        }
+        kernel.step(batch);
+        for &r in &active {
+            for a in 0..arms {
+                learn(exp, tasks, encoder, &mut runs[r], a, batch, r * arms + a);
+            }
+        }
     }
 }
 

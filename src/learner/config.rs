@@ -13,7 +13,8 @@ pub struct LearnerConfig {
     pub q_rate: f32,
     /// σ, the standard deviation of each module's Gaussian prediction (Eq. 4). Calibrated.
     pub sigma: f32,
-    /// α_g, the gating step size (Eq. 9). Calibrated.
+    /// α_g, the gating step size (Eq. 9). Calibrated; set per scale (`Scale::gating_rate`:
+    /// 0.002 at the paper's, 0.02 at the quick one).
     pub gating_rate: f32,
     /// α_b, the bias step size (Eq. 10). Calibrated.
     pub bias_rate: f32,
@@ -36,7 +37,7 @@ impl Default for LearnerConfig {
             modules: 3,
             q_rate: 0.7,
             sigma: 0.2,
-            gating_rate: 0.02,
+            gating_rate: 0.002,
             bias_rate: 0.1,
             beta_start: 20.0,
             beta_end: 200.0,

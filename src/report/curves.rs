@@ -105,13 +105,19 @@ fn load_run(dir: &Path) -> Result<RunData, DrawError> {
     Ok(RunData { dir: dir.to_path_buf(), manifest, columns, summary })
 }
 
-/// Runs grouped by ablation, in the order first seen.
-pub fn by_ablation(runs: &[RunData]) -> Vec<(&'static str, Vec<&RunData>)> {
-    let mut groups: Vec<(&'static str, Vec<&RunData>)> = Vec::new();
+/// Runs grouped by experiment (everything but the seed), in the order first seen, each
+/// named by its ablation; two groups of one ablation with different settings are told apart
+/// as `baseline`, `baseline-2`, ….
+pub fn by_ablation(runs: &[RunData]) -> Vec<(String, Vec<&RunData>)> {
+    let mut groups: Vec<(String, Vec<&RunData>)> = Vec::new();
     for r in runs {
-        match groups.iter_mut().find(|g| g.0 == r.ablation()) {
+        match groups.iter_mut().find(|g| g.1[0].manifest.experiment == r.manifest.experiment) {
             Some(g) => g.1.push(r),
-            None => groups.push((r.ablation(), vec![r])),
+            None => {
+                let same = groups.iter().filter(|g| g.1[0].ablation() == r.ablation()).count();
+                let name = if same == 0 { r.ablation().to_string() } else { format!("{}-{}", r.ablation(), same + 1) };
+                groups.push((name, vec![r]));
+            }
         }
     }
     groups
@@ -222,7 +228,7 @@ fn phase_boundary(runs: &[&RunData]) -> Option<f64> {
 }
 
 /// Figure 4: successes and collisions per cycle, one panel per ablation.
-pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(&str, Vec<&RunData>)]) -> Result<(), String> {
+pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(String, Vec<&RunData>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let panels = root.split_evenly((groups.len(), 1));
     for (area, (name, runs)) in panels.iter().zip(groups) {
@@ -235,7 +241,7 @@ pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(&st
 }
 
 /// Figure 6: mean steps per trial per cycle, one line per ablation.
-pub fn figure_6<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(&str, Vec<&RunData>)]) -> Result<(), String> {
+pub fn figure_6<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(String, Vec<&RunData>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let series: Vec<(String, _)> = groups
         .iter()

@@ -39,7 +39,7 @@ pub fn report(dir: &Path, out: &Path) -> Result<Vec<PathBuf>, DrawError> {
     for (name, group) in &groups {
         let stages: usize = group[0].manifest.experiment.tasks().iter().map(|t| t.stages.len()).sum();
         let rows = stages.div_ceil(3) as u32;
-        fig5.push((*name, figure(&format!("fig5_gating_{name}.png"), (1500, 300 * rows), &|root| figure_5(root, name, group))?));
+        fig5.push((name.clone(), figure(&format!("fig5_gating_{name}.png"), (1500, 300 * rows), &|root| figure_5(root, name, group))?));
     }
 
     let mut md = String::new();

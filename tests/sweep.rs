@@ -1,0 +1,185 @@
+//! `cqlarm sweep`: its learners equal `train`'s, at any thread count; a killed sweep resumes
+//! to the same result; shards partition the learners; bad input is refused.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn cqlarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().expect("cqlarm runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cqlarm-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The schedule of these tests: 3 + 2 cycles of 120 trials, quick scale's rates.
+const TINY: [&str; 10] = ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "3", "--cycles-composite", "2", "--eval-starts", "40"];
+
+/// A longer schedule for the kill-and-resume test: 8 + 2 cycles, a checkpoint every 2.
+const LONG: [&str; 12] = ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "8", "--cycles-composite", "2", "--eval-starts", "40", "--checkpoint-every", "2"];
+
+fn sweep_args<'a>(out: &'a Path, schedule: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["sweep", "--quiet", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(schedule);
+    args.extend_from_slice(extra);
+    args
+}
+
+fn sweep(out: &Path, extra: &[&str]) -> Output {
+    cqlarm(&sweep_args(out, &TINY, extra))
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// summary.csv without its timing column (the last).
+fn summary_without_seconds(dir: &Path) -> Vec<String> {
+    String::from_utf8(read(&dir.join("summary.csv"))).unwrap().lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()
+}
+
+/// The learner state files that must match bit for bit.
+fn same_learner(a: &Path, b: &Path) {
+    for f in ["checkpoint.bin", "metrics.csv"] {
+        assert!(read(&a.join(f)) == read(&b.join(f)), "{} differs from {}", a.join(f).display(), b.join(f).display());
+    }
+}
+
+#[test]
+fn a_sweep_learner_equals_train_at_any_thread_count() {
+    let dir = scratch("equal");
+    let trained = dir.join("train");
+    let mut args = vec!["train", "--seed", "2", "--quiet", "--out", trained.to_str().unwrap()];
+    args.extend_from_slice(&TINY);
+    ok(&cqlarm(&args));
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("sweep{threads}"));
+        ok(&sweep(&out, &["--seeds", "5", "--threads", threads]));
+        same_learner(&out.join("baseline/seed-2"), &trained);
+        let summary: serde_json::Value = serde_json::from_slice(&read(&out.join("baseline/seed-2/summary.json"))).unwrap();
+        let single: serde_json::Value = serde_json::from_slice(&read(&trained.join("summary.json"))).unwrap();
+        assert_eq!(summary["greedy_success"], single["greedy_success"]);
+        assert_eq!(summary["agent_steps"], single["agent_steps"]);
+    }
+    assert_eq!(summary_without_seconds(&dir.join("sweep1")), summary_without_seconds(&dir.join("sweep2")));
+    let rows = summary_without_seconds(&dir.join("sweep1"));
+    assert_eq!(rows.len(), 6, "a header and one row per learner");
+    assert!(rows[0].starts_with("ablation,seed,greedy_T1"));
+}
+
+#[test]
+fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
+    let dir = scratch("resume");
+    let learners = ["--seeds", "3", "--ablation", "baseline", "--ablation", "noise"];
+    let whole = dir.join("whole");
+    ok(&cqlarm(&sweep_args(&whole, &LONG, &learners)));
+    // The same sweep, killed once a checkpoint exists, then resumed.
+    let killed = dir.join("killed");
+    let args = sweep_args(&killed, &LONG, &learners);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(&args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    let first = killed.join("noise/seed-2/checkpoint.bin");
+    let start = Instant::now();
+    while !first.exists() && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(first.exists(), "no checkpoint was written");
+    let finished_before_kill = killed.join("summary.csv").exists();
+    let mut resume = args.clone();
+    resume.push("--resume");
+    ok(&cqlarm(&resume));
+    for learner in ["baseline/seed-0", "baseline/seed-1", "baseline/seed-2", "noise/seed-0", "noise/seed-1", "noise/seed-2"] {
+        same_learner(&killed.join(learner), &whole.join(learner));
+    }
+    assert_eq!(summary_without_seconds(&killed), summary_without_seconds(&whole));
+    assert!(!finished_before_kill, "the sweep finished before it was killed: make it longer");
+}
+
+#[test]
+fn shards_partition_the_learners() {
+    let dir = scratch("shards");
+    let all = dir.join("all");
+    ok(&sweep(&all, &["--seeds", "3", "--ablation", "baseline", "--ablation", "six-modules"]));
+    let mut seen = Vec::new();
+    for i in 0..2 {
+        let out = dir.join(format!("shard{i}"));
+        ok(&sweep(&out, &["--seeds", "3", "--ablation", "baseline", "--ablation", "six-modules", "--shard", &format!("{i}/2")]));
+        for a in ["baseline", "six-modules"] {
+            for s in 0..3 {
+                let learner = format!("{a}/seed-{s}");
+                if out.join(&learner).exists() {
+                    same_learner(&out.join(&learner), &all.join(&learner));
+                    seen.push(learner);
+                }
+            }
+        }
+    }
+    seen.sort();
+    assert_eq!(seen.len(), 6, "every learner in exactly one shard: {seen:?}");
+    seen.dedup();
+    assert_eq!(seen.len(), 6);
+    // report reads the shards' directories together.
+    let o = cqlarm(&["report", dir.to_str().unwrap(), "--out", dir.join("report").to_str().unwrap()]);
+    ok(&o);
+    let md = String::from_utf8(read(&dir.join("report/report.md"))).unwrap();
+    assert!(md.contains("### baseline") && md.contains("### six-modules"), "{md}");
+}
+
+fn one_line_failure(o: &Output) -> String {
+    assert!(!o.status.success());
+    let err = String::from_utf8(o.stderr.clone()).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    err
+}
+
+#[test]
+fn sweep_rejects_bad_input_and_overwrites_nothing() {
+    let dir = scratch("bad");
+    let out = dir.join("s");
+    let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--ablation", "gravity"]));
+    assert!(e.contains("gravity") && e.contains("baseline, six-modules, twelve-composites, noise, all"), "{e}");
+    let e = one_line_failure(&sweep(&out, &["--seeds", "0"]));
+    assert!(e.contains("--seeds must be at least 1"), "{e}");
+    let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--shard", "2/2"]));
+    assert!(e.contains("out of range"), "{e}");
+    let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--shard", "x"]));
+    assert!(e.contains("i/n"), "{e}");
+    let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--resume"]));
+    assert!(e.contains("no sweep to resume"), "{e}");
+    assert!(!out.exists(), "nothing is created by a refused sweep");
+    // A finished sweep: neither a second sweep nor a resume of another configuration
+    // changes it.
+    ok(&sweep(&out, &["--seeds", "2"]));
+    let before = read(&out.join("baseline/seed-1/checkpoint.bin"));
+    let e = one_line_failure(&sweep(&out, &["--seeds", "2"]));
+    assert!(e.contains("already holds a sweep"), "{e}");
+    let e = one_line_failure(&sweep(&out, &["--seeds", "3", "--resume"]));
+    assert!(e.contains("different configuration") && e.contains("seeds"), "{e}");
+    let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--resume", "--set", "learner.q_rate=0.1"]));
+    assert!(e.contains("different configuration"), "{e}");
+    assert_eq!(read(&out.join("baseline/seed-1/checkpoint.bin")), before);
+    // Resuming a finished sweep changes nothing either.
+    ok(&sweep(&out, &["--seeds", "2", "--resume"]));
+    assert_eq!(read(&out.join("baseline/seed-1/checkpoint.bin")), before);
+}
+
+#[test]
+fn dry_run_prints_the_plan_and_writes_nothing() {
+    let dir = scratch("dry");
+    let out = dir.join("s");
+    let o = sweep(&out, &["--seeds", "4", "--ablation", "all", "--dry-run"]);
+    ok(&o);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("16 learner(s) of 4 seed(s) × 4 ablation(s)"), "{text}");
+    assert!(text.contains("memory:") && text.contains("estimated agent steps:") && text.contains("min"), "{text}");
+    assert!(!out.exists());
+}
