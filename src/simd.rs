@@ -363,9 +363,54 @@ pub fn exp(x: f32) -> f32 {
     p * scale
 }
 
+impl F32s {
+    /// [`exp`] of every lane, bit-identical to the scalar function lane by lane.
+    #[inline(always)]
+    pub fn exp(self) -> F32s {
+        const MAGIC: f32 = 12_582_912.0;
+        let x = self;
+        let t = x * F32s::splat(std::f32::consts::LOG2_E) + F32s::splat(MAGIC);
+        let n = t - F32s::splat(MAGIC);
+        let r = (x - n * F32s::splat(0.693_359_4)) - n * F32s::splat(-2.121_944_4e-4);
+        let c = |v: f32| F32s::splat(v);
+        let p = (((((c(1.987_569_1e-4) * r + c(1.398_199_9e-3)) * r + c(8.333_452e-3)) * r + c(4.166_579_6e-2)) * r
+            + c(1.666_666_5e-1))
+            * r
+            + c(5.000_000_1e-1))
+            * (r * r)
+            + r
+            + c(1.0);
+        let bits = t.to_bits();
+        let mut scale = [0.0f32; W];
+        for i in 0..W {
+            let n = (bits.0[i] as i32 - MAGIC.to_bits() as i32).clamp(-126, 127);
+            scale[i] = f32::from_bits(((n + 127) as u32) << 23);
+        }
+        let y = p * F32s(scale);
+        let y = F32s::select(x.gt(F32s::splat(88.72)), F32s::splat(f32::INFINITY), y);
+        let y = F32s::select(x.lt(F32s::splat(-87.33)), F32s::splat(0.0), y);
+        // NaN: x ≠ x.
+        F32s::select(!x.le(x) & !x.gt(x), x, y)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lane_exp_equals_scalar_exp_bit_for_bit() {
+        let mut specials = vec![f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, -0.0, 88.72, 88.73, -87.33, -87.34, 1e-30, -1e-30];
+        specials.extend((0..200_000).map(|k| -100.0 + 200.0 * k as f32 / 200_000.0));
+        for chunk in specials.chunks(W) {
+            let x = F32s::load_padded(chunk, 0.5);
+            let y = x.exp();
+            for i in 0..chunk.len() {
+                let (a, b) = (y.0[i], exp(chunk[i]));
+                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "exp({}) = {a} vs {b}", chunk[i]);
+            }
+        }
+    }
 
     #[test]
     fn exp_is_within_3e_7_relative_of_f64() {

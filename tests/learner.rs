@@ -220,3 +220,23 @@ fn zero_initial_weights_never_specialise() {
     }
     assert!(l.gating_outputs(0, 0).iter().all(|&s| s.abs() < 1e-6));
 }
+
+#[test]
+fn simd_q_evaluation_equals_the_scalar_reference_bit_for_bit() {
+    let mut rng = stream(12, &[]);
+    let q = QTable::random(6, 0.5, &mut rng);
+    let e = Encoder::new([0.785, 5.498], [-2.356, 2.356]);
+    for _ in 0..5000 {
+        let x = [-1.0 + 8.0 * uniform(&mut rng), -15.0 + 30.0 * uniform(&mut rng), -4.0 + 8.0 * uniform(&mut rng), -15.0 + 30.0 * uniform(&mut rng)];
+        let cells = e.cells(&x);
+        for m in 0..6 {
+            for j in 0..2 {
+                let (fast, slow) = (q.q_all(m, j, &cells), q.q_all_scalar(m, j, &cells));
+                assert_eq!(fast.map(f32::to_bits), slow.map(f32::to_bits));
+                for a in 0..11 {
+                    assert_eq!(q.q(m, j, &cells, a).to_bits(), slow[a].to_bits());
+                }
+            }
+        }
+    }
+}

@@ -9,6 +9,7 @@ use rand_core::Rng;
 
 use super::{CELLS, TILINGS};
 use crate::rng::uniform;
+use crate::simd::{F32s, W};
 
 /// Actions per joint (the paper's A has 11 position changes).
 pub const ACTIONS: usize = 11;
@@ -60,19 +61,54 @@ impl QTable {
     }
 
     /// All 11 Q-values q_{module, joint}(x, ·) of the input whose active cells are `cells`:
-    /// each the sum of its K active weights.
+    /// each the sum of its K active weights. The 16 floats of each active cell are added as
+    /// two 8-lane vectors; the result equals [`QTable::q_all_scalar`] bit for bit (the same
+    /// additions in the same order).
     #[inline]
     pub fn q_all(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> [f32; ACTIONS] {
-        let mut sum = [0.0f32; STRIDE];
+        let (lo, hi) = self.q_lanes(module, joint, cells);
+        let mut out = [0.0; ACTIONS];
+        out[..W].copy_from_slice(&lo.0);
+        out[W..].copy_from_slice(&hi.0[..ACTIONS - W]);
+        out
+    }
+
+    /// The 16 sums of `q_all` (11 Q-values and 5 padding zeros) as two lane vectors.
+    #[inline(always)]
+    pub fn q_lanes(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> (F32s, F32s) {
+        let (mut lo, mut hi) = (F32s::splat(0.0), F32s::splat(0.0));
         for (k, &c) in cells.iter().enumerate() {
             let w = &self.cells[self.at(module, joint, k, c)].0;
-            for a in 0..STRIDE {
-                sum[a] += w[a];
+            lo = lo + F32s::load(&w[..W]);
+            hi = hi + F32s::load(&w[W..]);
+        }
+        (lo, hi)
+    }
+
+    /// `q_all` one action and one weight at a time: the scalar reference of the SIMD path.
+    pub fn q_all_scalar(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> [f32; ACTIONS] {
+        let mut out = [0.0f32; ACTIONS];
+        for (a, q) in out.iter_mut().enumerate() {
+            for (k, &c) in cells.iter().enumerate() {
+                *q += self.cells[self.at(module, joint, k, c)].0[a];
             }
         }
-        let mut out = [0.0; ACTIONS];
-        out.copy_from_slice(&sum[..ACTIONS]);
         out
+    }
+
+    /// Hints the CPU to fetch the lines of `q_all(module, joint, cells)` ahead of use.
+    #[inline(always)]
+    pub fn prefetch(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) {
+        for (k, &c) in cells.iter().enumerate() {
+            let p = &self.cells[self.at(module, joint, k, c)] as *const Cell;
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a prefetch of a valid address has no effect on memory or program state.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8);
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            let _ = p;
+        }
     }
 
     /// One Q-value q_{module, joint}(x, action).

@@ -118,7 +118,7 @@ pub struct Run {
     /// Agent steps over all cycles.
     pub agent_steps: u64,
     /// The current cycle's tasks, in order, and how many have started.
-    queue: Vec<usize>,
+    queue: Vec<u8>,
     started: usize,
     counts: CycleMetrics,
 }
@@ -158,7 +158,7 @@ impl Run {
         let phase = exp.schedule.phase(self.cycles_done);
         let tasks: Vec<usize> = exp.tasks_in(phase).collect();
         let n = exp.schedule.trials_per_cycle as usize;
-        let mut queue: Vec<usize> = (0..n).map(|k| tasks[k % tasks.len()]).collect();
+        let mut queue: Vec<u8> = (0..n).map(|k| tasks[k % tasks.len()] as u8).collect();
         // Fisher–Yates.
         for i in (1..n).rev() {
             let j = ((uniform(&mut self.order_rng) * (i + 1) as f64) as usize).min(i);
@@ -177,6 +177,8 @@ impl Run {
     }
 
     fn end_cycle(&mut self, exp: &Experiment) -> CycleMetrics {
+        self.queue.clear();
+        self.started = 0;
         let mut m = std::mem::take(&mut self.counts);
         for (ti, t) in exp.tasks().iter().enumerate() {
             for u in t.stage_augms() {
@@ -297,7 +299,9 @@ impl Engine {
     pub fn with_runs(exp: Experiment, runs: Vec<Run>) -> Self {
         let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
         let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
-        let group = GROUP_LANES.div_ceil(exp.schedule.arms).max(1);
+        // A group fills one SIMD chunk, unless that would leave threads idle.
+        let per_chunk = GROUP_LANES.div_ceil(exp.schedule.arms).max(1);
+        let group = per_chunk.min(runs.len().div_ceil(rayon::current_num_threads()).max(1));
         let mut engine = Self { tasks: exp.tasks(), kernel, encoder, runs, group, batches: Vec::new(), exp };
         engine.set_group(group);
         engine
@@ -330,38 +334,64 @@ impl Engine {
     pub fn finished(&self) -> bool {
         self.runs.iter().all(|r| r.finished(&self.exp))
     }
+
+    /// Runs `periods` control periods of every learner inside its current cycle (beginning
+    /// one where needed) and returns the agent steps taken; for benchmarks, which need a
+    /// fixed amount of work. A cycle left unfinished here is not counted or checkpointed.
+    pub fn run_periods(&mut self, periods: usize) -> u64 {
+        use rayon::prelude::*;
+        let (exp, tasks, kernel, encoder) = (&self.exp, &self.tasks, &self.kernel, &self.encoder);
+        let before: u64 = self.runs.iter().map(|r| r.agent_steps).sum();
+        self.runs.par_chunks_mut(self.group).zip(self.batches.par_iter_mut()).for_each(|(runs, batch)| {
+            for run in runs.iter_mut().filter(|r| r.queue.is_empty()) {
+                run.begin_cycle(exp);
+            }
+            for _ in 0..periods {
+                period(exp, tasks, kernel, encoder, runs, batch);
+            }
+        });
+        self.runs.iter().map(|r| r.agent_steps).sum::<u64>() - before
+    }
+}
+
+/// One control period of a group: every active arm acts, the batch goes through the
+/// physics, and each learner learns from its arms in order. Returns whether any arm acted.
+fn period(exp: &Experiment, tasks: &[Task], kernel: &LaneKernel, encoder: &LaneEncoder, runs: &mut [Run], batch: &mut ArmBatch) -> bool {
+    let arms = exp.schedule.arms;
+    let mut any = false;
+    for (r, run) in runs.iter_mut().enumerate() {
+        for a in 0..arms {
+            any |= act(exp, tasks, encoder, run, a, batch, r * arms + a);
+        }
+    }
+    if !any {
+        return false;
+    }
+    kernel.step(batch);
+    // Learn, one arm after another, each arm's weights prefetched while the previous arm
+    // updates (software pipelining; the order of every arm's draws is unchanged).
+    let order: Vec<(usize, usize)> = (0..runs.len()).flat_map(|r| (0..arms).map(move |a| (r, a))).collect();
+    let mut ahead = order.first().and_then(|&(r, a)| prepare(exp, tasks, encoder, &mut runs[r], a, batch, r * arms + a));
+    for (k, &(r, a)) in order.iter().enumerate() {
+        let current = ahead.take();
+        if let Some(&(r2, a2)) = order.get(k + 1) {
+            ahead = prepare(exp, tasks, encoder, &mut runs[r2], a2, batch, r2 * arms + a2);
+        }
+        if let Some(p) = current {
+            finish(exp, tasks, &mut runs[r], a, p);
+        }
+    }
+    true
 }
 
 /// One cycle of a group of learners in their own batch: every period each active arm acts,
 /// the batch goes through the physics, and each learner learns from its arms in order.
 fn cycle_group(exp: &Experiment, tasks: &[Task], kernel: &LaneKernel, encoder: &LaneEncoder, runs: &mut [Run], batch: &mut ArmBatch) {
-    let arms = exp.schedule.arms;
-    let active: Vec<usize> = (0..runs.len()).filter(|&r| !runs[r].finished(exp)).collect();
-    for &r in &active {
-        runs[r].begin_cycle(exp);
+    for run in runs.iter_mut().filter(|r| !r.finished(exp)) {
+        run.begin_cycle(exp);
     }
-    for r in (0..runs.len()).filter(|r| !active.contains(r)) {
-        for a in 0..arms {
-            park(batch, r * arms + a);
-        }
-    }
-    loop {
-        let mut any = false;
-        for &r in &active {
-            for a in 0..arms {
-                any |= act(exp, tasks, encoder, &mut runs[r], a, batch, r * arms + a);
-            }
-        }
-        if !any {
-            break;
-        }
-        kernel.step(batch);
-        for &r in &active {
-            for a in 0..arms {
-                learn(exp, tasks, encoder, &mut runs[r], a, batch, r * arms + a);
-            }
-        }
-    }
+    // A finished learner has no trials queued: its arms stay parked.
+    while period(exp, tasks, kernel, encoder, runs, batch) {}
 }
 
 /// Parks an idle lane where it collides at once (θ1 = 0 is inside the pedestal), so that it
@@ -377,7 +407,7 @@ fn park(batch: &mut ArmBatch, lane: usize) {
 /// arm's actions and writes its commands. Returns whether the arm is active.
 fn act(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a: usize, batch: &mut ArmBatch, lane: usize) -> bool {
     if run.slots[a].trial.is_none() && run.started < run.queue.len() {
-        let task = run.queue[run.started];
+        let task = run.queue[run.started] as usize;
         let beta = run.beta(exp);
         run.started += 1;
         let slot = &mut run.slots[a];
@@ -401,20 +431,52 @@ fn act(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a
     true
 }
 
-/// The learning step of arm `a` after the physics, and the trial's bookkeeping.
-fn learn(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a: usize, batch: &ArmBatch, lane: usize) {
-    let phase = exp.schedule.phase(run.cycles_done);
+/// An arm's step after the physics, before its learner's update.
+struct Pending {
+    outcome: tasks::Outcome,
+    reward: f32,
+    /// Cells of the next observation y.
+    y: Cells,
+}
+
+/// The first half of arm `a`'s learning step: the step's outcome, payoff and next
+/// observation, and a prefetch of the weights its update will read (every module at x, the
+/// likely next module at y), so that the misses of one arm overlap the update of the
+/// previous one. Draws only the sensor noise from the arm's stream.
+fn prepare(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a: usize, batch: &ArmBatch, lane: usize) -> Option<Pending> {
     let slot = &mut run.slots[a];
-    let Some(t) = slot.trial.as_mut() else { return };
-    let task = &tasks[t.task];
+    let t = slot.trial.as_mut()?;
     let end = step_end(batch.event[lane]);
     let z = batch.state(lane);
     t.steps += 1;
-    run.agent_steps += 1;
-    run.counts.steps += 1;
-    let outcome = tasks::advance(task, t.augm, end, t.steps);
+    let outcome = tasks::advance(&tasks[t.task], t.augm, end, t.steps);
     let reward = tasks::payoff(end, [z[1], z[3]]);
     let y = encoder.cells_one(observe(z, exp.learner.sensor_noise, &mut slot.rng));
+    let q = &run.learner.q;
+    for i in 0..exp.learner.modules {
+        for j in 0..2 {
+            q.prefetch(i, j, &t.cells);
+        }
+    }
+    if !outcome.terminated {
+        let likely = run.learner.greedy_module(t.task, outcome.augm);
+        for j in 0..2 {
+            q.prefetch(likely, j, &y);
+        }
+    }
+    Some(Pending { outcome, reward, y })
+}
+
+/// The second half: the next module drawn, the learner's update (SPEC §4 steps 4–6) and the
+/// trial's bookkeeping.
+fn finish(exp: &Experiment, tasks: &[Task], run: &mut Run, a: usize, p: Pending) {
+    let phase = exp.schedule.phase(run.cycles_done);
+    let slot = &mut run.slots[a];
+    let t = slot.trial.as_mut().expect("prepared for a trial in progress");
+    let task = &tasks[t.task];
+    let Pending { outcome, reward, y } = p;
+    run.agent_steps += 1;
+    run.counts.steps += 1;
     let next_module = (!outcome.terminated).then(|| run.learner.draw_module(t.task, outcome.augm, &mut slot.rng));
     run.learner.update(
         &Transition {
@@ -490,11 +552,11 @@ mod tests {
         let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
         let mut run = Run::new(&exp, 0);
         run.begin_cycle(&exp);
-        let counts: Vec<usize> = (0..6).map(|t| run.queue.iter().filter(|&&q| q == t).count()).collect();
+        let counts: Vec<usize> = (0..6).map(|t| run.queue.iter().filter(|&&q| q as usize == t).count()).collect();
         assert_eq!(counts, vec![334, 333, 333, 0, 0, 0]);
         run.cycles_done = exp.schedule.cycles_elemental;
         run.begin_cycle(&exp);
-        let counts: Vec<usize> = (0..6).map(|t| run.queue.iter().filter(|&&q| q == t).count()).collect();
+        let counts: Vec<usize> = (0..6).map(|t| run.queue.iter().filter(|&&q| q as usize == t).count()).collect();
         assert!(counts.iter().all(|&c| c == 166 || c == 167), "{counts:?}");
     }
 }

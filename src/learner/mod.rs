@@ -15,7 +15,7 @@ pub use config::{ConfigError, LearnerConfig, MAX_MODULES};
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
 use crate::rng::uniform;
-use crate::simd::exp;
+use crate::simd::{F32s, W};
 use crate::tasks::AUGM_STATES;
 
 /// Active CMAC cells of an observation, one per tiling.
@@ -227,14 +227,20 @@ impl Learner {
     }
 }
 
-/// softmax(β v) in the first v.len() entries of an N-array (the rest are 0).
+/// softmax(β v) in the first v.len() entries of an N-array (the rest are 0). The
+/// exponentials are taken W at a time ([`F32s::exp`], bit-identical to the scalar `exp`);
+/// the sum runs in index order.
 pub fn softmax<const N: usize>(v: &[f32], beta: f32) -> [f32; N] {
     debug_assert!(v.len() <= N);
     let mut out = [0.0f32; N];
     let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    for (o, chunk) in out.chunks_mut(W).zip(v.chunks(W)) {
+        let z = F32s::load_padded(chunk, max);
+        let e = (F32s::splat(beta) * (z - F32s::splat(max))).exp();
+        o[..chunk.len()].copy_from_slice(&e.0[..chunk.len()]);
+    }
     let mut sum = 0.0;
-    for (o, &x) in out.iter_mut().zip(v) {
-        *o = exp(beta * (x - max));
+    for o in &out[..v.len()] {
         sum += *o;
     }
     for o in &mut out[..v.len()] {
