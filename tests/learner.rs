@@ -240,3 +240,20 @@ fn simd_q_evaluation_equals_the_scalar_reference_bit_for_bit() {
         }
     }
 }
+
+#[test]
+fn lane_cmac_coding_equals_the_scalar_coding_bit_for_bit() {
+    let e = Encoder::new([0.785, 5.498], [-2.356, 2.356]).lanes();
+    let mut rng = stream(13, &[]);
+    let mut xs: Vec<[f32; 4]> = (0..20_003)
+        .map(|_| [-2.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng)].map(|v| v as f32))
+        .collect();
+    // Cell edges exactly, and non-finite inputs.
+    xs.push([0.329_092_65, 10.0, -10.0, f32::NAN]);
+    xs.push([f32::INFINITY, -f32::INFINITY, 1e30, -1e30]);
+    let mut batch = vec![[0u32; TILINGS]; xs.len()];
+    e.cells_batch(&xs, &mut batch);
+    for (x, c) in xs.iter().zip(&batch) {
+        assert_eq!(*c, e.cells_one(*x), "{x:?}");
+    }
+}

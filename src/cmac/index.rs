@@ -113,18 +113,53 @@ impl LaneEncoder {
         })
     }
 
-    /// Cells of each tiling for W inputs given as four lane vectors (θ1, θ̇1, θ2, θ̇2);
-    /// lane i equals `cells_one` of lane i's input.
+    /// Cells of each tiling for W inputs given as four lane vectors (θ1, θ̇1, θ2, θ̇2),
+    /// computed across the lanes (the same operations as `cells_one`, so lane i equals
+    /// `cells_one` of lane i's input bit for bit).
     #[inline(always)]
     pub fn cells(&self, x: [F32s; 4]) -> [[u32; W]; TILINGS] {
+        let vlim = F32s::splat(VELOCITY_LIMIT as f32);
+        let u: [F32s; 4] = std::array::from_fn(|d| {
+            let v = if d % 2 == 1 { x[d].max(-vlim).min(vlim) } else { x[d] };
+            let u = (v - F32s::splat(self.lo[d])) * F32s::splat(self.inv_width[d]);
+            u.max(F32s::splat(-1.0)).min(F32s::splat(CELLS_PER_INPUT[d] as f32 + 1.0))
+        });
         let mut out = [[0u32; W]; TILINGS];
-        for i in 0..W {
-            let c = self.cells_one([x[0].0[i], x[1].0[i], x[2].0[i], x[3].0[i]]);
-            for k in 0..TILINGS {
-                out[k][i] = c[k];
+        for (k, cells) in out.iter_mut().enumerate() {
+            let shift = F32s::splat(k as f32 / TILINGS as f32);
+            let mut index = [0u32; W];
+            for d in 0..4 {
+                // (u + k/K) + 1, in the order `cell_along` adds them.
+                let shifted = (u[d] + shift) + F32s::splat(1.0);
+                let q = CELLS_PER_INPUT[d] as i32;
+                for i in 0..W {
+                    let c = (shifted.0[i] as i32 - 1).clamp(0, q - 1) as u32;
+                    index[i] = index[i] * q as u32 + c;
+                }
             }
+            *cells = index;
         }
         out
+    }
+
+    /// Cells of every observation `x` into `out`, W lanes at a time, compiled for the
+    /// chosen instruction set.
+    pub fn cells_batch(&self, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
+        encode_dispatch(crate::simd::Isa::detect(), self, x, out);
+    }
+}
+
+crate::multiversion!(fn encode_dispatch(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all);
+
+#[inline(always)]
+fn encode_all(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
+    assert_eq!(x.len(), out.len());
+    for (xs, os) in x.chunks(W).zip(out.chunks_mut(W)) {
+        let lanes: [F32s; 4] = std::array::from_fn(|d| F32s(std::array::from_fn(|i| xs.get(i).map_or(0.0, |v| v[d]))));
+        let cells = encoder.cells(lanes);
+        for (i, o) in os.iter_mut().enumerate() {
+            *o = std::array::from_fn(|k| cells[k][i]);
+        }
     }
 }
 

@@ -368,14 +368,28 @@ fn period(exp: &Experiment, tasks: &[Task], kernel: &LaneKernel, encoder: &LaneE
         return false;
     }
     kernel.step(batch);
+    // Every active arm's next observation (its sensor noise drawn in arm order), coded into
+    // CMAC cells W lanes at a time.
+    let order: Vec<(usize, usize)> = (0..runs.len()).flat_map(|r| (0..arms).map(move |a| (r, a))).collect();
+    let observations: Vec<[f32; 4]> = order
+        .iter()
+        .map(|&(r, a)| {
+            let slot = &mut runs[r].slots[a];
+            match slot.trial {
+                Some(_) => observe(batch.state(r * arms + a), exp.learner.sensor_noise, &mut slot.rng),
+                None => [0.0; 4],
+            }
+        })
+        .collect();
+    let mut cells = vec![[0u32; crate::cmac::TILINGS]; order.len()];
+    encoder.cells_batch(&observations, &mut cells);
     // Learn, one arm after another, each arm's weights prefetched while the previous arm
     // updates (software pipelining; the order of every arm's draws is unchanged).
-    let order: Vec<(usize, usize)> = (0..runs.len()).flat_map(|r| (0..arms).map(move |a| (r, a))).collect();
-    let mut ahead = order.first().and_then(|&(r, a)| prepare(exp, tasks, encoder, &mut runs[r], a, batch, r * arms + a));
+    let mut ahead = order.first().and_then(|&(r, a)| prepare(exp, tasks, &mut runs[r], a, batch, r * arms + a, cells[0]));
     for (k, &(r, a)) in order.iter().enumerate() {
         let current = ahead.take();
         if let Some(&(r2, a2)) = order.get(k + 1) {
-            ahead = prepare(exp, tasks, encoder, &mut runs[r2], a2, batch, r2 * arms + a2);
+            ahead = prepare(exp, tasks, &mut runs[r2], a2, batch, r2 * arms + a2, cells[k + 1]);
         }
         if let Some(p) = current {
             finish(exp, tasks, &mut runs[r], a, p);
@@ -439,11 +453,11 @@ struct Pending {
     y: Cells,
 }
 
-/// The first half of arm `a`'s learning step: the step's outcome, payoff and next
-/// observation, and a prefetch of the weights its update will read (every module at x, the
-/// likely next module at y), so that the misses of one arm overlap the update of the
-/// previous one. Draws only the sensor noise from the arm's stream.
-fn prepare(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a: usize, batch: &ArmBatch, lane: usize) -> Option<Pending> {
+/// The first half of arm `a`'s learning step, given the cells y of its next observation:
+/// the step's outcome and payoff, and a prefetch of the weights its update will read (every
+/// module at x, the likely next module at y), so that the misses of one arm overlap the
+/// update of the previous one. Draws nothing.
+fn prepare(exp: &Experiment, tasks: &[Task], run: &mut Run, a: usize, batch: &ArmBatch, lane: usize, y: Cells) -> Option<Pending> {
     let slot = &mut run.slots[a];
     let t = slot.trial.as_mut()?;
     let end = step_end(batch.event[lane]);
@@ -451,7 +465,6 @@ fn prepare(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Ru
     t.steps += 1;
     let outcome = tasks::advance(&tasks[t.task], t.augm, end, t.steps);
     let reward = tasks::payoff(end, [z[1], z[3]]);
-    let y = encoder.cells_one(observe(z, exp.learner.sensor_noise, &mut slot.rng));
     let q = &run.learner.q;
     for i in 0..exp.learner.modules {
         for j in 0..2 {
