@@ -61,6 +61,17 @@ impl Scale {
         }
     }
 
+    /// α_Q/σ² at this scale: 0.3 at the paper's (greedy success 0.99 on every task against
+    /// 0.92–0.99 with 0.7, and it is stable under sensor noise, where 0.7 diverges), 0.7 at
+    /// the quick scale, which needs the larger step to learn in 60,000 trials
+    /// (experiments/calibration, experiments/noise).
+    pub fn q_rate(self) -> f32 {
+        match self {
+            Scale::Paper => 0.3,
+            Scale::Quick => 0.7,
+        }
+    }
+
     pub fn schedule(self) -> Schedule {
         match self {
             Scale::Paper => Schedule { trials_per_cycle: 5000, cycles_elemental: 200, cycles_composite: 100, arms: 1 },
@@ -141,6 +152,7 @@ impl Experiment {
             eval_starts: 500,
         };
         e.learner.gating_rate = scale.gating_rate();
+        e.learner.q_rate = scale.q_rate();
         match ablation {
             Ablation::Baseline => {}
             Ablation::SixModules => e.learner.modules = 6,

@@ -132,7 +132,7 @@ impl RunDir {
     pub fn write_metrics(&self, exp: &Experiment, rows: &[CycleMetrics]) -> Result<(), OutputError> {
         let names: Vec<String> = exp.tasks().iter().map(|t| t.name.clone()).collect();
         let mut header: Vec<String> =
-            ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps"].map(String::from).to_vec();
+            ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "max_abs_weight"].map(String::from).to_vec();
         header.extend(names.iter().map(|n| format!("trials_{n}")));
         header.extend(names.iter().map(|n| format!("successes_{n}")));
         header.extend(gating_columns(exp));
@@ -148,6 +148,7 @@ impl RunDir {
                 m.collisions.to_string(),
                 m.timeouts.to_string(),
                 format!("{:.3}", m.steps as f64 / m.trials.max(1) as f64),
+                m.max_abs_weight.to_string(),
             ];
             r.extend(m.task_trials.iter().map(u32::to_string));
             r.extend(m.task_successes.iter().map(u32::to_string));

@@ -27,6 +27,8 @@ pub struct Summary {
     /// Whether each composite task is decomposed (SPEC §4.3).
     pub decomposed: serde_json::Map<String, serde_json::Value>,
     pub held_out_starts: usize,
+    /// Whether the learning diverged: a Q weight became infinite or NaN.
+    pub diverged: bool,
     pub cycles: u32,
     pub agent_steps: u64,
     /// Wall time of the training (not the evaluation), s.
@@ -50,6 +52,7 @@ impl Summary {
             module_of,
             decomposed,
             held_out_starts: exp.eval_starts,
+            diverged: !learner.q.max_abs().is_finite(),
             cycles,
             agent_steps,
             seconds,

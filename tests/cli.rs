@@ -1,20 +1,16 @@
-//! The `cqlarm` command line: `simulate` output and errors, `world`, `--help`.
+//! The `cqlarm` command line: `simulate`, `world`, `train`, `eval`, `report` — their output,
+//! their files and their errors.
+
+mod common;
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
+use common::{cqlarm, one_line_failure};
 use cqlarm::arm::{reference, ArmParams};
 
-fn cqlarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().expect("cqlarm runs")
-}
-
-/// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cqlarm-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("cli", name)
 }
 
 fn write_case(dir: &PathBuf, name: &str, json: &str) -> String {
@@ -234,14 +230,6 @@ fn train_writes_a_complete_run_directory_and_eval_reads_it() {
     let evaluated: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
     assert_eq!(evaluated["greedy_success"], summary["greedy_success"]);
     assert_eq!(evaluated["decomposed"], summary["decomposed"]);
-}
-
-/// A failing command: non-zero exit and one line on stderr, returned.
-fn one_line_failure(o: &Output) -> String {
-    assert!(!o.status.success());
-    let err = String::from_utf8(o.stderr.clone()).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    err
 }
 
 #[test]

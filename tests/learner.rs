@@ -257,3 +257,12 @@ fn lane_cmac_coding_equals_the_scalar_coding_bit_for_bit() {
         assert_eq!(*c, e.cells_one(*x), "{x:?}");
     }
 }
+
+#[test]
+fn max_abs_weight_watches_for_divergence() {
+    let mut q = QTable::zeros(2);
+    q.learn(1, 1, &X, 3, 1.0, -2.5);
+    close(q.max_abs(), 2.5 / TILINGS as f64, "largest |weight|");
+    q.learn(0, 0, &Y, 0, 1.0, f32::NAN);
+    assert_eq!(q.max_abs(), f32::INFINITY);
+}

@@ -1,19 +1,16 @@
 //! `cqlarm sweep`: its learners equal `train`'s, at any thread count; a killed sweep resumes
 //! to the same result; shards partition the learners; bad input is refused.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn cqlarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().expect("cqlarm runs")
-}
+use common::{cqlarm, ok, one_line_failure};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cqlarm-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("sweep", name)
 }
 
 /// The schedule of these tests: 3 + 2 cycles of 120 trials, quick scale's rates.
@@ -31,10 +28,6 @@ fn sweep_args<'a>(out: &'a Path, schedule: &[&'a str], extra: &[&'a str]) -> Vec
 
 fn sweep(out: &Path, extra: &[&str]) -> Output {
     cqlarm(&sweep_args(out, &TINY, extra))
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 fn read(p: &Path) -> Vec<u8> {
@@ -132,13 +125,6 @@ fn shards_partition_the_learners() {
     ok(&o);
     let md = String::from_utf8(read(&dir.join("report/report.md"))).unwrap();
     assert!(md.contains("### baseline") && md.contains("### six-modules"), "{md}");
-}
-
-fn one_line_failure(o: &Output) -> String {
-    assert!(!o.status.success());
-    let err = String::from_utf8(o.stderr.clone()).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    err
 }
 
 #[test]

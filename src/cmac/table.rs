@@ -132,6 +132,25 @@ impl QTable {
         }
     }
 
+    /// The largest |weight| (∞ if any weight is not finite): a cheap watch on divergence,
+    /// since no true Q-value exceeds a few units.
+    pub fn max_abs(&self) -> f32 {
+        let mut m = F32s::splat(0.0);
+        let mut finite = true;
+        for c in &self.cells {
+            for half in [F32s::load(&c.0[..W]), F32s::load(&c.0[W..])] {
+                let a = half.abs();
+                finite &= !(!a.lt(F32s::splat(f32::INFINITY))).any();
+                m = m.max(a);
+            }
+        }
+        if finite {
+            m.0.iter().copied().fold(0.0, f32::max)
+        } else {
+            f32::INFINITY
+        }
+    }
+
     /// Every cell, module by module (for GPU upload).
     pub fn as_slice(&self) -> &[Cell] {
         &self.cells

@@ -69,6 +69,9 @@ pub struct CycleMetrics {
     pub timeouts: u32,
     /// Agent steps (control periods) taken in the cycle.
     pub steps: u64,
+    /// The largest |Q weight| at the cycle's end (∞ once any weight is not finite): no true
+    /// Q-value exceeds a few units, so growth here means the learning is diverging.
+    pub max_abs_weight: f32,
     /// Trials and successes per task (the experiment's task order).
     pub task_trials: Vec<u32>,
     pub task_successes: Vec<u32>,
@@ -180,6 +183,7 @@ impl Run {
         self.queue.clear();
         self.started = 0;
         let mut m = std::mem::take(&mut self.counts);
+        m.max_abs_weight = self.learner.q.max_abs();
         for (ti, t) in exp.tasks().iter().enumerate() {
             for u in t.stage_augms() {
                 m.gating.extend_from_slice(self.learner.gating_outputs(ti, u));

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 pub struct LearnerConfig {
     /// Q-modules M. Default 3.
     pub modules: usize,
-    /// α_Q / σ²: the step size of Eq. 8 on a CMAC output (times the posterior h_i). Calibrated.
+    /// α_Q / σ²: the step size of Eq. 8 on a CMAC output (times the posterior h_i).
+    /// Calibrated; set per scale (`Scale::q_rate`: 0.3 at the paper's, 0.7 at the quick one).
     pub q_rate: f32,
     /// σ, the standard deviation of each module's Gaussian prediction (Eq. 4). Calibrated.
     pub sigma: f32,
@@ -35,7 +36,7 @@ impl Default for LearnerConfig {
     fn default() -> Self {
         Self {
             modules: 3,
-            q_rate: 0.7,
+            q_rate: 0.3,
             sigma: 0.2,
             gating_rate: 0.002,
             bias_rate: 0.1,

@@ -64,12 +64,13 @@ pub fn report(dir: &Path, out: &Path) -> Result<Vec<PathBuf>, DrawError> {
             let decomposed = s.decomposed.values().filter(|v| v.as_bool() == Some(true)).count();
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {}/{} | {} | {:.0} |",
+                "| {} | {} | {} | {}/{}{} | {} | {:.0} |",
                 s.seed,
                 s.cycles,
                 values.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(" | "),
                 decomposed,
                 s.decomposed.len(),
+                if s.diverged { " (diverged)" } else { "" },
                 s.agent_steps,
                 s.seconds
             );

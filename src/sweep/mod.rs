@@ -8,7 +8,7 @@
 //! subset of the learners, so shards can run on different machines (a Slurm job array) and
 //! `report` reads their directories together.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -273,7 +273,7 @@ fn write_summary_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<
     header.extend(tasks.iter().map(|t| format!("greedy_{t}")));
     header.extend(elemental.iter().map(|t| format!("module_of_{t}")));
     header.extend(composites.iter().map(|t| format!("decomposed_{t}")));
-    header.extend(["all_decomposed", "agent_steps", "seconds"].map(String::from));
+    header.extend(["all_decomposed", "diverged", "agent_steps", "seconds"].map(String::from));
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(&header).expect("in memory");
     for s in summaries {
@@ -283,14 +283,10 @@ fn write_summary_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<
         row.extend(elemental.iter().map(|t| cell(s.module_of.get(t))));
         row.extend(composites.iter().map(|t| cell(s.decomposed.get(t))));
         row.push(s.decomposed.values().all(|v| v.as_bool() == Some(true)).to_string());
+        row.push(s.diverged.to_string());
         row.push(s.agent_steps.to_string());
         row.push(format!("{:.1}", s.seconds));
         w.write_record(&row).expect("in memory");
     }
     write_atomic(path, &w.into_inner().expect("in memory"))
-}
-
-/// The directory of a learner of the plan.
-pub fn learner_dir(out: &Path, l: &Learner) -> PathBuf {
-    out.join(&l.dir)
 }
