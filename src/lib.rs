@@ -15,6 +15,8 @@ pub mod arm;
 pub mod cmac;
 pub mod engine;
 pub mod experiment;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod learner;
 pub mod output;
 pub mod report;

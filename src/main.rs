@@ -91,6 +91,10 @@ enum Command {
         /// Write each learner's checkpoint every this many cycles (and at its end).
         #[arg(long, default_value_t = cqlarm::train::CHECKPOINT_EVERY)]
         checkpoint_every: u32,
+        /// Where the Q-values of the final greedy evaluation are computed (the same numbers
+        /// either way; gpu needs a build with --features gpu).
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: cqlarm::engine::eval::Backend,
         #[command(flatten)]
         config: ExperimentArgs,
         /// No progress bar.
@@ -104,6 +108,9 @@ enum Command {
         /// Held-out start states per task (default: the run's own).
         #[arg(long)]
         starts: Option<usize>,
+        /// Where the Q-values of greedy evaluation are computed (the same numbers either way).
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: cqlarm::engine::eval::Backend,
     },
     /// Write report.md with the paper's Figures 2, 4, 5 and 6 from run directories.
     ///
@@ -225,7 +232,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{}-seed{seed}", ablation.name())));
             train_cmd(&exp, seed, &out, quiet)
         }
-        Command::Sweep { seeds, first_seed, ablations, out, threads, resume, shard, dry_run, checkpoint_every, config, quiet } => {
+        Command::Sweep { seeds, first_seed, ablations, out, threads, resume, shard, dry_run, checkpoint_every, backend, config, quiet } => {
             if seeds == 0 {
                 return Err("--seeds must be at least 1".into());
             }
@@ -256,15 +263,18 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             if dry_run {
                 return emit(&dry_run_text(&plan, &out));
             }
-            sweep_cmd(&plan, &out, resume, quiet)
+            if backend == cqlarm::engine::eval::Backend::Gpu && !cfg!(feature = "gpu") {
+                return Err("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)".into());
+            }
+            sweep_cmd(&plan, &out, resume, backend, quiet)
         }
         Command::Report { dir, out } => {
             let out = out.unwrap_or_else(|| dir.join("report"));
             let written = cqlarm::report::report(&dir, &out).map_err(|e| e.to_string())?;
             emit(&written.iter().map(|p| format!("wrote {}", p.display())).collect::<Vec<_>>().join("\n"))
         }
-        Command::Eval { run_dir, starts } => {
-            let summary = cqlarm::train::evaluate_dir(&run_dir, starts).map_err(|e| e.to_string())?;
+        Command::Eval { run_dir, starts, backend } => {
+            let summary = cqlarm::train::evaluate_dir(&run_dir, starts, backend)?;
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
     }
@@ -289,9 +299,9 @@ fn progress_bar(len: u64, quiet: bool, unit: &str) -> indicatif::ProgressBar {
     bar
 }
 
-fn sweep_cmd(plan: &cqlarm::sweep::Plan, out: &std::path::Path, resume: bool, quiet: bool) -> Result<ExitCode, String> {
+fn sweep_cmd(plan: &cqlarm::sweep::Plan, out: &std::path::Path, resume: bool, backend: cqlarm::engine::eval::Backend, quiet: bool) -> Result<ExitCode, String> {
     let bar = progress_bar(plan.learner_cycles(), quiet, "learner-cycles");
-    let summaries = cqlarm::sweep::run(plan, out, resume, |p| {
+    let summaries = cqlarm::sweep::run(plan, out, resume, backend, |p| {
         bar.set_position(p.learner_cycles_done);
         bar.set_message(format!("{:.0}k agent steps/s", p.agent_steps as f64 / p.seconds.max(1e-9) / 1e3));
     })

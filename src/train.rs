@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::eval::{decomposition, greedy_success};
+use crate::engine::eval::{decomposition, greedy_success_with, source, Backend};
 use crate::engine::{CycleMetrics, Engine};
 use crate::experiment::Experiment;
 use crate::learner::Learner;
@@ -37,15 +37,28 @@ pub struct Summary {
 }
 
 impl Summary {
-    /// Evaluates a learner (greedy success, decomposition) into a summary.
+    /// Evaluates a learner (greedy success, decomposition) into a summary, on the CPU.
     pub fn evaluate(exp: &Experiment, learner: &Learner, seed: u64, cycles: u32, agent_steps: u64, seconds: f64) -> Self {
+        Self::evaluate_on(Backend::Cpu, exp, learner, seed, cycles, agent_steps, seconds).expect("the CPU path does not fail")
+    }
+
+    /// The same with the Q-values of greedy evaluation computed on `backend`.
+    pub fn evaluate_on(
+        backend: Backend,
+        exp: &Experiment,
+        learner: &Learner,
+        seed: u64,
+        cycles: u32,
+        agent_steps: u64,
+        seconds: f64,
+    ) -> Result<Self, String> {
         let tasks = exp.tasks();
-        let success = greedy_success(exp, learner);
+        let success = greedy_success_with(exp, learner, source(backend, exp, learner)?.as_mut())?;
         let d = decomposition(exp, learner);
         let greedy_success = tasks.iter().zip(&success).map(|(t, s)| (t.name.clone(), serde_json::json!(s))).collect();
         let module_of = exp.elemental.iter().zip(&d.module_of).map(|(t, m)| (t.name.clone(), serde_json::json!(m))).collect();
         let decomposed = exp.composite.iter().zip(&d.decomposed).map(|(t, b)| (t.name.clone(), serde_json::json!(b))).collect();
-        Summary {
+        Ok(Summary {
             seed,
             ablation: exp.ablation.name().into(),
             greedy_success,
@@ -57,7 +70,7 @@ impl Summary {
             agent_steps,
             seconds,
             agent_steps_per_second: if seconds > 0.0 { agent_steps as f64 / seconds } else { 0.0 },
-        }
+        })
     }
 }
 
@@ -99,14 +112,15 @@ pub fn train(exp: &Experiment, seed: u64, out: &Path, mut progress: impl FnMut(&
     Ok(summary)
 }
 
-/// Greedy evaluation of a saved run (its latest checkpoint) on `starts` held-out states per task.
-pub fn evaluate_dir(path: &Path, starts: Option<usize>) -> Result<Summary, OutputError> {
+/// Greedy evaluation of a saved run (its latest checkpoint) on `starts` held-out states per
+/// task, with the Q-values on `backend`.
+pub fn evaluate_dir(path: &Path, starts: Option<usize>, backend: Backend) -> Result<Summary, String> {
     let dir = RunDir::open(path);
-    let manifest = dir.read_manifest()?;
+    let manifest = dir.read_manifest().map_err(|e| e.to_string())?;
     let mut exp = manifest.experiment;
     if let Some(n) = starts {
         exp.eval_starts = n;
     }
-    let (run, _) = dir.read_checkpoint(&exp)?;
-    Ok(Summary::evaluate(&exp, &run.learner, manifest.seed, run.cycles_done, run.agent_steps, 0.0))
+    let (run, _) = dir.read_checkpoint(&exp).map_err(|e| e.to_string())?;
+    Summary::evaluate_on(backend, &exp, &run.learner, manifest.seed, run.cycles_done, run.agent_steps, 0.0)
 }

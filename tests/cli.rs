@@ -279,3 +279,13 @@ fn report_draws_figures_for_a_folder_of_runs() {
     let e = one_line_failure(&cqlarm(&["report", dir.join("nothing").to_str().unwrap()]));
     assert!(e.contains("no run directories"), "{e}");
 }
+
+#[cfg(not(feature = "gpu"))]
+#[test]
+fn backend_gpu_without_the_feature_is_one_line() {
+    let dir = scratch("nogpu");
+    let out = dir.join("run");
+    assert!(tiny_train(&out, &[]).status.success());
+    let e = one_line_failure(&cqlarm(&["eval", out.to_str().unwrap(), "--backend", "gpu"]));
+    assert!(e.contains("built without the gpu feature"), "{e}");
+}

@@ -97,6 +97,11 @@ fn cell_along(u: f32, tiling: usize, cells: usize) -> u32 {
 }
 
 impl LaneEncoder {
+    /// The coding's constants (lo, 1 / (K Δ)) per input, for the GPU kernel.
+    pub fn constants(&self) -> ([f32; 4], [f32; 4]) {
+        (self.lo, self.inv_width)
+    }
+
     /// Scaled coordinates of an input, velocities clamped to ±10 rad/s.
     #[inline(always)]
     fn scaled(&self, d: usize, v: f32) -> f32 {

@@ -25,3 +25,27 @@ pub const CELLS: usize = QP * QV * QP * QV;
 pub const WEIGHTS_PER_CMAC: usize = TILINGS * CELLS;
 /// Velocities are clamped to ±this before coding, rad/s.
 pub const VELOCITY_LIMIT: f64 = 10.0;
+
+/// Floats per (state, module, joint) in [`q_values_batch`]'s output: 11 Q-values, 5 zeros.
+pub const OUT_STRIDE: usize = table::STRIDE;
+
+/// The Q-values of every state for every module, joint and action, laid out
+/// `[state][module][joint][16]` — the CPU side of the Q-evaluation interface whose GPU side
+/// is `gpu::GpuQ` (the same numbers, bit for bit).
+pub fn q_values_batch(encoder: &index::LaneEncoder, table: &QTable, states: &[[f32; 4]]) -> Vec<f32> {
+    let m = table.modules();
+    let mut cells = vec![[0u32; TILINGS]; states.len()];
+    encoder.cells_batch(states, &mut cells);
+    let mut out = vec![0.0f32; states.len() * m * 2 * OUT_STRIDE];
+    for (s, c) in cells.iter().enumerate() {
+        for module in 0..m {
+            for joint in 0..2 {
+                let (lo, hi) = table.q_lanes(module, joint, c);
+                let o = ((s * m + module) * 2 + joint) * OUT_STRIDE;
+                out[o..o + 8].copy_from_slice(&lo.0);
+                out[o + 8..o + 16].copy_from_slice(&hi.0);
+            }
+        }
+    }
+    out
+}

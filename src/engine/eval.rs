@@ -9,9 +9,10 @@ use serde::{Deserialize, Serialize};
 use super::{observe, park, step_end, ACTION_VALUES};
 use crate::arm::lanes::{ArmBatch, LaneKernel};
 use crate::arm::sampler;
-use crate::cmac::Encoder;
+use crate::cmac::index::LaneEncoder;
+use crate::cmac::{q_values_batch, Encoder, ACTIONS, OUT_STRIDE};
 use crate::experiment::Experiment;
-use crate::learner::Learner;
+use crate::learner::{argmax, Learner};
 use crate::rng::stream;
 use crate::tasks::{self, Task};
 
@@ -28,11 +29,86 @@ pub fn held_out_start(exp: &Experiment, first: u8, k: usize) -> [f64; 4] {
     sampler::start_state(&mut stream(EVAL_SEED, &[first as u64, k as u64]), &exp.arm, &exp.world, first)
 }
 
-/// Greedy success rate of each task of the experiment, over `exp.eval_starts` held-out starts.
+/// Where greedy evaluation gets its Q-values: every module, joint and action for a batch of
+/// observations, laid out `[state][module][joint][16]` (`cmac::q_values_batch`).
+pub trait QSource {
+    /// Makes `learner`'s weights the ones evaluated (a GPU uploads them).
+    fn load(&mut self, learner: &Learner) -> Result<(), String>;
+    fn q_values(&mut self, learner: &Learner, states: &[[f32; 4]]) -> Result<Vec<f32>, String>;
+}
+
+/// The CPU source: the SIMD CMAC path.
+pub struct CpuQ {
+    encoder: LaneEncoder,
+}
+
+impl CpuQ {
+    pub fn new(exp: &Experiment) -> Self {
+        CpuQ { encoder: Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes() }
+    }
+}
+
+impl QSource for CpuQ {
+    fn load(&mut self, _: &Learner) -> Result<(), String> {
+        Ok(())
+    }
+    fn q_values(&mut self, learner: &Learner, states: &[[f32; 4]]) -> Result<Vec<f32>, String> {
+        Ok(q_values_batch(&self.encoder, &learner.q, states))
+    }
+}
+
+#[cfg(feature = "gpu")]
+impl QSource for crate::gpu::GpuQ {
+    fn load(&mut self, learner: &Learner) -> Result<(), String> {
+        self.update(&learner.q, 0..learner.q.as_slice().len());
+        Ok(())
+    }
+    fn q_values(&mut self, _: &Learner, states: &[[f32; 4]]) -> Result<Vec<f32>, String> {
+        crate::gpu::GpuQ::q_values(self, states).map_err(|e| e.to_string())
+    }
+}
+
+/// Which device greedy evaluation runs its Q-values on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The SIMD CPU path (the default).
+    #[default]
+    Cpu,
+    /// The WGSL kernel through wgpu (a build with `--features gpu` and an adapter).
+    Gpu,
+}
+
+/// A Q-value source of `backend` for `learner` of `exp`.
+pub fn source(backend: Backend, exp: &Experiment, learner: &Learner) -> Result<Box<dyn QSource>, String> {
+    match backend {
+        Backend::Cpu => Ok(Box::new(CpuQ::new(exp))),
+        #[cfg(feature = "gpu")]
+        Backend::Gpu => {
+            let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
+            Ok(Box::new(crate::gpu::GpuQ::new(&encoder, &learner.q).map_err(|e| e.to_string())?))
+        }
+        #[cfg(not(feature = "gpu"))]
+        Backend::Gpu => {
+            let _ = learner;
+            Err("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)".into())
+        }
+    }
+}
+
+/// Greedy success rate of each task of the experiment, over `exp.eval_starts` held-out
+/// starts, with Q-values from the CPU.
 pub fn greedy_success(exp: &Experiment, learner: &Learner) -> Vec<f64> {
+    greedy_success_with(exp, learner, &mut CpuQ::new(exp)).expect("the CPU source does not fail")
+}
+
+/// Greedy success rate of each task, with Q-values from `source`: every period the
+/// observations of all unfinished trials are evaluated in one batch, then each arm takes
+/// the argmax actions of the argmax module of g(task, augm).
+pub fn greedy_success_with(exp: &Experiment, learner: &Learner, source: &mut dyn QSource) -> Result<Vec<f64>, String> {
+    source.load(learner)?;
     let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
-    let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
     let n = exp.eval_starts;
+    let m = learner.config.modules;
     exp.tasks()
         .iter()
         .enumerate()
@@ -47,24 +123,24 @@ pub fn greedy_success(exp: &Experiment, learner: &Learner) -> Vec<f64> {
                 batch.set_state(k, held_out_start(exp, task.stages[0], k).map(|v| v as f32));
             }
             while done.iter().any(|d| !d) {
-                for k in 0..n {
-                    if done[k] {
-                        park(&mut batch, k);
-                        continue;
-                    }
-                    let x = observe(batch.state(k), exp.learner.sensor_noise, &mut noise[k]);
-                    let cells = encoder.cells_one(x);
+                let active: Vec<usize> = (0..n).filter(|&k| !done[k]).collect();
+                let observations: Vec<[f32; 4]> =
+                    active.iter().map(|&k| observe(batch.state(k), exp.learner.sensor_noise, &mut noise[k])).collect();
+                let q = source.q_values(learner, &observations)?;
+                for k in (0..n).filter(|&k| done[k]) {
+                    park(&mut batch, k);
+                }
+                for (i, &k) in active.iter().enumerate() {
                     let module = learner.greedy_module(ti, augm[k]);
-                    let [a1, a2] = learner.greedy_actions(module, &cells);
+                    let at = |j: usize| ((i * m + module) * 2 + j) * OUT_STRIDE;
+                    let a1 = argmax(&q[at(0)..at(0) + ACTIONS]);
+                    let a2 = argmax(&q[at(1)..at(1) + ACTIONS]);
                     batch.cmd1[k] = ACTION_VALUES[a1];
                     batch.cmd2[k] = ACTION_VALUES[a2];
                     batch.arrival_mask[k] = 1 << task.current(augm[k]).expect("in progress");
                 }
                 kernel.step(&mut batch);
-                for k in 0..n {
-                    if done[k] {
-                        continue;
-                    }
+                for &k in &active {
                     steps[k] += 1;
                     let o = tasks::advance(task, augm[k], step_end(batch.event[k]), steps[k]);
                     augm[k] = o.augm;
@@ -74,7 +150,7 @@ pub fn greedy_success(exp: &Experiment, learner: &Learner) -> Vec<f64> {
                     }
                 }
             }
-            successes as f64 / n as f64
+            Ok(successes as f64 / n as f64)
         })
         .collect()
 }

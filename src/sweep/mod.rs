@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cmac::table::{Cell, JOINTS};
 use crate::cmac::{CELLS, TILINGS};
+use crate::engine::eval::Backend;
 use crate::engine::{CycleMetrics, Engine, Run};
 use crate::experiment::{Ablation, Experiment};
 use crate::output::{write_atomic, Manifest, OutputError, RunDir, GIT_COMMIT, VERSION};
@@ -133,6 +134,8 @@ pub enum SweepError {
     Different(String, String),
     #[error("{0} holds no sweep to resume (no manifest.json)")]
     Missing(String),
+    #[error("{0}")]
+    Backend(String),
 }
 
 /// Progress after a sweep cycle.
@@ -152,7 +155,7 @@ struct Slot {
 }
 
 /// Runs (or, with `resume`, continues) the plan in `out`; returns the summaries in plan order.
-pub fn run(plan: &Plan, out: &Path, resume: bool, mut progress: impl FnMut(&Progress)) -> Result<Vec<Summary>, SweepError> {
+pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress: impl FnMut(&Progress)) -> Result<Vec<Summary>, SweepError> {
     let manifest = SweepManifest { cqlarm_version: VERSION.into(), git_commit: GIT_COMMIT.into(), plan: plan.clone() };
     let top = RunDir::open(out);
     let shown = out.display().to_string();
@@ -214,10 +217,8 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, mut progress: impl FnMut(&Prog
     }
     let seconds = start.elapsed().as_secs_f64();
 
-    // Greedy evaluation of every learner, in parallel.
-    let summaries: Vec<Summary> = slots
-        .par_iter()
-        .map(|slot| {
+    // Greedy evaluation of every learner: in parallel on the CPU, one after another on a GPU.
+    let evaluate = |slot: &Slot| -> Result<Summary, SweepError> {
             let engine = &engines[slot.engine];
             let run = &engine.runs[slot.index];
             let existing = std::fs::read_to_string(slot.dir.file("summary.json")).ok().and_then(|t| serde_json::from_str::<Summary>(&t).ok());
@@ -225,12 +226,17 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, mut progress: impl FnMut(&Prog
                 // A learner already finished before a resume keeps its summary.
                 Some(s) if s.cycles == run.cycles_done && s.agent_steps == run.agent_steps => Ok(s),
                 _ => {
-                    let s = Summary::evaluate(&engine.exp, &run.learner, run.seed, run.cycles_done, run.agent_steps, seconds);
-                    slot.dir.write_json("summary.json", &s).map(|_| s)
+                    let s = Summary::evaluate_on(backend, &engine.exp, &run.learner, run.seed, run.cycles_done, run.agent_steps, seconds)
+                        .map_err(SweepError::Backend)?;
+                    slot.dir.write_json("summary.json", &s)?;
+                    Ok(s)
                 }
             }
-        })
-        .collect::<Result<_, _>>()?;
+    };
+    let summaries: Vec<Summary> = match backend {
+        Backend::Cpu => slots.par_iter().map(evaluate).collect::<Result<_, _>>()?,
+        Backend::Gpu => slots.iter().map(evaluate).collect::<Result<_, _>>()?,
+    };
     write_summary_csv(&top.file("summary.csv"), plan, &summaries)?;
     Ok(summaries)
 }

@@ -1,0 +1,125 @@
+//! The GPU path (feature `gpu`) against the CPU: Q-values of random states (clamped edges
+//! included) and random weights for 3 and 6 modules, the output poisoned with NaN before
+//! every run so that an unwritten element fails; incremental weight updates; the error
+//! without an adapter. Runs on whatever adapter wgpu finds (in CI: Mesa's lavapipe); where
+//! there is none it says so and passes, unless CQLARM_REQUIRE_GPU=1 (as .ci/run sets).
+#![cfg(feature = "gpu")]
+
+use cqlarm::arm::World;
+use cqlarm::cmac::{Encoder, QTable};
+use cqlarm::gpu::{cpu_q_values, GpuError, GpuQ, OUT_STRIDE};
+use cqlarm::rng::{stream, uniform};
+
+fn open(table: &QTable) -> Option<GpuQ> {
+    let w = World::default();
+    match GpuQ::new(&Encoder::new(w.theta1_range, w.theta2_range).lanes(), table) {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var("CQLARM_REQUIRE_GPU").as_deref() != Ok("1") => {
+            eprintln!("no GPU test: {e}");
+            None
+        }
+        Err(e) => panic!("CQLARM_REQUIRE_GPU=1 but {e}"),
+    }
+}
+
+/// Random states over and beyond the coded ranges: positions 1 rad past the joint limits,
+/// speeds past ±10 rad/s (clamped), and exact edges.
+fn states(n: usize, seed: u64) -> Vec<[f32; 4]> {
+    let mut rng = stream(seed, &[]);
+    let mut out: Vec<[f32; 4]> = (0..n)
+        .map(|_| [-0.3 + 6.9 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng), -3.4 + 6.8 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng)].map(|v| v as f32))
+        .collect();
+    out.extend([[0.7853982, 10.0, -2.3561945, -10.0], [5.497787, -10.0, 2.3561945, 10.0], [100.0, 1e6, -100.0, -1e6], [0.0; 4]]);
+    out
+}
+
+fn assert_agree(gpu: &[f32], cpu: &[f32], what: &str) {
+    assert_eq!(gpu.len(), cpu.len());
+    let mut worst = 0.0f64;
+    for (i, (&g, &c)) in gpu.iter().zip(cpu).enumerate() {
+        assert!(g.is_finite(), "{what}: element {i} not written (poison survived) or not finite: {g}");
+        let rel = (g as f64 - c as f64).abs() / (c.abs() as f64).max(1e-3);
+        worst = worst.max(rel);
+        assert!(rel <= 1e-5, "{what}: element {i}: GPU {g} vs CPU {c}");
+    }
+    eprintln!("{what}: {} values, worst relative difference {worst:e}", gpu.len());
+}
+
+#[test]
+fn gpu_q_values_agree_with_the_cpu_for_3_and_6_modules() {
+    let w = World::default();
+    let encoder = Encoder::new(w.theta1_range, w.theta2_range).lanes();
+    for modules in [3, 6] {
+        let mut table = QTable::random(modules, 0.5, &mut stream(modules as u64, &[]));
+        let Some(mut gpu) = open(&table) else { return };
+        gpu.poison = true;
+        eprintln!("adapter: {}", gpu.adapter());
+        let xs = states(20_000, 40 + modules as u64);
+        let cpu = cpu_q_values(&encoder, &table, &xs);
+        assert_agree(&gpu.q_values(&xs).unwrap(), &cpu, &format!("{modules} modules"));
+        // The padding of every (state, module, joint) is zero.
+        assert!(cpu.chunks(OUT_STRIDE).all(|c| c[11..].iter().all(|&v| v == 0.0)));
+        // Learning changes some cells; uploading just those keeps the two in step.
+        let cells = {
+            let mut c = [0u32; 4];
+            encoder.cells_batch(&xs[..1], std::slice::from_mut(&mut c));
+            c
+        };
+        table.learn(modules - 1, 1, &cells, 7, 1.0, 3.0);
+        let all = 0..table.as_slice().len();
+        gpu.update(&table, all);
+        assert_agree(&gpu.q_values(&xs[..500]).unwrap(), &cpu_q_values(&encoder, &table, &xs[..500]), "after an update");
+    }
+}
+
+#[test]
+fn a_batch_larger_than_one_dispatch_is_split_and_complete() {
+    let table = QTable::random(6, 0.5, &mut stream(9, &[]));
+    let Some(mut gpu) = open(&table) else { return };
+    gpu.poison = true;
+    let w = World::default();
+    let encoder = Encoder::new(w.theta1_range, w.theta2_range).lanes();
+    // 6 modules × 2 joints × 64 bytes = 768 bytes per state: 100,000 states need two dispatches.
+    let xs = states(100_000, 77);
+    assert_agree(&gpu.q_values(&xs).unwrap(), &cpu_q_values(&encoder, &table, &xs), "100k states");
+}
+
+#[test]
+fn without_a_matching_adapter_the_error_is_one_line_naming_those_tried() {
+    // SAFETY (of the test): the variable is only read by GpuQ::new in this test binary.
+    unsafe { std::env::set_var("CQLARM_GPU_ADAPTER", "no-such-adapter-xyz") };
+    let table = QTable::zeros(1);
+    let w = World::default();
+    let err = GpuQ::new(&Encoder::new(w.theta1_range, w.theta2_range).lanes(), &table).err().expect("no adapter matches");
+    unsafe { std::env::remove_var("CQLARM_GPU_ADAPTER") };
+    assert!(matches!(err, GpuError::NoAdapter { .. }));
+    let text = err.to_string();
+    assert!(!text.contains('\n') && text.contains("no-such-adapter-xyz") && text.contains("tried"), "{text}");
+}
+
+#[test]
+fn eval_and_sweep_give_the_same_numbers_on_cpu_and_gpu() {
+    let table = QTable::zeros(1);
+    if open(&table).is_none() {
+        return;
+    }
+    let cqlarm = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().unwrap();
+    let dir = std::env::temp_dir().join(format!("cqlarm-gpu-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let tiny = ["--scale", "quick", "--trials-per-cycle", "100", "--cycles-elemental", "3", "--cycles-composite", "1", "--eval-starts", "60", "--quiet"];
+    let mut results = Vec::new();
+    for backend in ["cpu", "gpu"] {
+        let out = dir.join(backend);
+        let mut args = vec!["sweep", "--seeds", "2", "--ablation", "baseline", "--ablation", "six-modules", "--backend", backend, "--out", out.to_str().unwrap()];
+        args.extend_from_slice(&tiny);
+        let o = cqlarm(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let summary: Vec<String> = std::fs::read_to_string(out.join("summary.csv")).unwrap().lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect();
+        let e = cqlarm(&["eval", out.join("six-modules/seed-1").to_str().unwrap(), "--backend", backend]);
+        assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+        let eval: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+        results.push((summary, eval["greedy_success"].clone()));
+    }
+    assert_eq!(results[0], results[1]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
