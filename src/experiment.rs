@@ -90,7 +90,8 @@ pub enum Ablation {
     SixModules,
     /// Phase 2 presents all 12 composites.
     TwelveComposites,
-    /// Sensor noise σ_N = 0.125 on every observed component.
+    /// Sensor noise σ_N = 0.125 on every observed component (with σ = 0.3 and α_g ≥ 0.01,
+    /// calibrated for it).
     Noise,
 }
 
@@ -157,7 +158,14 @@ impl Experiment {
             Ablation::Baseline => {}
             Ablation::SixModules => e.learner.modules = 6,
             Ablation::TwelveComposites => e.composite = tasks::all_composites(),
-            Ablation::Noise => e.learner.sensor_noise = 0.125,
+            Ablation::Noise => {
+                e.learner.sensor_noise = 0.125;
+                // Calibrated for noisy sensing (experiments/noise): with the baseline's σ = 0.2
+                // and α_g = 0.002 two elemental tasks settle on one module on most seeds (3 of
+                // 32 decomposed); a softer posterior and faster gating decompose 8 of 8.
+                e.learner.sigma = 0.3;
+                e.learner.gating_rate = e.learner.gating_rate.max(0.01);
+            }
         }
         e
     }
@@ -227,7 +235,8 @@ mod tests {
         assert_eq!(Experiment::new(Ablation::SixModules, Scale::Quick).learner.modules, 6);
         assert_eq!(Experiment::new(Ablation::TwelveComposites, Scale::Quick).composite.len(), 12);
         let noise = Experiment::new(Ablation::Noise, Scale::Quick);
-        assert_eq!(noise.learner.sensor_noise, 0.125);
+        assert_eq!((noise.learner.sensor_noise, noise.learner.sigma), (0.125, 0.3));
+        assert_eq!(Experiment::new(Ablation::Noise, Scale::Paper).learner.gating_rate, 0.01);
         assert_eq!(Experiment { ablation: Ablation::Baseline, learner: base.learner.clone(), ..noise }, base);
         let paper = Scale::Paper.schedule();
         assert_eq!((paper.trials_per_cycle, paper.cycles_elemental, paper.cycles_composite), (5000, 200, 100));
