@@ -86,12 +86,10 @@ fn a_batch_larger_than_one_dispatch_is_split_and_complete() {
 
 #[test]
 fn without_a_matching_adapter_the_error_is_one_line_naming_those_tried() {
-    // SAFETY (of the test): the variable is only read by GpuQ::new in this test binary.
-    unsafe { std::env::set_var("CQLARM_GPU_ADAPTER", "no-such-adapter-xyz") };
     let table = QTable::zeros(1);
     let w = World::default();
-    let err = GpuQ::new(&Encoder::new(w.theta1_range, w.theta2_range).lanes(), &table).err().expect("no adapter matches");
-    unsafe { std::env::remove_var("CQLARM_GPU_ADAPTER") };
+    let encoder = Encoder::new(w.theta1_range, w.theta2_range).lanes();
+    let err = GpuQ::with_adapter(&encoder, &table, Some("no-such-adapter-xyz")).err().expect("no adapter matches");
     assert!(matches!(err, GpuError::NoAdapter { .. }));
     let text = err.to_string();
     assert!(!text.contains('\n') && text.contains("no-such-adapter-xyz") && text.contains("tried"), "{text}");

@@ -58,9 +58,15 @@ pub struct GpuQ {
 }
 
 impl GpuQ {
-    /// Opens the first adapter (or the one whose name contains `CQLARM_GPU_ADAPTER`), builds
-    /// the kernel and uploads `table`.
+    /// Opens wgpu's default adapter (or the first whose name contains `CQLARM_GPU_ADAPTER`),
+    /// builds the kernel and uploads `table`.
     pub fn new(encoder: &LaneEncoder, table: &QTable) -> Result<Self, GpuError> {
+        let wanted = std::env::var("CQLARM_GPU_ADAPTER").ok().filter(|w| !w.is_empty());
+        Self::with_adapter(encoder, table, wanted.as_deref())
+    }
+
+    /// The same with the adapter chosen by a substring of its name (`None`: wgpu's default).
+    pub fn with_adapter(encoder: &LaneEncoder, table: &QTable, wanted: Option<&str>) -> Result<Self, GpuError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
         let describe = |a: &wgpu::Adapter| {
@@ -68,8 +74,7 @@ impl GpuQ {
             format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
         };
         let tried = if adapters.is_empty() { "none found".to_string() } else { adapters.iter().map(describe).collect::<Vec<_>>().join(", ") };
-        let wanted = std::env::var("CQLARM_GPU_ADAPTER").ok().filter(|w| !w.is_empty());
-        let adapter = match &wanted {
+        let adapter = match wanted {
             Some(w) => adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&w.to_lowercase())),
             None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
                 power_preference: wgpu::PowerPreference::HighPerformance,
