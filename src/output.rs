@@ -158,6 +158,16 @@ impl RunDir {
         write_atomic(&self.file("metrics.csv"), &w.into_inner().expect("in memory"))
     }
 
+    /// After a cycle: `metrics.csv` rewritten, and the checkpoint every `every` cycles and at
+    /// the run's end (what `train` and `sweep` both do).
+    pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32) -> Result<(), OutputError> {
+        self.write_metrics(exp, rows)?;
+        if run.cycles_done % every.max(1) == 0 || run.finished(exp) {
+            self.write_checkpoint(run, rows)?;
+        }
+        Ok(())
+    }
+
     /// `checkpoint.bin`: a magic line, a JSON header line (run state, metrics so far), then
     /// the Q weights (11 little-endian f32 per cell, in layout order).
     pub fn write_checkpoint(&self, run: &Run, metrics: &[CycleMetrics]) -> Result<(), OutputError> {

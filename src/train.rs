@@ -94,10 +94,7 @@ pub fn train(exp: &Experiment, seed: u64, out: &Path, mut progress: impl FnMut(&
             rows.push(m);
         }
         let run = &engine.runs[0];
-        dir.write_metrics(exp, &rows)?;
-        if run.cycles_done % CHECKPOINT_EVERY == 0 || run.finished(exp) {
-            dir.write_checkpoint(run, &rows)?;
-        }
+        dir.record_cycle(exp, run, &rows, CHECKPOINT_EVERY)?;
         progress(&Progress {
             metrics: rows.last().expect("a cycle ran"),
             cycles_total: exp.schedule.cycles(),

@@ -206,10 +206,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress
             let Some((_, m)) = metrics[slot.engine].iter().find(|(r, _)| *r == slot.index) else { continue };
             slot.rows.push(m.clone());
             let run = &engine.runs[slot.index];
-            slot.dir.write_metrics(&engine.exp, &slot.rows)?;
-            if run.cycles_done % plan.checkpoint_every == 0 || run.finished(&engine.exp) {
-                slot.dir.write_checkpoint(run, &slot.rows)?;
-            }
+            slot.dir.record_cycle(&engine.exp, run, &slot.rows, plan.checkpoint_every)?;
         }
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
         let steps: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
