@@ -263,9 +263,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             if dry_run {
                 return emit(&dry_run_text(&plan, &out));
             }
-            if backend == cqlarm::engine::eval::Backend::Gpu && !cfg!(feature = "gpu") {
-                return Err("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)".into());
-            }
+            backend.check()?;
             sweep_cmd(&plan, &out, resume, backend, quiet)
         }
         Command::Report { dir, out } => {

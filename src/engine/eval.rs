@@ -78,8 +78,22 @@ pub enum Backend {
     Gpu,
 }
 
+impl Backend {
+    /// Whether this build can run the backend (gpu needs the `gpu` feature), so that a
+    /// sweep can refuse `--backend gpu` before training rather than after.
+    pub fn check(self) -> Result<(), String> {
+        match self {
+            Backend::Gpu if !cfg!(feature = "gpu") => {
+                Err("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)".into())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// A Q-value source of `backend` for `learner` of `exp`.
 pub fn source(backend: Backend, exp: &Experiment, learner: &Learner) -> Result<Box<dyn QSource>, String> {
+    backend.check()?;
     match backend {
         Backend::Cpu => Ok(Box::new(CpuQ::new(exp))),
         #[cfg(feature = "gpu")]
@@ -90,7 +104,7 @@ pub fn source(backend: Backend, exp: &Experiment, learner: &Learner) -> Result<B
         #[cfg(not(feature = "gpu"))]
         Backend::Gpu => {
             let _ = learner;
-            Err("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)".into())
+            unreachable!("refused by Backend::check")
         }
     }
 }
