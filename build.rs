@@ -10,12 +10,8 @@ fn main() {
         .ok()
         .filter(|o| o.status.success())
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
-    let dirty = Command::new("git")
-        .args(["status", "--porcelain", "--untracked-files=no"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| !o.stdout.is_empty());
+    let dirty =
+        Command::new("git").args(["status", "--porcelain", "--untracked-files=no"]).output().ok().filter(|o| o.status.success()).map(|o| !o.stdout.is_empty());
     let value = match (commit, dirty) {
         (Some(c), Some(true)) => format!("{c}-dirty"),
         (Some(c), _) => c,

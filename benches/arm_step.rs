@@ -23,7 +23,7 @@ fn event_free(n: usize, arm: &ArmParams, world: &World) -> Vec<([f64; 4], [f64; 
     let mut rng = stream(2024, &[]);
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
-        let z = sampler::start_state(&mut rng, arm, world, 0);
+        let z = sampler::start_state(&mut rng, arm, world, 0).unwrap();
         let cmd = [ACTIONS[(uniform(&mut rng) * 5.0) as usize], ACTIONS[(uniform(&mut rng) * 5.0) as usize]];
         if reference::control_period(arm, Some(world), &z, cmd, 0b111).event.is_none() {
             out.push((z, cmd));

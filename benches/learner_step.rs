@@ -8,12 +8,12 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 use cqlarm::engine::Engine;
-use cqlarm::experiment::{Ablation, Experiment, Scale};
+use cqlarm::experiment::{Experiment, Scale};
 
 const PERIODS: usize = 50;
 
 fn learner_step(c: &mut Criterion) {
-    let mut exp = Experiment::new(Ablation::Baseline, Scale::Paper);
+    let mut exp = Experiment::baseline(Scale::Paper);
     exp.schedule.trials_per_cycle = 200_000;
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -23,11 +23,11 @@ fn learner_step(c: &mut Criterion) {
             // Built inside the pool: the engine sizes its groups for the pool's threads.
             let mut engine = pool.install(|| Engine::new(exp.clone(), &seeds));
             // Past the first periods' start-up (trial starts, first cache misses).
-            pool.install(|| engine.run_periods(200));
+            pool.install(|| engine.run_periods(200)).unwrap();
             group.throughput(Throughput::Elements((learners * PERIODS) as u64));
             group.bench_function(BenchmarkId::from_parameter(learners), |b| {
                 b.iter(|| {
-                    let steps = pool.install(|| engine.run_periods(PERIODS));
+                    let steps = pool.install(|| engine.run_periods(PERIODS)).unwrap();
                     assert_eq!(steps, (learners * PERIODS) as u64, "every learner takes a step each period");
                 })
             });

@@ -1,28 +1,42 @@
 //! cqlarm: Compositional Q-Learning (Tham & Prager) on a batched two-link manipulator.
 //!
-//! The data flow is one way: configuration ([`experiment::Experiment`]) → engine (arms and
-//! learners in lanes, [`engine`]) → run directory ([`output`]) → report ([`report`]).
+//! The data flow is one way: configuration ([`experiment::Experiment`], a preset or a plan
+//! file's variant) → engine (arms and learners in lanes, [`engine`]) → run directory
+//! ([`rundir`]) → report ([`report`]). Modules are layered: a module imports only from the
+//! layers below it (`tests/layers.rs` checks the `use crate::` lines against this order).
 //!
-//! - [`arm`]: the two-link arm (SPEC §1) — parameters and world as data, the scalar f64
-//!   reference and the batched f32 structure-of-arrays kernel;
-//! - [`cmac`], [`learner`], [`tasks`]: the CMAC Q-modules, the CQ-L update (SPEC §3–§4) and
-//!   the tasks and rewards (SPEC §2);
-//! - [`engine`]: learners × arms in lockstep, greedy evaluation and decomposition;
-//! - [`train`]: one learner's run directory; [`simulate`]: physics-only JSON cases;
-//! - [`simd`], [`rng`]: the lane abstraction and the random streams every draw comes from.
+//! 0. [`simd`], [`rng`], [`stats`]: the lane abstraction, the random streams every draw comes
+//!    from, statistics across seeds;
+//! 1. [`arm`]: the two-link arm (SPEC §1) — parameters and world as data, the scalar f64
+//!    reference, the batched f32 kernel, the sampler and the world's analysis;
+//! 2. [`cmac`]: the CMAC coding, the weight tables and the Q-evaluation interface (SPEC §3);
+//! 3. [`gpu`] (feature `gpu`): the WGSL implementation of that interface (SPEC §8);
+//! 4. [`tasks`]: tasks, augmenting bits, rewards (SPEC §2);
+//! 5. [`learner`]: the CQ-L update (SPEC §4);
+//! 6. [`experiment`]: what a run is, presets, variants and plan files;
+//! 7. [`engine`]: learners × arms in lockstep, the rollout loop, greedy evaluation;
+//! 8. [`summary`]: the summary of a learner's run;
+//! 9. [`rundir`]: the run directory's files, written atomically;
+//! 10. [`train`], [`sweep`], [`report`], [`simulate`]: the commands' logic;
+//! 11. [`error`]: the crate-level error the command line prints.
 
 pub mod arm;
 pub mod cmac;
 pub mod engine;
+pub mod error;
 pub mod experiment;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod learner;
-pub mod output;
 pub mod report;
 pub mod rng;
+pub mod rundir;
 pub mod simd;
 pub mod simulate;
+pub mod stats;
+pub mod summary;
 pub mod sweep;
 pub mod tasks;
 pub mod train;
+
+pub use error::Error;

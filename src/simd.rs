@@ -168,16 +168,8 @@ impl F32s {
         let j = t - F32s::splat(MAGIC);
         let r = ((x - j * F32s::splat(P1)) - j * F32s::splat(P2)) - j * F32s::splat(P3);
         let z = r * r;
-        let sin_r = ((F32s::splat(-1.951_529_6e-4) * z + F32s::splat(8.332_161e-3)) * z
-            + F32s::splat(-1.666_665_5e-1))
-            * z
-            * r
-            + r;
-        let cos_r = ((F32s::splat(2.443_315_7e-5) * z + F32s::splat(-1.388_731_6e-3)) * z
-            + F32s::splat(4.166_664_6e-2))
-            * z
-            * z
-            - F32s::splat(0.5) * z
+        let sin_r = ((F32s::splat(-1.951_529_6e-4) * z + F32s::splat(8.332_161e-3)) * z + F32s::splat(-1.666_665_5e-1)) * z * r + r;
+        let cos_r = ((F32s::splat(2.443_315_7e-5) * z + F32s::splat(-1.388_731_6e-3)) * z + F32s::splat(4.166_664_6e-2)) * z * z - F32s::splat(0.5) * z
             + F32s::splat(1.0);
         let odd = quadrant.and(1).eq(1);
         let s = F32s::select(odd, cos_r, sin_r);
@@ -333,6 +325,8 @@ impl Isa {
 /// e^x in f32 within 2 ulp for x in [−87, 88] (0 below, +∞ above), computed with plain
 /// multiplies and adds (Cephes `expf`: x = n ln 2 + r, a degree-6 polynomial in r, 2ⁿ from
 /// the exponent bits), so that it is bit-identical on every machine, unlike a libm call.
+// The Cephes coefficients are kept as published (they round to the same f32).
+#[allow(clippy::excessive_precision)]
 #[inline(always)]
 pub fn exp(x: f32) -> f32 {
     const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23: adding it rounds to an integer
@@ -350,13 +344,7 @@ pub fn exp(x: f32) -> f32 {
     let t = x * std::f32::consts::LOG2_E + MAGIC;
     let n = t - MAGIC;
     let r = (x - n * LN2_HI) - n * LN2_LO;
-    let p = (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
-        + 1.666_666_5e-1)
-        * r
-        + 5.000_000_1e-1)
-        * (r * r)
-        + r
-        + 1.0;
+    let p = (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r + 1.666_666_5e-1) * r + 5.000_000_1e-1) * (r * r) + r + 1.0;
     // 2^n for n in [−126, 127]; n = −127 (x near −87.3) needs two factors.
     let n = (t.to_bits() as i32 - MAGIC.to_bits() as i32).clamp(-126, 127);
     let scale = f32::from_bits(((n + 127) as u32) << 23);
@@ -366,6 +354,7 @@ pub fn exp(x: f32) -> f32 {
 impl F32s {
     /// [`exp`] of every lane, bit-identical to the scalar function lane by lane.
     #[inline(always)]
+    #[allow(clippy::excessive_precision)]
     pub fn exp(self) -> F32s {
         const MAGIC: f32 = 12_582_912.0;
         let x = self;
@@ -373,9 +362,7 @@ impl F32s {
         let n = t - F32s::splat(MAGIC);
         let r = (x - n * F32s::splat(0.693_359_4)) - n * F32s::splat(-2.121_944_4e-4);
         let c = |v: f32| F32s::splat(v);
-        let p = (((((c(1.987_569_1e-4) * r + c(1.398_199_9e-3)) * r + c(8.333_452e-3)) * r + c(4.166_579_6e-2)) * r
-            + c(1.666_666_5e-1))
-            * r
+        let p = (((((c(1.987_569_1e-4) * r + c(1.398_199_9e-3)) * r + c(8.333_452e-3)) * r + c(4.166_579_6e-2)) * r + c(1.666_666_5e-1)) * r
             + c(5.000_000_1e-1))
             * (r * r)
             + r

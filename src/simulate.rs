@@ -16,8 +16,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::arm::lanes::{ArmBatch, LaneKernel};
-use crate::arm::{reference, ArmParams, Event, ParamError, World};
 use crate::arm::world::WorldError;
+use crate::arm::{reference, ArmParams, Event, ParamError, World};
 
 /// A physics case, as read from JSON.
 #[derive(Clone, Debug, Deserialize)]
@@ -85,20 +85,15 @@ pub struct Loaded {
 /// Reads and validates a case file (`-` reads standard input).
 pub fn load(path: &Path) -> Result<Loaded, CaseError> {
     let shown = path.display().to_string();
-    let text = if path == Path::new("-") {
-        std::io::read_to_string(std::io::stdin())
-    } else {
-        std::fs::read_to_string(path)
-    }
-    .map_err(|source| CaseError::Read { path: shown.clone(), source })?;
+    let text = if path == Path::new("-") { std::io::read_to_string(std::io::stdin()) } else { std::fs::read_to_string(path) }
+        .map_err(|source| CaseError::Read { path: shown.clone(), source })?;
     let base = path.parent().filter(|_| path != Path::new("-"));
     parse(&text, &shown, base)
 }
 
 /// Parses and validates a case; `base` is where a relative world path is looked up first.
 pub fn parse(text: &str, shown: &str, base: Option<&Path>) -> Result<Loaded, CaseError> {
-    let case: Case = serde_json::from_str(text)
-        .map_err(|e| CaseError::Json { path: shown.into(), message: e.to_string() })?;
+    let case: Case = serde_json::from_str(text).map_err(|e| CaseError::Json { path: shown.into(), message: e.to_string() })?;
     case.arm.validate().map_err(|source| CaseError::Param { path: shown.into(), source })?;
     let checked = |field: String, values: &[f64], what: &'static str| -> Result<(), CaseError> {
         let expected = if what.starts_with('[') { what.matches(',').count() + 1 } else { 0 };
@@ -143,8 +138,12 @@ pub struct Line {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum EventLine {
     /// The link involved (1 when both links collide at the same substep).
-    Collision { link: u8 },
-    Arrival { destination: u8 },
+    Collision {
+        link: u8,
+    },
+    Arrival {
+        destination: u8,
+    },
     NonFinite,
 }
 

@@ -4,29 +4,96 @@
 //! distinct elemental tasks. The augmenting bits u (bit i for T_i: T1 → 001, T2 → 010,
 //! T3 → 100) start at 0; reaching the current subtask's destination switches its bit on and
 //! the next subtask begins; reaching any other destination does nothing.
+//!
+//! The payoffs ([`Rewards`]) and step limits ([`StepLimits`]) are data with the paper's
+//! values as defaults, so that an experiment may vary them.
 
 use serde::{Deserialize, Serialize};
 
 use crate::arm::world::DESTINATIONS;
 
-/// Cost per step c.
-pub const STEP_COST: f32 = 0.025;
-/// Joint speed above which a step is penalised, rad/s.
-pub const SPEED_LIMIT: f32 = 10.0;
-/// The over-speed penalty.
-pub const OVERSPEED_PENALTY: f32 = -0.05;
-/// Collision penalty per rad/s of the link involved, and its cap.
-pub const COLLISION_RATE: f32 = -0.025;
-pub const COLLISION_CAP: f32 = -0.30;
 /// Values of the augmenting bits (2ⁿ for n = 3 elemental tasks).
 pub const AUGM_STATES: usize = 1 << DESTINATIONS;
 
+/// The reward schedule of the paper's §6.2 and the cost per step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rewards {
+    /// r_g's constant part at an arrival: r_g = arrival_base + arrival_bonus·exp(−(|θ̇1| + |θ̇2|)). Default 0.5.
+    pub arrival_base: f32,
+    /// r_g's speed-dependent part (the whole of it for an arrival at rest). Default 0.5.
+    pub arrival_bonus: f32,
+    /// Collision penalty per rad/s of the link involved. Default −0.025.
+    pub collision_rate: f32,
+    /// The largest collision penalty (most negative value). Default −0.30.
+    pub collision_cap: f32,
+    /// Joint speed above which a step is penalised, rad/s. Default 10.
+    pub speed_limit: f32,
+    /// The over-speed penalty. Default −0.05.
+    pub overspeed_penalty: f32,
+    /// Cost per step c. Default 0.025.
+    pub step_cost: f32,
+}
+
+impl Default for Rewards {
+    fn default() -> Self {
+        Self {
+            arrival_base: 0.5,
+            arrival_bonus: 0.5,
+            collision_rate: -0.025,
+            collision_cap: -0.30,
+            speed_limit: 10.0,
+            overspeed_penalty: -0.05,
+            step_cost: 0.025,
+        }
+    }
+}
+
+/// Step limits of a trial, by the number of subtasks (the paper's §6.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StepLimits {
+    /// An elemental task. Default 100.
+    pub one: u32,
+    /// A composite of two subtasks. Default 250.
+    pub two: u32,
+    /// A composite of three subtasks. Default 400.
+    pub three: u32,
+}
+
+impl Default for StepLimits {
+    fn default() -> Self {
+        Self { one: 100, two: 250, three: 400 }
+    }
+}
+
+impl StepLimits {
+    /// The step limit of a trial of `task`.
+    pub fn of(&self, task: &Task) -> u32 {
+        match task.stages.len() {
+            1 => self.one,
+            2 => self.two,
+            _ => self.three,
+        }
+    }
+}
+
 /// A task: the destinations of its subtasks, in order (0-based: T1 is destination 0).
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+///
+/// Written in files by its name: `T1`–`T3`, `C1`–`C3` for the paper's composites (Table 1),
+/// otherwise the sequence of its subtasks (`T2T1`, `T3T1T2`).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct Task {
-    /// Name used in files: T1–T3, C1–C3 for the paper's composites, else the sequence ("T2T1").
     pub name: String,
     pub stages: Vec<u8>,
+}
+
+/// A task name that does not parse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("task {name:?}: {message} (tasks are T1, T2, T3, C1, C2, C3 or sequences such as T2T1T3)")]
+pub struct TaskError {
+    pub name: String,
+    pub message: String,
 }
 
 impl Task {
@@ -42,17 +109,43 @@ impl Task {
         Task { name, stages: stages.to_vec() }
     }
 
-    pub fn is_composite(&self) -> bool {
-        self.stages.len() > 1
+    /// The task named `name`: `T1`…`T3`, `C1`…`C3`, or a sequence of one to three distinct
+    /// elemental tasks (`T2T1`).
+    pub fn parse(name: &str) -> Result<Task, TaskError> {
+        let fail = |message: &str| TaskError { name: name.chars().take(40).collect(), message: message.into() };
+        let stages: Vec<u8> = match name {
+            "C1" => vec![0, 2],
+            "C2" => vec![1, 2],
+            "C3" => vec![0, 1, 2],
+            _ => {
+                let parts: Vec<&str> = name.split('T').collect();
+                if parts.len() < 2 || !parts[0].is_empty() {
+                    return Err(fail("not a task name"));
+                }
+                let mut stages = Vec::new();
+                for p in &parts[1..] {
+                    match p.parse::<u8>() {
+                        Ok(k) if (1..=DESTINATIONS as u8).contains(&k) => stages.push(k - 1),
+                        _ => return Err(fail("each subtask is T1, T2 or T3")),
+                    }
+                }
+                stages
+            }
+        };
+        if stages.len() > DESTINATIONS {
+            return Err(fail("at most three subtasks"));
+        }
+        let mut seen = stages.clone();
+        seen.sort_unstable();
+        seen.dedup();
+        if seen.len() != stages.len() {
+            return Err(fail("a subtask appears twice"));
+        }
+        Ok(Task::of(&stages))
     }
 
-    /// Step limit of a trial: 100 for an elemental task, 250 for two subtasks, 400 for three.
-    pub fn step_limit(&self) -> u32 {
-        match self.stages.len() {
-            1 => 100,
-            2 => 250,
-            _ => 400,
-        }
+    pub fn is_composite(&self) -> bool {
+        self.stages.len() > 1
     }
 
     /// The stage in progress under bits `augm` (the number of subtasks done).
@@ -81,6 +174,35 @@ impl Task {
     /// The bits once every subtask is done (Table 1's "augm at end").
     pub fn final_augm(&self) -> u8 {
         self.stages.iter().fold(0, |u, &s| u | (1 << s))
+    }
+}
+
+impl Serialize for Task {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name)
+    }
+}
+
+impl<'de> Deserialize<'de> for Task {
+    /// A task name, or the `{"name", "stages"}` object of manifests written before names.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Name(String),
+            Legacy { name: String, stages: Vec<u8> },
+        }
+        let name = match Form::deserialize(d)? {
+            Form::Name(name) => name,
+            Form::Legacy { name, stages } => {
+                let task = Task::parse(&name).map_err(serde::de::Error::custom)?;
+                if task.stages != stages {
+                    return Err(serde::de::Error::custom(format!("task {name}: stages {stages:?} do not match its name")));
+                }
+                return Ok(task);
+            }
+        };
+        Task::parse(&name).map_err(serde::de::Error::custom)
     }
 }
 
@@ -128,27 +250,29 @@ pub enum StepEnd {
     Collided { link1: bool, link2: bool },
 }
 
-/// The payoff R = r_g + r_a − c of a step ending with joint speeds `speeds` (SPEC §2).
-pub fn payoff(end: StepEnd, speeds: [f32; 2]) -> f32 {
-    let [v1, v2] = speeds.map(f32::abs);
-    let goal = match end {
-        StepEnd::Arrived => 0.5 + 0.5 * crate::simd::exp(-(v1 + v2)),
-        _ => 0.0,
-    };
-    let penalty = match end {
-        StepEnd::Collided { link1, link2 } => {
-            // Both links involved: the larger speed (the larger penalty magnitude).
-            let v = match (link1, link2) {
-                (true, true) => v1.max(v2),
-                (true, false) => v1,
-                _ => v2,
-            };
-            (COLLISION_RATE * v).max(COLLISION_CAP)
-        }
-        _ if v1 > SPEED_LIMIT || v2 > SPEED_LIMIT => OVERSPEED_PENALTY,
-        _ => 0.0,
-    };
-    goal + penalty - STEP_COST
+impl Rewards {
+    /// The payoff R = r_g + r_a − c of a step ending with joint speeds `speeds` (SPEC §2).
+    pub fn payoff(&self, end: StepEnd, speeds: [f32; 2]) -> f32 {
+        let [v1, v2] = speeds.map(f32::abs);
+        let goal = match end {
+            StepEnd::Arrived => self.arrival_base + self.arrival_bonus * crate::simd::exp(-(v1 + v2)),
+            _ => 0.0,
+        };
+        let penalty = match end {
+            StepEnd::Collided { link1, link2 } => {
+                // Both links involved: the larger speed (the larger penalty magnitude).
+                let v = match (link1, link2) {
+                    (true, true) => v1.max(v2),
+                    (true, false) => v1,
+                    _ => v2,
+                };
+                (self.collision_rate * v).max(self.collision_cap)
+            }
+            _ if v1 > self.speed_limit || v2 > self.speed_limit => self.overspeed_penalty,
+            _ => 0.0,
+        };
+        goal + penalty - self.step_cost
+    }
 }
 
 /// How a step leaves the trial.
@@ -164,9 +288,16 @@ pub struct Outcome {
     pub success: bool,
 }
 
+impl Outcome {
+    /// Whether the trial is over (terminated or truncated).
+    pub fn ends_trial(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
 /// The trial's bookkeeping after a step that ended in `end`, with `steps` steps taken so far
-/// including this one.
-pub fn advance(task: &Task, augm: u8, end: StepEnd, steps: u32) -> Outcome {
+/// including this one, under the step limit `limit`.
+pub fn advance(task: &Task, augm: u8, end: StepEnd, steps: u32, limit: u32) -> Outcome {
     let (augm, terminated, success) = match end {
         StepEnd::Arrived => {
             let dest = task.current(augm).expect("a trial in progress has a current subtask");
@@ -177,7 +308,7 @@ pub fn advance(task: &Task, augm: u8, end: StepEnd, steps: u32) -> Outcome {
         StepEnd::Collided { .. } => (augm, true, false),
         StepEnd::Moving => (augm, false, false),
     };
-    Outcome { augm, terminated, truncated: !terminated && steps >= task.step_limit(), success }
+    Outcome { augm, terminated, truncated: !terminated && steps >= limit, success }
 }
 
 #[cfg(test)]
@@ -205,10 +336,31 @@ mod tests {
     }
 
     #[test]
+    fn task_names_parse_and_round_trip() {
+        for t in elemental().into_iter().chain(all_composites()) {
+            assert_eq!(Task::parse(&t.name).unwrap(), t);
+            let json = serde_json::to_string(&t).unwrap();
+            assert_eq!(serde_json::from_str::<Task>(&json).unwrap(), t);
+        }
+        assert_eq!(Task::parse("T1T3").unwrap().name, "C1");
+        let legacy: Task = serde_json::from_str(r#"{"name": "C2", "stages": [1, 2]}"#).unwrap();
+        assert_eq!(legacy, Task::of(&[1, 2]));
+        for bad in ["", "T", "T4", "T1T1", "X1", "C4", "T1T2T3T1", "1T2", "T0"] {
+            assert!(Task::parse(bad).is_err(), "{bad:?} parsed");
+        }
+        assert!(serde_json::from_str::<Task>(r#"{"name": "C2", "stages": [0, 2]}"#).is_err());
+    }
+
+    #[test]
     fn step_limits() {
-        assert_eq!(Task::of(&[1]).step_limit(), 100);
-        assert_eq!(Task::of(&[1, 0]).step_limit(), 250);
-        assert_eq!(Task::of(&[2, 0, 1]).step_limit(), 400);
+        let l = StepLimits::default();
+        assert_eq!(l.of(&Task::of(&[1])), 100);
+        assert_eq!(l.of(&Task::of(&[1, 0])), 250);
+        assert_eq!(l.of(&Task::of(&[2, 0, 1])), 400);
+    }
+
+    fn payoff(end: StepEnd, v: [f32; 2]) -> f32 {
+        Rewards::default().payoff(end, v)
     }
 
     #[test]
@@ -221,7 +373,7 @@ mod tests {
 
     #[test]
     fn collision_penalty_uses_the_link_involved_and_is_capped() {
-        let c = |l1, l2, v: [f32; 2]| payoff(StepEnd::Collided { link1: l1, link2: l2 }, v) + STEP_COST;
+        let c = |l1, l2, v: [f32; 2]| payoff(StepEnd::Collided { link1: l1, link2: l2 }, v) + 0.025;
         assert!((c(true, false, [4.0, 9.0]) - -0.1).abs() < 1e-7);
         assert!((c(false, true, [4.0, -9.0]) - -0.225).abs() < 1e-7);
         assert!((c(true, true, [4.0, -9.0]) - -0.225).abs() < 1e-7);
@@ -241,21 +393,21 @@ mod tests {
     #[test]
     fn subtasks_advance_in_order_and_the_last_arrival_terminates() {
         let c3 = Task::of(&[0, 1, 2]);
-        let o = advance(&c3, 0, StepEnd::Arrived, 5);
+        let o = advance(&c3, 0, StepEnd::Arrived, 5, 400);
         assert_eq!(o, Outcome { augm: 0b001, terminated: false, truncated: false, success: false });
-        let o = advance(&c3, 0b011, StepEnd::Arrived, 9);
+        let o = advance(&c3, 0b011, StepEnd::Arrived, 9, 400);
         assert_eq!(o, Outcome { augm: 0b111, terminated: true, truncated: false, success: true });
-        let o = advance(&c3, 0b001, StepEnd::Collided { link1: true, link2: false }, 9);
+        let o = advance(&c3, 0b001, StepEnd::Collided { link1: true, link2: false }, 9, 400);
         assert!(o.terminated && !o.success && o.augm == 0b001);
     }
 
     #[test]
     fn timeouts_truncate_but_do_not_terminate() {
         let t = Task::of(&[1]);
-        assert_eq!(advance(&t, 0, StepEnd::Moving, 99), Outcome { augm: 0, terminated: false, truncated: false, success: false });
-        assert_eq!(advance(&t, 0, StepEnd::Moving, 100), Outcome { augm: 0, terminated: false, truncated: true, success: false });
+        assert_eq!(advance(&t, 0, StepEnd::Moving, 99, 100), Outcome { augm: 0, terminated: false, truncated: false, success: false });
+        assert_eq!(advance(&t, 0, StepEnd::Moving, 100, 100), Outcome { augm: 0, terminated: false, truncated: true, success: false });
         // Arrival on the last allowed step is a success, not a timeout.
-        let o = advance(&t, 0, StepEnd::Arrived, 100);
+        let o = advance(&t, 0, StepEnd::Arrived, 100, 100);
         assert!(o.success && o.terminated && !o.truncated);
     }
 }

@@ -13,18 +13,14 @@ fn scratch(name: &str) -> PathBuf {
     common::scratch("cli", name)
 }
 
-fn write_case(dir: &PathBuf, name: &str, json: &str) -> String {
+fn write_case(dir: &std::path::Path, name: &str, json: &str) -> String {
     let path = dir.join(name);
     std::fs::write(&path, json).unwrap();
     path.display().to_string()
 }
 
 fn lines(out: &Output) -> Vec<serde_json::Value> {
-    String::from_utf8(out.stdout.clone())
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("each line is JSON"))
-        .collect()
+    String::from_utf8(out.stdout.clone()).unwrap().lines().map(|l| serde_json::from_str(l).expect("each line is JSON")).collect()
 }
 
 fn state(line: &serde_json::Value) -> [f64; 4] {
@@ -63,11 +59,7 @@ fn simulate_prints_the_reference_trajectory_to_the_last_digit() {
 fn simulate_with_a_world_stops_at_the_first_event() {
     let dir = scratch("world");
     // Start just clear of joint 1's lower limit, moving towards it: a collision of link 1.
-    let case = write_case(
-        &dir,
-        "case.json",
-        r#"{"initial": [0.85, -4.0, 0.0, 0.0], "commands": [[0, 0], [0, 0], [0, 0], [0, 0]], "world": true}"#,
-    );
+    let case = write_case(&dir, "case.json", r#"{"initial": [0.85, -4.0, 0.0, 0.0], "commands": [[0, 0], [0, 0], [0, 0], [0, 0]], "world": true}"#);
     for precision in ["f64", "f32"] {
         let got = lines(&cqlarm(&["simulate", "--case", &case, "--precision", precision]));
         assert!(got.len() >= 2 && got.len() < 5, "{precision}: {} lines", got.len());
@@ -82,11 +74,7 @@ fn simulate_with_a_world_stops_at_the_first_event() {
 fn simulate_finds_a_world_file_beside_the_case() {
     let dir = scratch("worldfile");
     // A world whose D1 sits where the resting arm's end-effector is: immediate arrival.
-    std::fs::write(
-        dir.join("w.toml"),
-        "theta1_range = [-3.0, 3.0]\ndestinations = [[0.0, -1.0], [0.5, 0.5], [-0.5, 0.5]]\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join("w.toml"), "theta1_range = [-3.0, 3.0]\ndestinations = [[0.0, -1.0], [0.5, 0.5], [-0.5, 0.5]]\n").unwrap();
     let case = write_case(&dir, "case.json", r#"{"initial": [0, 0, 0, 0], "commands": [[0, 0]], "world": "w.toml"}"#);
     let got = lines(&cqlarm(&["simulate", "--case", &case]));
     assert_eq!(got[1]["event"], serde_json::json!({"kind": "arrival", "destination": 1}));
@@ -137,11 +125,7 @@ fn simulate_rejects_bad_cases_with_one_line_naming_the_problem() {
 #[test]
 fn simulate_reports_a_state_that_stops_being_finite() {
     let dir = scratch("nonfinite");
-    let case = write_case(
-        &dir,
-        "case.json",
-        r#"{"arm": {"k1": [1e9, 1e9]}, "initial": [2, 0, 0.5, 0], "commands": [[0.4, 0.4], [0.4, 0.4], [0.4, 0.4]]}"#,
-    );
+    let case = write_case(&dir, "case.json", r#"{"arm": {"k1": [1e9, 1e9]}, "initial": [2, 0, 0.5, 0], "commands": [[0.4, 0.4], [0.4, 0.4], [0.4, 0.4]]}"#);
     let out = cqlarm(&["simulate", "--case", &case]);
     assert!(!out.status.success());
     let got = lines(&out);
@@ -184,8 +168,18 @@ fn tiny_train(out: &std::path::Path, extra: &[&str]) -> Output {
     let mut args = vec!["train"];
     args.extend(seed);
     args.extend([
-        "--scale", "quick", "--trials-per-cycle", "60", "--cycles-elemental", "2",
-        "--cycles-composite", "1", "--eval-starts", "40", "--quiet", "--out",
+        "--scale",
+        "quick",
+        "--trials-per-cycle",
+        "60",
+        "--cycles-elemental",
+        "2",
+        "--cycles-composite",
+        "1",
+        "--eval-starts",
+        "40",
+        "--quiet",
+        "--out",
     ]);
     args.push(out.to_str().unwrap());
     args.extend_from_slice(extra);
@@ -199,10 +193,7 @@ fn train_writes_a_complete_run_directory_and_eval_reads_it() {
     let o = tiny_train(&out, &["--set", "learner.q_rate=0.6"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
-    assert_eq!(
-        manifest["architecture"],
-        serde_json::json!({"modules": 3, "cmacs": 66, "weights_per_cmac": 20736, "weights_total": 1368576})
-    );
+    assert_eq!(manifest["architecture"], serde_json::json!({"modules": 3, "cmacs": 66, "weights_per_cmac": 20736, "weights_total": 1368576}));
     assert_eq!(manifest["seed"], 5);
     assert_eq!(manifest["experiment"]["learner"]["q_rate"], 0.6);
     assert_eq!(manifest["experiment"]["schedule"]["trials_per_cycle"], 60);

@@ -27,9 +27,14 @@ fn open(table: &QTable) -> Option<GpuQ> {
 fn states(n: usize, seed: u64) -> Vec<[f32; 4]> {
     let mut rng = stream(seed, &[]);
     let mut out: Vec<[f32; 4]> = (0..n)
-        .map(|_| [-0.3 + 6.9 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng), -3.4 + 6.8 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng)].map(|v| v as f32))
+        .map(|_| {
+            [-0.3 + 6.9 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng), -3.4 + 6.8 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng)]
+                .map(|v| v as f32)
+        })
         .collect();
-    out.extend([[0.7853982, 10.0, -2.3561945, -10.0], [5.497787, -10.0, 2.3561945, 10.0], [100.0, 1e6, -100.0, -1e6], [0.0; 4]]);
+    // Exact edges: the joint limits (π/4, 7π/4; ±3π/4) and the velocity clamp.
+    use std::f32::consts::FRAC_PI_4;
+    out.extend([[FRAC_PI_4, 10.0, -3.0 * FRAC_PI_4, -10.0], [7.0 * FRAC_PI_4, -10.0, 3.0 * FRAC_PI_4, 10.0], [100.0, 1e6, -100.0, -1e6], [0.0; 4]]);
     out
 }
 
@@ -108,11 +113,13 @@ fn eval_and_sweep_give_the_same_numbers_on_cpu_and_gpu() {
     let mut results = Vec::new();
     for backend in ["cpu", "gpu"] {
         let out = dir.join(backend);
-        let mut args = vec!["sweep", "--seeds", "2", "--ablation", "baseline", "--ablation", "six-modules", "--backend", backend, "--out", out.to_str().unwrap()];
+        let mut args =
+            vec!["sweep", "--seeds", "2", "--ablation", "baseline", "--ablation", "six-modules", "--backend", backend, "--out", out.to_str().unwrap()];
         args.extend_from_slice(&tiny);
         let o = cqlarm(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let summary: Vec<String> = std::fs::read_to_string(out.join("summary.csv")).unwrap().lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect();
+        let summary: Vec<String> =
+            std::fs::read_to_string(out.join("summary.csv")).unwrap().lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect();
         let e = cqlarm(&["eval", out.join("six-modules/seed-1").to_str().unwrap(), "--backend", backend]);
         assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
         let eval: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();

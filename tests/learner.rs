@@ -70,10 +70,7 @@ fn posterior_matches_equation_5_by_hand() {
         e.iter().map(|v| v / z).collect()
     };
     let sigma2 = 0.3f64 * 0.3;
-    let p: Vec<f64> = values
-        .iter()
-        .map(|q| (-((d - q[0] as f64).powi(2) + (d - q[1] as f64).powi(2)) / (2.0 * sigma2)).exp())
-        .collect();
+    let p: Vec<f64> = values.iter().map(|q| (-((d - q[0] as f64).powi(2) + (d - q[1] as f64).powi(2)) / (2.0 * sigma2)).exp()).collect();
     let z: f64 = (0..3).map(|i| g[i] * p[i]).sum();
     for i in 0..3 {
         close(u.prior[i], g[i], "g");
@@ -193,7 +190,8 @@ fn two_inputs_share_a_weight_iff_they_share_a_cell() {
     let e = Encoder::new([std::f64::consts::FRAC_PI_4, 7.0 * std::f64::consts::FRAC_PI_4], [-2.356, 2.356]).lanes();
     let mut rng = stream(6, &[]);
     for _ in 0..2000 {
-        let x = [0.8 + 4.7 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng)].map(|v| v as f32);
+        let x =
+            [0.8 + 4.7 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng)].map(|v| v as f32);
         // A neighbour at most one cell away along each input.
         let x2: [f32; 4] = std::array::from_fn(|d| x[d] + (uniform(&mut rng) as f32 - 0.5) * if d % 2 == 0 { 0.8 } else { 6.0 });
         let (cx, cy) = (e.cells_one(x), e.cells_one(x2));
@@ -246,7 +244,10 @@ fn lane_cmac_coding_equals_the_scalar_coding_bit_for_bit() {
     let e = Encoder::new([0.785, 5.498], [-2.356, 2.356]).lanes();
     let mut rng = stream(13, &[]);
     let mut xs: Vec<[f32; 4]> = (0..20_003)
-        .map(|_| [-2.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng)].map(|v| v as f32))
+        .map(|_| {
+            [-2.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng)]
+                .map(|v| v as f32)
+        })
         .collect();
     // Cell edges exactly, and non-finite inputs.
     xs.push([0.329_092_65, 10.0, -10.0, f32::NAN]);

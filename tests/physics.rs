@@ -43,14 +43,7 @@ fn lane_kernel_matches_f64_reference_over_40_periods() {
     let arms = 200;
     let mut batch = ArmBatch::new(arms);
     let mut exact: Vec<State> = (0..arms)
-        .map(|_| {
-            [
-                0.8 + 4.7 * uniform(&mut rng),
-                -2.0 + 4.0 * uniform(&mut rng),
-                -2.3 + 4.6 * uniform(&mut rng),
-                -2.0 + 4.0 * uniform(&mut rng),
-            ]
-        })
+        .map(|_| [0.8 + 4.7 * uniform(&mut rng), -2.0 + 4.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -2.0 + 4.0 * uniform(&mut rng)])
         .collect();
     for (i, z) in exact.iter().enumerate() {
         batch.set_state(i, z.map(|v| v as f32));
@@ -173,20 +166,14 @@ fn capsule_touching_a_half_plane_collides() {
     let z = [1.0, 0.0, 0.0, 0.0];
     let tip_y = -1.0f64.cos();
     let elbow_y = -0.5 * 1.0f64.cos();
-    let floor = |offset: f64| World {
-        half_planes: vec![HalfPlane { normal: [0.0, 1.0], offset }],
-        ..open_world()
-    };
+    let floor = |offset: f64| World { half_planes: vec![HalfPlane { normal: [0.0, 1.0], offset }], ..open_world() };
     let r = 0.02;
     assert_eq!(both(&arm, &floor(tip_y - r - 1e-4), z, [0.0; 2], 0).0, None);
     assert_eq!(both(&arm, &floor(tip_y - r + 1e-4), z, [0.0; 2], 0).0, collision(false, true));
     // A floor up to the elbow touches both capsules (the elbow belongs to each).
     assert_eq!(both(&arm, &floor(elbow_y - r + 1e-4), z, [0.0; 2], 0).0, collision(true, true));
     // A tilted wall x ≥ … given by an unnormalised normal, loaded from TOML.
-    let wall = World::from_toml(
-        "destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]]\n[[half_planes]]\nnormal = [-2.0, 0.0]\noffset = -1.7\n",
-    )
-    .unwrap();
+    let wall = World::from_toml("destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]]\n[[half_planes]]\nnormal = [-2.0, 0.0]\noffset = -1.7\n").unwrap();
     // Solid region −x ≤ −0.85, i.e. x ≥ 0.85; the tip is at x = sin(1.0) ≈ 0.841 (+ r = 0.861).
     assert_eq!(both(&arm, &wall, z, [0.0; 2], 0).0, collision(false, true));
 }
@@ -277,7 +264,7 @@ fn trajectory(who: u64, lane: usize, size: usize, threads: usize, isa: Isa) -> V
     let mut rngs: Vec<_> = ids.iter().map(|&id| stream(5, &[id])).collect();
     let mut batch = ArmBatch::new(size);
     for i in 0..size {
-        let z = sampler::start_state(&mut rngs[i], &arm, &world, 0);
+        let z = sampler::start_state(&mut rngs[i], &arm, &world, 0).unwrap();
         batch.set_state(i, z.map(|v| v as f32));
         batch.arrival_mask[i] = 0b111;
     }
@@ -286,7 +273,7 @@ fn trajectory(who: u64, lane: usize, size: usize, threads: usize, isa: Isa) -> V
     for _ in 0..30 {
         for i in 0..size {
             if batch.event[i] != 0 {
-                let z = sampler::start_state(&mut rngs[i], &arm, &world, 0);
+                let z = sampler::start_state(&mut rngs[i], &arm, &world, 0).unwrap();
                 batch.set_state(i, z.map(|v| v as f32));
             }
             batch.cmd1[i] = random_action(&mut rngs[i]) as f32;
@@ -319,7 +306,7 @@ fn lane_kernel_and_reference_report_the_same_events_in_the_default_world() {
     let mut rng = stream(3, &[]);
     let (mut periods, mut same, mut collisions, mut arrivals) = (0, 0, 0, 0);
     for _ in 0..400 {
-        let mut z = sampler::start_state(&mut rng, &arm, &world, 0);
+        let mut z = sampler::start_state(&mut rng, &arm, &world, 0).unwrap();
         for _ in 0..40 {
             let cmd = [random_action(&mut rng), random_action(&mut rng)];
             let exact = reference::control_period(&arm, Some(&world), &z, cmd, 0b111);

@@ -17,7 +17,8 @@ fn scratch(name: &str) -> PathBuf {
 const TINY: [&str; 10] = ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "3", "--cycles-composite", "2", "--eval-starts", "40"];
 
 /// A longer schedule for the kill-and-resume test: 8 + 2 cycles, a checkpoint every 2.
-const LONG: [&str; 12] = ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "8", "--cycles-composite", "2", "--eval-starts", "40", "--checkpoint-every", "2"];
+const LONG: [&str; 12] =
+    ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "8", "--cycles-composite", "2", "--eval-starts", "40", "--checkpoint-every", "2"];
 
 fn sweep_args<'a>(out: &'a Path, schedule: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec!["sweep", "--quiet", "--out", out.to_str().unwrap()];
@@ -65,7 +66,7 @@ fn a_sweep_learner_equals_train_at_any_thread_count() {
     assert_eq!(summary_without_seconds(&dir.join("sweep1")), summary_without_seconds(&dir.join("sweep2")));
     let rows = summary_without_seconds(&dir.join("sweep1"));
     assert_eq!(rows.len(), 6, "a header and one row per learner");
-    assert!(rows[0].starts_with("ablation,seed,greedy_T1"));
+    assert!(rows[0].starts_with("variant,seed,greedy_T1"));
 }
 
 #[test]
@@ -165,7 +166,10 @@ fn dry_run_prints_the_plan_and_writes_nothing() {
     let o = sweep(&out, &["--seeds", "4", "--ablation", "all", "--dry-run"]);
     ok(&o);
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("16 learner(s) of 4 seed(s) × 4 ablation(s)"), "{text}");
+    assert!(text.contains("16 learner(s) of 4 seed(s) × 4 variant(s)"), "{text}");
+    // Each variant's difference from the baseline, and nothing else.
+    assert!(text.contains("baseline (preset baseline): the baseline"), "{text}");
+    assert!(text.contains("six-modules (preset six-modules): learner.modules: 3 → 6\n"), "{text}");
     assert!(text.contains("memory:") && text.contains("estimated agent steps:") && text.contains("min"), "{text}");
     assert!(!out.exists());
 }

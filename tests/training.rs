@@ -5,12 +5,12 @@ use rayon::prelude::*;
 
 use cqlarm::engine::eval::{decomposition, greedy_success};
 use cqlarm::engine::{Engine, Run};
-use cqlarm::experiment::{Ablation, Experiment, Scale};
-use cqlarm::output::RunDir;
+use cqlarm::experiment::{presets, Experiment, Scale};
+use cqlarm::rundir::RunDir;
 
 /// A small schedule for the exactness tests: 2 + 1 cycles of 150 trials.
-fn tiny(ablation: Ablation) -> Experiment {
-    let mut e = Experiment::new(ablation, Scale::Quick);
+fn tiny(preset: &str) -> Experiment {
+    let mut e = Experiment::preset(preset, Scale::Quick).unwrap();
     e.schedule.trials_per_cycle = 150;
     e.schedule.cycles_elemental = 2;
     e.schedule.cycles_composite = 1;
@@ -22,7 +22,7 @@ fn train(exp: &Experiment, seeds: &[u64]) -> (Engine, Vec<Vec<cqlarm::engine::Cy
     let mut engine = Engine::new(exp.clone(), seeds);
     let mut rows = vec![Vec::new(); seeds.len()];
     while !engine.finished() {
-        for (r, m) in engine.run_cycle() {
+        for (r, m) in engine.run_cycle().unwrap() {
             rows[r].push(m);
         }
     }
@@ -35,14 +35,14 @@ fn train(exp: &Experiment, seeds: &[u64]) -> (Engine, Vec<Vec<cqlarm::engine::Cy
 /// used to calibrate the defaults.
 #[test]
 fn quick_schedule_learns_and_decomposes_on_seven_of_eight_seeds() {
-    let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
+    let exp = Experiment::baseline(Scale::Quick);
     let seeds: Vec<u64> = (100..108).collect();
     let results: Vec<(u64, Vec<f64>, bool)> = seeds
         .par_iter()
         .map(|&seed| {
             let (engine, _) = train(&exp, &[seed]);
             let learner = &engine.runs[0].learner;
-            let success = greedy_success(&exp, learner);
+            let success = greedy_success(&exp, learner).unwrap();
             let decomposed = decomposition(&exp, learner).decomposed.iter().all(|&d| d);
             (seed, success, decomposed)
         })
@@ -58,7 +58,7 @@ fn quick_schedule_learns_and_decomposes_on_seven_of_eight_seeds() {
 
 #[test]
 fn a_learner_is_bitwise_identical_alone_and_among_others() {
-    let exp = tiny(Ablation::Baseline);
+    let exp = tiny("baseline");
     let (alone, alone_rows) = train(&exp, &[9]);
     let (crowd, crowd_rows) = train(&exp, &[4, 9, 13]);
     assert_eq!(crowd.runs[1], alone.runs[0]);
@@ -70,7 +70,7 @@ fn a_learner_is_bitwise_identical_alone_and_among_others() {
 
 #[test]
 fn several_arms_per_learner_share_its_trials() {
-    let mut exp = tiny(Ablation::Baseline);
+    let mut exp = tiny("baseline");
     exp.schedule.arms = 4;
     let (engine, rows) = train(&exp, &[2]);
     assert!(rows[0].iter().all(|m| m.trials == 150));
@@ -80,13 +80,13 @@ fn several_arms_per_learner_share_its_trials() {
 
 #[test]
 fn a_checkpoint_resumes_bit_identically() {
-    let exp = tiny(Ablation::Noise);
+    let exp = tiny("noise");
     let (whole, whole_rows) = train(&exp, &[21]);
     // Two cycles, a checkpoint written and read back, then the rest.
     let mut engine = Engine::new(exp.clone(), &[21]);
     let mut rows = Vec::new();
     for _ in 0..2 {
-        rows.extend(engine.run_cycle().into_iter().map(|(_, m)| m));
+        rows.extend(engine.run_cycle().unwrap().into_iter().map(|(_, m)| m));
     }
     let dir = std::env::temp_dir().join(format!("cqlarm-ckpt-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -96,7 +96,7 @@ fn a_checkpoint_resumes_bit_identically() {
     assert_eq!(read_rows, rows);
     let mut resumed = Engine::with_runs(exp.clone(), vec![run]);
     while !resumed.finished() {
-        rows.extend(resumed.run_cycle().into_iter().map(|(_, m)| m));
+        rows.extend(resumed.run_cycle().unwrap().into_iter().map(|(_, m)| m));
     }
     assert_eq!(resumed.runs[0], whole.runs[0]);
     assert_eq!(rows, whole_rows[0]);
@@ -105,7 +105,7 @@ fn a_checkpoint_resumes_bit_identically() {
 
 #[test]
 fn every_ablation_trains_with_its_own_architecture() {
-    for ablation in Ablation::ALL {
+    for ablation in presets::names() {
         let exp = tiny(ablation);
         let (engine, rows) = train(&exp, &[1]);
         let run = &engine.runs[0];
@@ -114,7 +114,7 @@ fn every_ablation_trains_with_its_own_architecture() {
         // Phase 2 presents every task, the composites included.
         let last = &rows[0][2];
         assert_eq!(last.phase, 2);
-        assert!(last.task_trials.iter().all(|&n| n > 0), "{ablation:?}: {:?}", last.task_trials);
+        assert!(last.task_trials.iter().all(|&n| n > 0), "{ablation}: {:?}", last.task_trials);
         assert_eq!(last.trials, last.successes + last.collisions + last.timeouts);
         assert_eq!(last.gating.len(), cqlarm::engine::gating_columns(&exp).len());
     }
@@ -122,14 +122,14 @@ fn every_ablation_trains_with_its_own_architecture() {
 
 #[test]
 fn grouping_of_learners_does_not_change_results() {
-    let exp = tiny(Ablation::SixModules);
+    let exp = tiny("six-modules");
     let seeds = [3, 1, 4, 1, 5];
     let (reference, _) = train(&exp, &seeds);
     for group in [1, 2, 5] {
         let mut engine = Engine::new(exp.clone(), &seeds);
         engine.set_group(group);
         while !engine.finished() {
-            engine.run_cycle();
+            engine.run_cycle().unwrap();
         }
         assert_eq!(engine.runs, reference.runs, "groups of {group}");
     }

@@ -1,5 +1,6 @@
 //! The default world meets SPEC §1.4's requirements, and start states are valid.
 
+use cqlarm::arm::analysis::blocked_path_fraction;
 use cqlarm::arm::world::{forward_kinematics, DESTINATIONS};
 use cqlarm::arm::{sampler, ArmParams, World};
 use cqlarm::rng::stream;
@@ -23,10 +24,10 @@ fn every_destination_has_a_collision_free_ik_solution_and_two_have_two() {
 #[test]
 fn obstacles_block_some_but_not_all_straight_joint_space_paths() {
     let arm = ArmParams::default();
-    let blocked = World::default().blocked_path_fraction(&arm, 300, 9);
+    let blocked = blocked_path_fraction(&arm, &World::default(), 300, 9).unwrap().unwrap();
     assert!((0.1..0.9).contains(&blocked), "blocked fraction {blocked}");
     let open = World { circles: vec![], ..World::default() };
-    assert_eq!(open.blocked_path_fraction(&arm, 50, 9), 0.0);
+    assert_eq!(blocked_path_fraction(&arm, &open, 50, 9).unwrap(), Some(0.0));
 }
 
 #[test]
@@ -37,7 +38,7 @@ fn start_states_are_at_rest_free_and_away_from_the_first_destination() {
     for first in 0..DESTINATIONS as u8 {
         let (mut lo, mut hi) = (f64::MAX, f64::MIN);
         for _ in 0..2000 {
-            let z = sampler::start_state(&mut rng, &arm, &world, first);
+            let z = sampler::start_state(&mut rng, &arm, &world, first).unwrap();
             assert_eq!((z[1], z[3]), (0.0, 0.0));
             assert!(world.collision(&arm, z[0], z[2]).is_none());
             let (_, p2) = forward_kinematics(&arm, z[0], z[2]);

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use cqlarm::engine::eval::{decomposition, greedy_success};
 use cqlarm::engine::Engine;
-use cqlarm::experiment::{Ablation, Experiment, Scale};
+use cqlarm::experiment::{Experiment, Scale};
 
 fn set(exp: &mut Experiment, key: &str, value: &str) {
     exp.set(key, value).unwrap_or_else(|e| panic!("{e}"));
@@ -19,7 +19,7 @@ fn set(exp: &mut Experiment, key: &str, value: &str) {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut base = Experiment::new(Ablation::Baseline, Scale::Quick);
+    let mut base = Experiment::baseline(Scale::Quick);
     let mut seeds = vec![0u64];
     let mut grid: Vec<(String, Vec<String>)> = Vec::new();
     let mut curve = false;
@@ -27,7 +27,13 @@ fn main() {
     while i < args.len() {
         let v = args.get(i + 1).cloned().unwrap_or_default();
         match args[i].as_str() {
-            "--ablation" => base = { let mut e = Experiment::new(serde_json::from_value(serde_json::Value::String(v)).unwrap(), Scale::Quick); e.schedule = base.schedule.clone(); e },
+            "--ablation" => {
+                base = {
+                    let mut e = Experiment::preset(&v, Scale::Quick).unwrap();
+                    e.schedule = base.schedule.clone();
+                    e
+                }
+            }
             "--trials" => base.schedule.trials_per_cycle = v.parse().unwrap(),
             "--elemental" => base.schedule.cycles_elemental = v.parse().unwrap(),
             "--composite" => base.schedule.cycles_composite = v.parse().unwrap(),
@@ -52,7 +58,16 @@ fn main() {
     // Every combination of the grid.
     let mut settings: Vec<Vec<(String, String)>> = vec![vec![]];
     for (k, vals) in &grid {
-        settings = settings.iter().flat_map(|s| vals.iter().map(move |v| { let mut s = s.clone(); s.push((k.clone(), v.clone())); s })).collect();
+        settings = settings
+            .iter()
+            .flat_map(|s| {
+                vals.iter().map(move |v| {
+                    let mut s = s.clone();
+                    s.push((k.clone(), v.clone()));
+                    s
+                })
+            })
+            .collect();
     }
     let jobs: Vec<(Vec<(String, String)>, u64)> = settings.iter().flat_map(|s| seeds.iter().map(move |&seed| (s.clone(), seed))).collect();
     jobs.par_iter().for_each(|(setting, seed)| {
@@ -65,15 +80,16 @@ fn main() {
         let mut engine = Engine::new(exp.clone(), &[*seed]);
         let mut per_cycle = Vec::new();
         while !engine.finished() {
-            for (_, m) in engine.run_cycle() {
+            for (_, m) in engine.run_cycle().unwrap() {
                 per_cycle.push(format!("{:.2}", m.successes as f64 / m.trials as f64));
             }
         }
         let learner = &engine.runs[0].learner;
-        let success = greedy_success(&exp, learner);
+        let success = greedy_success(&exp, learner).unwrap();
         let d = decomposition(&exp, learner);
         let names: Vec<String> = exp.tasks().iter().map(|t| t.name.clone()).collect();
-        let greedy: serde_json::Map<String, serde_json::Value> = names.iter().zip(&success).map(|(n, s)| (n.clone(), serde_json::json!((s * 1000.0).round() / 1000.0))).collect();
+        let greedy: serde_json::Map<String, serde_json::Value> =
+            names.iter().zip(&success).map(|(n, s)| (n.clone(), serde_json::json!((s * 1000.0).round() / 1000.0))).collect();
         let mut line = serde_json::json!({
             "setting": setting.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" "),
             "seed": seed,

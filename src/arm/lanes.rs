@@ -182,11 +182,7 @@ impl LaneKernel {
                     [c.center[0] as f32, c.center[1] as f32, (reach * reach) as f32]
                 })
                 .collect(),
-            half_planes: w
-                .half_planes
-                .iter()
-                .map(|hp| [hp.normal[0] as f32, hp.normal[1] as f32, (hp.offset + w.link_radius) as f32])
-                .collect(),
+            half_planes: w.half_planes.iter().map(|hp| [hp.normal[0] as f32, hp.normal[1] as f32, (hp.offset + w.link_radius) as f32]).collect(),
             destinations: w.destinations.map(|d| d.map(|v| v as f32)),
             tolerance_sq: (w.tolerance * w.tolerance) as f32,
         });

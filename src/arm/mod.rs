@@ -5,8 +5,11 @@
 //! - [`world`]: [`World`], obstacles, joint ranges and destinations, as data (SPEC §1.4);
 //! - [`reference`]: the f64 scalar derivative, RK4 substep and control period;
 //! - [`lanes`]: the f32 kernel stepping B arms in lockstep, events per substep and lane;
-//! - [`sampler`]: start states of a trial (SPEC §1.4).
+//! - [`sampler`]: start states of a trial (SPEC §1.4), with a bounded number of draws;
+//! - [`analysis`]: what is known before training — inverse kinematics per destination,
+//!   blocked paths, free starts, the closed loop's eigenvalues and RK4's margin.
 
+pub mod analysis;
 pub mod lanes;
 pub mod params;
 pub mod reference;
@@ -58,7 +61,7 @@ impl Event {
     /// The kernel's code of this event.
     pub fn code(self) -> u8 {
         match self {
-            Event::Collision(c) => (c.link1 as u8) * code::LINK1 | (c.link2 as u8) * code::LINK2,
+            Event::Collision(c) => ((c.link1 as u8) * code::LINK1) | ((c.link2 as u8) * code::LINK2),
             Event::Arrival { destination } => code::ARRIVAL | destination,
             Event::NonFinite => code::NON_FINITE,
         }

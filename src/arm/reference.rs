@@ -19,14 +19,8 @@ pub fn derivative(p: &ArmParams, z: &State, th_ref: [f64; 2]) -> State {
     let h = p.m2 * p.l1 * p.lc2 * th2.sin();
     let c = [-h * (2.0 * thd1 * thd2 + thd2 * thd2), h * thd1 * thd1];
     let s12 = (th1 + th2).sin();
-    let gravity = [
-        (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * th1.sin() + p.m2 * p.lc2 * p.g * s12,
-        p.m2 * p.lc2 * p.g * s12,
-    ];
-    let tau = [
-        p.k1[0] * (th_ref[0] - th1) - p.k2[0] * thd1,
-        p.k1[1] * (th_ref[1] - th2) - p.k2[1] * thd2,
-    ];
+    let gravity = [(p.m1 * p.lc1 + p.m2 * p.l1) * p.g * th1.sin() + p.m2 * p.lc2 * p.g * s12, p.m2 * p.lc2 * p.g * s12];
+    let tau = [p.k1[0] * (th_ref[0] - th1) - p.k2[0] * thd1, p.k1[1] * (th_ref[1] - th2) - p.k2[1] * thd2];
     let rhs = [tau[0] - c[0] - gravity[0], tau[1] - c[1] - gravity[1]];
     let det = m11 * m22 - m12 * m12;
     let thdd1 = (m22 * rhs[0] - m12 * rhs[1]) / det;
@@ -61,13 +55,7 @@ pub struct Period {
 /// destination k) are checked after every substep; the first event ends the period at that
 /// substep. A collision found at the same substep as an arrival wins. A state that stops
 /// being finite ends the period with [`Event::NonFinite`] and the last finite state.
-pub fn control_period(
-    p: &ArmParams,
-    world: Option<&World>,
-    z: &State,
-    command: [f64; 2],
-    arrival_mask: u8,
-) -> Period {
+pub fn control_period(p: &ArmParams, world: Option<&World>, z: &State, command: [f64; 2], arrival_mask: u8) -> Period {
     let th_ref = [z[0] + command[0], z[2] + command[1]];
     let n = p.substeps();
     let mut state = *z;

@@ -84,10 +84,7 @@ impl Default for World {
             theta1_range: defaults::theta1_range(),
             theta2_range: defaults::theta2_range(),
             destinations: [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]],
-            circles: vec![
-                Circle { center: [-0.35, 0.75], radius: 0.12 },
-                Circle { center: [0.45, 0.62], radius: 0.12 },
-            ],
+            circles: vec![Circle { center: [-0.35, 0.75], radius: 0.12 }, Circle { center: [0.45, 0.62], radius: 0.12 }],
             half_planes: Vec::new(),
         }
     }
@@ -108,8 +105,7 @@ impl World {
     /// Reads a TOML world file and validates it; half-plane normals are normalised.
     pub fn load(path: &Path) -> Result<Self, WorldError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| WorldError::Read { path: shown.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Read { path: shown.clone(), source })?;
         Self::from_toml(&text).map_err(|e| match e {
             WorldError::Parse { message, .. } => WorldError::Parse { path: shown, message },
             other => other,
@@ -275,33 +271,6 @@ pub fn segment_point_distance_sq(a: &[f64; 2], b: &[f64; 2], c: &[f64; 2]) -> f6
     let t = if len2 > 0.0 { ((w[0] * v[0] + w[1] * v[1]) / len2).clamp(0.0, 1.0) } else { 0.0 };
     let d = [a[0] + t * v[0] - c[0], a[1] + t * v[1] - c[1]];
     d[0] * d[0] + d[1] * d[1]
-}
-
-impl World {
-    /// The fraction of straight joint-space paths, from `starts` random start states (SPEC
-    /// §1.4 sampler, stream `seed`) to every free inverse-kinematic solution of every
-    /// destination, that pass through an obstacle. The joint ranges form a box, so a
-    /// straight path between two points inside them stays inside: only obstacles block it.
-    pub fn blocked_path_fraction(&self, arm: &ArmParams, starts: usize, seed: u64) -> f64 {
-        let goals: Vec<(u8, [f64; 2])> = (0..DESTINATIONS as u8)
-            .flat_map(|k| self.free_ik_solutions(arm, self.destinations[k as usize]).into_iter().map(move |g| (k, g)))
-            .collect();
-        let mut rng = crate::rng::stream(seed, &[]);
-        let (mut blocked, mut total) = (0usize, 0usize);
-        for _ in 0..starts {
-            for &(k, [g1, g2]) in &goals {
-                let [s1, _, s2, _] = super::sampler::start_state(&mut rng, arm, self, k);
-                let steps = 200;
-                let hit = (1..steps).any(|i| {
-                    let t = i as f64 / steps as f64;
-                    self.collision(arm, s1 + t * (g1 - s1), s2 + t * (g2 - s2)).is_some()
-                });
-                blocked += hit as usize;
-                total += 1;
-            }
-        }
-        blocked as f64 / total as f64
-    }
 }
 
 #[cfg(test)]

@@ -13,42 +13,95 @@
 //! into 38 position states (38 × 20 × 38 × 20 = 577,600), with a margin of 0.39–0.52 rad
 //! beyond each joint limit for sensor noise.
 
-use super::{CELLS, DELTA_POSITION, DELTA_VELOCITY, QP, QV, VELOCITY_LIMIT};
+use serde::{Deserialize, Serialize};
+
+use super::{CELLS, QP, QV, VELOCITY_LIMIT};
 use crate::simd::{F32s, W};
 
 /// Quantizing functions (tilings) per input, K.
 pub const TILINGS: usize = 4;
 
-/// The coding of one CMAC input space: where each input's cells start.
+/// The CMAC's quantizing resolution (SPEC §3): Δp for the positions, Δv for the velocities.
+/// The numbers of cells are fixed (Qp = 12, Qv = 6, K = 4: the paper's 20,736 weights per
+/// CMAC), so a resolution also sets the span the cells cover, K·Q·Δ − (K−1)·Δ.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Resolution {
+    /// Δp, rad. Default 0.125 (the paper's).
+    pub delta_position: f64,
+    /// Δv, rad/s. Default 1.0 (the paper's).
+    pub delta_velocity: f64,
+}
+
+impl Default for Resolution {
+    fn default() -> Self {
+        Self { delta_position: 0.125, delta_velocity: 1.0 }
+    }
+}
+
+/// A resolution whose cells do not cover the inputs' ranges.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("cmac.{field} = {value}: {message}")]
+pub struct ResolutionError {
+    pub field: &'static str,
+    pub value: f64,
+    pub message: String,
+}
+
+impl Resolution {
+    /// The span K·Q·Δ − (K−1)·Δ that every tiling covers, for Q cells of width K·Δ.
+    fn coverage(delta: f64, q: usize) -> f64 {
+        (q * TILINGS - (TILINGS - 1)) as f64 * delta
+    }
+
+    /// Checks that Δp covers the wider joint range and Δv the velocities ±10 rad/s.
+    pub fn validate(&self, theta1_range: [f64; 2], theta2_range: [f64; 2]) -> Result<(), ResolutionError> {
+        let span = (theta1_range[1] - theta1_range[0]).max(theta2_range[1] - theta2_range[0]);
+        for (field, value, q, needed, what) in [
+            ("delta_position", self.delta_position, QP, span, "the joint ranges"),
+            ("delta_velocity", self.delta_velocity, QV, 2.0 * VELOCITY_LIMIT, "the velocities ±10 rad/s"),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ResolutionError { field, value, message: "must be positive and finite".into() });
+            }
+            if Self::coverage(value, q) < needed {
+                let least = needed / (q * TILINGS - (TILINGS - 1)) as f64;
+                return Err(ResolutionError { field, value, message: format!("its {q} cells per tiling do not cover {what} (at least {least:.4})") });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The coding of one CMAC input space: where each input's cells start and how wide they are.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Encoder {
     /// Lower edge of cell 0 of tiling 0 for each input (θ1, θ̇1, θ2, θ̇2).
     pub lo: [f64; 4],
+    /// Cell widths K·Δ of the inputs.
+    pub width: [f64; 4],
 }
 
-/// Cell widths K·Δ of the inputs (θ1, θ̇1, θ2, θ̇2).
-const WIDTH: [f64; 4] = [
-    TILINGS as f64 * DELTA_POSITION,
-    TILINGS as f64 * DELTA_VELOCITY,
-    TILINGS as f64 * DELTA_POSITION,
-    TILINGS as f64 * DELTA_VELOCITY,
-];
 /// Cells per input.
 const CELLS_PER_INPUT: [usize; 4] = [QP, QV, QP, QV];
 
 impl Encoder {
-    /// The encoder for joint ranges θ1 ∈ `theta1_range`, θ2 ∈ `theta2_range`.
+    /// The encoder for joint ranges θ1 ∈ `theta1_range`, θ2 ∈ `theta2_range` at the paper's
+    /// resolution.
     pub fn new(theta1_range: [f64; 2], theta2_range: [f64; 2]) -> Self {
+        Self::with_resolution(theta1_range, theta2_range, &Resolution::default())
+    }
+
+    /// The encoder at resolution `r`.
+    pub fn with_resolution(theta1_range: [f64; 2], theta2_range: [f64; 2], r: &Resolution) -> Self {
         // lo = centre − Δ ⌊(Q K − (K − 1)) / 2⌋: the common coverage centred, the centre a boundary.
         let lo = |centre: f64, delta: f64, q: usize| centre - delta * ((q * TILINGS - (TILINGS - 1)) / 2) as f64;
         let centre = |r: [f64; 2]| 0.5 * (r[0] + r[1]);
+        let (dp, dv) = (r.delta_position, r.delta_velocity);
+        let k = TILINGS as f64;
         Self {
-            lo: [
-                lo(centre(theta1_range), DELTA_POSITION, QP),
-                lo(0.0, DELTA_VELOCITY, QV),
-                lo(centre(theta2_range), DELTA_POSITION, QP),
-                lo(0.0, DELTA_VELOCITY, QV),
-            ],
+            lo: [lo(centre(theta1_range), dp, QP), lo(0.0, dv, QV), lo(centre(theta2_range), dp, QP), lo(0.0, dv, QV)],
+            width: [k * dp, k * dv, k * dp, k * dv],
         }
     }
 
@@ -59,7 +112,7 @@ impl Encoder {
             let mut index = 0usize;
             for d in 0..4 {
                 let v = if d % 2 == 1 { x[d].clamp(-VELOCITY_LIMIT, VELOCITY_LIMIT) } else { x[d] };
-                let c = ((v - self.lo[d]) / WIDTH[d] + k as f64 / TILINGS as f64).floor();
+                let c = ((v - self.lo[d]) / self.width[d] + k as f64 / TILINGS as f64).floor();
                 let c = c.clamp(0.0, (CELLS_PER_INPUT[d] - 1) as f64) as usize;
                 index = index * CELLS_PER_INPUT[d] + c;
             }
@@ -71,10 +124,7 @@ impl Encoder {
 
     /// The f32 constants of the lane version.
     pub fn lanes(&self) -> LaneEncoder {
-        LaneEncoder {
-            lo: self.lo.map(|v| v as f32),
-            inv_width: WIDTH.map(|w| (1.0 / w) as f32),
-        }
+        LaneEncoder { lo: self.lo.map(|v| v as f32), inv_width: self.width.map(|w| (1.0 / w) as f32) }
     }
 }
 
@@ -113,9 +163,7 @@ impl LaneEncoder {
     #[inline(always)]
     pub fn cells_one(&self, x: [f32; 4]) -> [u32; TILINGS] {
         let u: [f32; 4] = std::array::from_fn(|d| self.scaled(d, x[d]));
-        std::array::from_fn(|k| {
-            (0..4).fold(0u32, |index, d| index * CELLS_PER_INPUT[d] as u32 + cell_along(u[d], k, CELLS_PER_INPUT[d]))
-        })
+        std::array::from_fn(|k| (0..4).fold(0u32, |index, d| index * CELLS_PER_INPUT[d] as u32 + cell_along(u[d], k, CELLS_PER_INPUT[d])))
     }
 
     /// Cells of each tiling for W inputs given as four lane vectors (θ1, θ̇1, θ2, θ̇2),

@@ -1,20 +1,23 @@
 //! Greedy evaluation and the decomposition measure (SPEC §4.3).
 //!
 //! The greedy success rate of a task runs the argmax module of g(task, augm) and the argmax
-//! actions from a fixed set of held-out start states — the same for every seed and
-//! ablation (stream `EVAL_SEED`) — with sensor noise if the experiment has it.
+//! actions from a fixed set of held-out start states — the same for every seed and variant
+//! (stream `EVAL_SEED`) — with sensor noise if the experiment has it. It runs through the
+//! same rollout loop as training ([`rollout::period`]) with a greedy policy, and gets its
+//! Q-values through the Q-evaluation interface ([`QSource`]) in one batch per period.
 
+use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::{observe, park, step_end, ACTION_VALUES};
+use super::rollout::{self, Lanes, Policy, Step, Trial, TrialRules};
+use super::{encoder_of, observe};
 use crate::arm::lanes::{ArmBatch, LaneKernel};
-use crate::arm::sampler;
-use crate::cmac::index::LaneEncoder;
-use crate::cmac::{q_values_batch, Encoder, ACTIONS, OUT_STRIDE};
+use crate::arm::sampler::{self, NoFreeStart};
+use crate::cmac::{CpuQ, QSource, ACTIONS, OUT_STRIDE};
 use crate::experiment::Experiment;
 use crate::learner::{argmax, Learner};
 use crate::rng::stream;
-use crate::tasks::{self, Task};
+use crate::tasks::Task;
 
 /// Master seed of the held-out start states and the evaluation's sensor noise.
 pub const EVAL_SEED: u64 = 0x5EED_E7A1_0000_0001;
@@ -25,50 +28,146 @@ fn task_code(task: &Task) -> u64 {
 }
 
 /// Held-out start state k of trials whose first destination is `first`.
-pub fn held_out_start(exp: &Experiment, first: u8, k: usize) -> [f64; 4] {
+pub fn held_out_start(exp: &Experiment, first: u8, k: usize) -> Result<[f64; 4], NoFreeStart> {
     sampler::start_state(&mut stream(EVAL_SEED, &[first as u64, k as u64]), &exp.arm, &exp.world, first)
 }
 
-/// Where greedy evaluation gets its Q-values: every module, joint and action for a batch of
-/// observations, laid out `[state][module][joint][16]` (`cmac::q_values_batch`).
-pub trait QSource {
-    /// Makes `learner`'s weights the ones evaluated (a GPU uploads them).
-    fn load(&mut self, learner: &Learner) -> Result<(), String>;
-    fn q_values(&mut self, learner: &Learner, states: &[[f32; 4]]) -> Result<Vec<f32>, String>;
+/// Why a greedy evaluation failed: no start state, or the Q-value source.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError<E: std::error::Error + 'static> {
+    #[error(transparent)]
+    NoFreeStart(#[from] NoFreeStart),
+    #[error(transparent)]
+    Source(E),
 }
 
-/// The CPU source: the SIMD CMAC path.
-pub struct CpuQ {
-    encoder: LaneEncoder,
+/// What a greedy evaluation of one task found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TaskEval {
+    pub successes: usize,
+    pub trials: usize,
+    /// The states of each recorded trial, from its start to its last step (see
+    /// [`evaluate_task`]'s `record`).
+    pub trajectories: Vec<Vec<[f32; 4]>>,
 }
 
-impl CpuQ {
-    pub fn new(exp: &Experiment) -> Self {
-        CpuQ { encoder: Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes() }
+impl TaskEval {
+    pub fn rate(&self) -> f64 {
+        self.successes as f64 / self.trials.max(1) as f64
     }
 }
 
-impl QSource for CpuQ {
-    fn load(&mut self, _: &Learner) -> Result<(), String> {
+/// The greedy policy over one task's held-out starts: lane k runs start k once.
+struct Greedy<'a, S: QSource> {
+    exp: &'a Experiment,
+    learner: &'a Learner,
+    source: &'a mut S,
+    task: usize,
+    first: u8,
+    noise: Vec<Xoshiro256PlusPlus>,
+    started: Vec<bool>,
+    /// Each lane's current observation.
+    observations: Vec<[f32; 4]>,
+    /// The observations of the lanes with a trial, in lane order, and their Q-values.
+    batch_observations: Vec<[f32; 4]>,
+    q: Vec<f32>,
+    successes: usize,
+    /// Lanes below this are recorded.
+    record: usize,
+    trajectories: Vec<Vec<[f32; 4]>>,
+}
+
+impl<S: QSource> Policy for Greedy<'_, S> {
+    type Error = EvalError<S::Error>;
+
+    fn start(&mut self, lane: usize, batch: &mut ArmBatch) -> Result<Option<Trial>, Self::Error> {
+        if self.started[lane] {
+            return Ok(None);
+        }
+        self.started[lane] = true;
+        let z = held_out_start(self.exp, self.first, lane)?.map(|v| v as f32);
+        batch.set_state(lane, z);
+        if lane < self.record {
+            self.trajectories[lane].push(z);
+        }
+        self.observations[lane] = observe(z, self.exp.learner.sensor_noise, &mut self.noise[lane]);
+        Ok(Some(Trial::new(self.task, 0)))
+    }
+
+    fn choose(&mut self, trials: &mut [Option<Trial>]) -> Result<(), Self::Error> {
+        self.batch_observations.clear();
+        self.batch_observations.extend(trials.iter().zip(&self.observations).filter(|(t, _)| t.is_some()).map(|(_, o)| *o));
+        self.source.q_values(&self.learner.q, &self.batch_observations, &mut self.q).map_err(EvalError::Source)?;
+        let m = self.learner.config.modules;
+        for (i, t) in trials.iter_mut().flatten().enumerate() {
+            t.module = self.learner.greedy_module(t.task, t.augm);
+            let at = |j: usize| ((i * m + t.module) * 2 + j) * OUT_STRIDE;
+            t.actions = [argmax(&self.q[at(0)..at(0) + ACTIONS]), argmax(&self.q[at(1)..at(1) + ACTIONS])];
+        }
         Ok(())
     }
-    fn q_values(&mut self, learner: &Learner, states: &[[f32; 4]]) -> Result<Vec<f32>, String> {
-        Ok(q_values_batch(&self.encoder, &learner.q, states))
-    }
-}
 
-#[cfg(feature = "gpu")]
-impl QSource for crate::gpu::GpuQ {
-    fn load(&mut self, learner: &Learner) -> Result<(), String> {
-        self.update(&learner.q, 0..learner.q.as_slice().len());
+    fn after(&mut self, trials: &mut [Option<Trial>], steps: &[Option<Step>], batch: &ArmBatch) -> Result<(), Self::Error> {
+        for (lane, step) in steps.iter().enumerate().take(trials.len()) {
+            let Some(step) = step else { continue };
+            if lane < self.record {
+                self.trajectories[lane].push(batch.state(lane));
+            }
+            if step.outcome.ends_trial() {
+                self.successes += step.outcome.success as usize;
+            } else {
+                self.observations[lane] = observe(batch.state(lane), self.exp.learner.sensor_noise, &mut self.noise[lane]);
+            }
+        }
         Ok(())
     }
-    fn q_values(&mut self, _: &Learner, states: &[[f32; 4]]) -> Result<Vec<f32>, String> {
-        crate::gpu::GpuQ::q_values(self, states).map_err(|e| e.to_string())
-    }
 }
 
-/// Which device greedy evaluation runs its Q-values on.
+/// Greedy evaluation of task `ti` of the experiment from its `exp.eval_starts` held-out
+/// starts, with Q-values from `source` (already loaded with `learner`'s weights); the states
+/// of the trials from the first `record` starts are kept.
+pub fn evaluate_task<S: QSource>(exp: &Experiment, learner: &Learner, source: &mut S, ti: usize, record: usize) -> Result<TaskEval, EvalError<S::Error>> {
+    let rules = TrialRules::new(exp);
+    let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
+    let n = exp.eval_starts;
+    let task = &rules.tasks[ti];
+    let record = record.min(n);
+    let mut policy = Greedy {
+        exp,
+        learner,
+        source,
+        task: ti,
+        first: task.stages[0],
+        noise: (0..n).map(|k| stream(EVAL_SEED, &[1000 + task_code(task), k as u64])).collect(),
+        started: vec![false; n],
+        observations: vec![[0.0; 4]; n],
+        batch_observations: Vec::with_capacity(n),
+        q: Vec::new(),
+        successes: 0,
+        record,
+        trajectories: vec![Vec::new(); record],
+    };
+    let mut batch = ArmBatch::new(n);
+    let mut lanes = Lanes::new(n);
+    while rollout::period(&rules, &kernel, &mut batch, &mut lanes, &mut policy)? {}
+    Ok(TaskEval { successes: policy.successes, trials: n, trajectories: policy.trajectories })
+}
+
+/// Greedy success rate of each task of the experiment, with Q-values from `source`.
+pub fn greedy_success_with<S: QSource>(exp: &Experiment, learner: &Learner, source: &mut S) -> Result<Vec<f64>, EvalError<S::Error>> {
+    source.load(&learner.q).map_err(EvalError::Source)?;
+    (0..exp.tasks().len()).map(|ti| evaluate_task(exp, learner, source, ti, 0).map(|e| e.rate())).collect()
+}
+
+/// Greedy success rate of each task, with Q-values from the CPU.
+pub fn greedy_success(exp: &Experiment, learner: &Learner) -> Result<Vec<f64>, NoFreeStart> {
+    greedy_success_with(exp, learner, &mut CpuQ::new(encoder_of(exp))).map_err(|e| match e {
+        EvalError::NoFreeStart(e) => e,
+        EvalError::Source(never) => match never {},
+    })
+}
+
+/// Which device computes the Q-values of greedy evaluation and of the report's surfaces.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
     /// The SIMD CPU path (the default).
@@ -78,95 +177,103 @@ pub enum Backend {
     Gpu,
 }
 
+/// Why an evaluation on a backend failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    #[error("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)")]
+    NotBuilt,
+    #[error(transparent)]
+    NoFreeStart(#[from] NoFreeStart),
+    #[cfg(feature = "gpu")]
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+}
+
 impl Backend {
     /// Whether this build can run the backend (gpu needs the `gpu` feature), so that a
-    /// sweep can refuse `--backend gpu` before training rather than after.
-    pub fn check(self) -> Result<(), String> {
+    /// command can refuse `--backend gpu` before any work rather than after.
+    pub fn check(self) -> Result<(), BackendError> {
         match self {
-            Backend::Gpu if !cfg!(feature = "gpu") => {
-                Err("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)".into())
-            }
+            Backend::Gpu if !cfg!(feature = "gpu") => Err(BackendError::NotBuilt),
             _ => Ok(()),
         }
     }
 }
 
-/// A Q-value source of `backend` for `learner` of `exp`.
-pub fn source(backend: Backend, exp: &Experiment, learner: &Learner) -> Result<Box<dyn QSource>, String> {
-    backend.check()?;
-    match backend {
-        Backend::Cpu => Ok(Box::new(CpuQ::new(exp))),
-        #[cfg(feature = "gpu")]
-        Backend::Gpu => {
-            let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
-            Ok(Box::new(crate::gpu::GpuQ::new(&encoder, &learner.q).map_err(|e| e.to_string())?))
+/// Q-values on a backend, for one learner after another: the GPU device and kernel are built
+/// once and the weights uploaded per learner (rebuilt only for another module count or
+/// CMAC coding).
+pub struct Evaluator {
+    backend: Backend,
+    #[cfg(feature = "gpu")]
+    gpu: Option<(usize, [f32; 4], [f32; 4], crate::gpu::GpuQ)>,
+}
+
+impl Evaluator {
+    pub fn new(backend: Backend) -> Result<Self, BackendError> {
+        backend.check()?;
+        Ok(Evaluator {
+            backend,
+            #[cfg(feature = "gpu")]
+            gpu: None,
+        })
+    }
+
+    pub fn backend(&self) -> Backend {
+        self.backend
+    }
+
+    /// The GPU source for `learner` of `exp`, with its weights loaded.
+    #[cfg(feature = "gpu")]
+    fn gpu(&mut self, exp: &Experiment, learner: &Learner) -> Result<&mut crate::gpu::GpuQ, BackendError> {
+        let encoder = encoder_of(exp);
+        let (lo, inv) = encoder.constants();
+        let m = learner.q.modules();
+        let reuse = matches!(&self.gpu, Some((gm, glo, ginv, _)) if *gm == m && *glo == lo && *ginv == inv);
+        if !reuse {
+            self.gpu = Some((m, lo, inv, crate::gpu::GpuQ::new(&encoder, &learner.q)?));
         }
-        #[cfg(not(feature = "gpu"))]
-        Backend::Gpu => {
-            let _ = learner;
-            unreachable!("refused by Backend::check")
+        let gpu = &mut self.gpu.as_mut().expect("just made").3;
+        QSource::load(gpu, &learner.q)?;
+        Ok(gpu)
+    }
+
+    /// Greedy success rate of each task of `exp` for `learner`.
+    pub fn greedy_success(&mut self, exp: &Experiment, learner: &Learner) -> Result<Vec<f64>, BackendError> {
+        match self.backend {
+            Backend::Cpu => Ok(greedy_success(exp, learner)?),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu => {
+                let gpu = self.gpu(exp, learner)?;
+                (0..exp.tasks().len())
+                    .map(|ti| {
+                        evaluate_task(exp, learner, gpu, ti, 0).map(|e| e.rate()).map_err(|e| match e {
+                            EvalError::NoFreeStart(e) => BackendError::NoFreeStart(e),
+                            EvalError::Source(e) => BackendError::Gpu(e),
+                        })
+                    })
+                    .collect()
+            }
+            #[cfg(not(feature = "gpu"))]
+            Backend::Gpu => Err(BackendError::NotBuilt),
         }
     }
-}
 
-/// Greedy success rate of each task of the experiment, over `exp.eval_starts` held-out
-/// starts, with Q-values from the CPU.
-pub fn greedy_success(exp: &Experiment, learner: &Learner) -> Vec<f64> {
-    greedy_success_with(exp, learner, &mut CpuQ::new(exp)).expect("the CPU source does not fail")
-}
-
-/// Greedy success rate of each task, with Q-values from `source`: every period the
-/// observations of all unfinished trials are evaluated in one batch, then each arm takes
-/// the argmax actions of the argmax module of g(task, augm).
-pub fn greedy_success_with(exp: &Experiment, learner: &Learner, source: &mut dyn QSource) -> Result<Vec<f64>, String> {
-    source.load(learner)?;
-    let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
-    let n = exp.eval_starts;
-    let m = learner.config.modules;
-    exp.tasks()
-        .iter()
-        .enumerate()
-        .map(|(ti, task)| {
-            let mut batch = ArmBatch::new(n);
-            let mut noise: Vec<_> = (0..n).map(|k| stream(EVAL_SEED, &[1000 + task_code(task), k as u64])).collect();
-            let mut augm = vec![0u8; n];
-            let mut steps = vec![0u32; n];
-            let mut done = vec![false; n];
-            let mut successes = 0usize;
-            for k in 0..n {
-                batch.set_state(k, held_out_start(exp, task.stages[0], k).map(|v| v as f32));
+    /// The Q-values of `states` for every module, joint and action of `learner`, laid out
+    /// `[state][module][joint][OUT_STRIDE]`.
+    pub fn q_values(&mut self, exp: &Experiment, learner: &Learner, states: &[[f32; 4]]) -> Result<Vec<f32>, BackendError> {
+        let mut out = Vec::new();
+        match self.backend {
+            Backend::Cpu => {
+                let Ok(()) = CpuQ::new(encoder_of(exp)).q_values(&learner.q, states, &mut out);
             }
-            while done.iter().any(|d| !d) {
-                let active: Vec<usize> = (0..n).filter(|&k| !done[k]).collect();
-                let observations: Vec<[f32; 4]> =
-                    active.iter().map(|&k| observe(batch.state(k), exp.learner.sensor_noise, &mut noise[k])).collect();
-                let q = source.q_values(learner, &observations)?;
-                for k in (0..n).filter(|&k| done[k]) {
-                    park(&mut batch, k);
-                }
-                for (i, &k) in active.iter().enumerate() {
-                    let module = learner.greedy_module(ti, augm[k]);
-                    let at = |j: usize| ((i * m + module) * 2 + j) * OUT_STRIDE;
-                    let a1 = argmax(&q[at(0)..at(0) + ACTIONS]);
-                    let a2 = argmax(&q[at(1)..at(1) + ACTIONS]);
-                    batch.cmd1[k] = ACTION_VALUES[a1];
-                    batch.cmd2[k] = ACTION_VALUES[a2];
-                    batch.arrival_mask[k] = 1 << task.current(augm[k]).expect("in progress");
-                }
-                kernel.step(&mut batch);
-                for &k in &active {
-                    steps[k] += 1;
-                    let o = tasks::advance(task, augm[k], step_end(batch.event[k]), steps[k]);
-                    augm[k] = o.augm;
-                    if o.terminated || o.truncated {
-                        done[k] = true;
-                        successes += o.success as usize;
-                    }
-                }
-            }
-            Ok(successes as f64 / n as f64)
-        })
-        .collect()
+            #[cfg(feature = "gpu")]
+            Backend::Gpu => QSource::q_values(self.gpu(exp, learner)?, &learner.q, states, &mut out)?,
+            #[cfg(not(feature = "gpu"))]
+            Backend::Gpu => return Err(BackendError::NotBuilt),
+        }
+        Ok(out)
+    }
 }
 
 /// The decomposition a learner has found (SPEC §4.3).
@@ -187,7 +294,6 @@ pub fn decomposition(exp: &Experiment, learner: &Learner) -> Decomposition {
     sorted.sort_unstable();
     sorted.dedup();
     let distinct = sorted.len() == module_of.len();
-    let elemental_index = |dest: u8| exp.elemental.iter().position(|t| t.stages == [dest]).expect("an elemental task per destination");
     let decomposed = exp
         .composite
         .iter()
@@ -199,7 +305,7 @@ pub fn decomposition(exp: &Experiment, learner: &Learner) -> Decomposition {
                     .stages
                     .iter()
                     .zip(task.stage_augms())
-                    .all(|(&dest, u)| learner.greedy_module(ti, u) == module_of[elemental_index(dest)])
+                    .all(|(&dest, u)| exp.elemental_index(dest).is_some_and(|e| learner.greedy_module(ti, u) == module_of[e]))
         })
         .collect();
     Decomposition { module_of: module_of.iter().map(|m| m + 1).collect(), distinct, decomposed }

@@ -1,7 +1,7 @@
 //! The lockstep engine (SPEC §5): learners × arms in one structure-of-arrays batch. Each
 //! control period every active arm observes, its learner chooses a module and actions, the
 //! whole batch goes through the physics kernel, and each learner learns from its arms'
-//! steps one arm after another, in arm order.
+//! steps one arm after another, in arm order ([`rollout::period`] with the training policy).
 //!
 //! A learner's results depend only on (seed, configuration): its arms' lanes are stepped
 //! independently of the others', and every random draw comes from its own streams —
@@ -13,6 +13,8 @@
 //! where state is complete and checkpoints are exact.
 
 pub mod eval;
+pub mod metrics;
+pub mod rollout;
 
 use rand_core::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -20,102 +22,39 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use crate::arm::lanes::{ArmBatch, LaneKernel};
-use crate::arm::{sampler, Event};
+use crate::arm::sampler::{self, NoFreeStart};
 use crate::cmac::index::LaneEncoder;
-use crate::cmac::Encoder;
+use crate::cmac::{Encoder, QTable};
 use crate::experiment::Experiment;
 use crate::learner::{Cells, Learner, Phase, Transition};
 use crate::rng::{stream, uniform};
-use crate::tasks::{self, StepEnd, Task};
+use crate::tasks::Task;
 
-/// The 11 position changes of A, rad (SPEC §1.3), indexed by action.
-pub const ACTION_VALUES: [f32; crate::cmac::ACTIONS] = [-0.4, -0.2, -0.1, -0.05, -0.025, 0.0, 0.025, 0.05, 0.1, 0.2, 0.4];
+pub use metrics::{bias_columns, gating_columns, CycleMetrics};
+use rollout::{Lanes, Policy, Step, Trial, TrialRules};
 
 /// Stream ids under a learner's seed.
 const TASK_ORDER: u64 = 1;
 const ARM: u64 = 2;
 const WEIGHTS: u64 = 3;
 
-/// A trial in progress on one arm.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct Trial {
-    task: usize,
-    augm: u8,
-    steps: u32,
-    /// sel(t): the module acting this step.
-    module: usize,
-    /// Cells of the current observation x.
-    cells: Cells,
-    actions: [usize; 2],
-    beta: f32,
+/// Why training cannot go on.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    #[error(transparent)]
+    NoFreeStart(#[from] NoFreeStart),
+    #[error("the checkpoint does not match the experiment: {0}")]
+    Mismatch(String),
 }
 
-/// One arm of a learner.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct Slot {
-    rng: Xoshiro256PlusPlus,
-    trial: Option<Trial>,
-}
-
-/// What happened in one cycle of one learner (SPEC §4.3).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct CycleMetrics {
-    /// 1-based cycle number.
-    pub cycle: u32,
-    pub phase: u8,
-    pub trials: u32,
-    pub successes: u32,
-    pub collisions: u32,
-    pub timeouts: u32,
-    /// Agent steps (control periods) taken in the cycle.
-    pub steps: u64,
-    /// The largest |Q weight| at the cycle's end (∞ once any weight is not finite): no true
-    /// Q-value exceeds a few units, so growth here means the learning is diverging.
-    pub max_abs_weight: f32,
-    /// Trials and successes per task (the experiment's task order).
-    pub task_trials: Vec<u32>,
-    pub task_successes: Vec<u32>,
-    /// Gating outputs s at the cycle's end for every (task, augm) a task passes through,
-    /// module by module, in [`gating_columns`] order.
-    pub gating: Vec<f32>,
-    /// Bias values b at the cycle's end for every (composite task, stage augm), per joint, in
-    /// [`bias_columns`] order.
-    pub bias: Vec<f32>,
-}
-
-/// Column names of [`CycleMetrics::gating`]: `s_<task>_<augm>_m<i>`.
-pub fn gating_columns(exp: &Experiment) -> Vec<String> {
-    let mut out = Vec::new();
-    for t in exp.tasks() {
-        for u in t.stage_augms() {
-            for i in 0..exp.learner.modules {
-                out.push(format!("s_{}_{}_m{}", t.name, tasks::augm_name(u), i + 1));
-            }
-        }
-    }
-    out
-}
-
-/// Column names of [`CycleMetrics::bias`]: `b_<task>_<augm>_j<joint>`.
-pub fn bias_columns(exp: &Experiment) -> Vec<String> {
-    let mut out = Vec::new();
-    for t in exp.tasks().iter().filter(|t| t.is_composite()) {
-        for u in t.stage_augms() {
-            for j in 1..=2 {
-                out.push(format!("b_{}_{}_j{}", t.name, tasks::augm_name(u), j));
-            }
-        }
-    }
-    out
-}
-
-/// One learner's training: its learner, its arms and its place in the schedule.
+/// One learner's training: its learner, its arms' streams and its place in the schedule.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
     pub seed: u64,
     pub learner: Learner,
     order_rng: Xoshiro256PlusPlus,
-    slots: Vec<Slot>,
+    /// Each arm's stream: start states, sensor noise, module and action draws.
+    arm_rngs: Vec<Xoshiro256PlusPlus>,
     /// Cycles completed.
     pub cycles_done: u32,
     /// Agent steps over all cycles.
@@ -134,7 +73,7 @@ impl Run {
             seed,
             learner,
             order_rng: stream(seed, &[TASK_ORDER]),
-            slots: (0..exp.schedule.arms).map(|a| Slot { rng: stream(seed, &[ARM, a as u64]), trial: None }).collect(),
+            arm_rngs: (0..exp.schedule.arms).map(|a| stream(seed, &[ARM, a as u64])).collect(),
             cycles_done: 0,
             agent_steps: 0,
             queue: Vec::new(),
@@ -214,9 +153,8 @@ pub struct RunState {
 }
 
 impl Run {
-    /// The state to checkpoint; only valid between cycles (no trial in progress).
+    /// The state to checkpoint; only meaningful between cycles (no trial in progress).
     pub fn state(&self) -> RunState {
-        assert!(self.slots.iter().all(|s| s.trial.is_none()), "checkpoints are taken between cycles");
         RunState {
             seed: self.seed,
             cycles_done: self.cycles_done,
@@ -224,15 +162,27 @@ impl Run {
             gating: self.learner.gating.clone(),
             bias: self.learner.bias.clone(),
             order_rng: self.order_rng.clone(),
-            arm_rngs: self.slots.iter().map(|s| s.rng.clone()).collect(),
+            arm_rngs: self.arm_rngs.clone(),
         }
     }
 
     /// A run continued from a checkpoint's state and Q weights.
-    pub fn restore(exp: &Experiment, state: RunState, q: crate::cmac::QTable) -> Result<Run, String> {
+    pub fn restore(exp: &Experiment, state: RunState, q: QTable) -> Result<Run, EngineError> {
+        if q.modules() != exp.learner.modules {
+            return Err(EngineError::Mismatch(format!("{} modules, the experiment has {}", q.modules(), exp.learner.modules)));
+        }
         let mut learner = Learner::with_table(exp.learner.clone(), exp.tasks().len(), q);
-        if state.gating.len() != learner.gating.len() || state.bias.len() != learner.bias.len() || state.arm_rngs.len() != exp.schedule.arms {
-            return Err("the checkpoint's tables do not match the experiment".into());
+        for (what, got, want) in [
+            ("gating entries", state.gating.len(), learner.gating.len()),
+            ("bias entries", state.bias.len(), learner.bias.len()),
+            ("arms", state.arm_rngs.len(), exp.schedule.arms),
+        ] {
+            if got != want {
+                return Err(EngineError::Mismatch(format!("{got} {what}, the experiment has {want}")));
+            }
+        }
+        if state.cycles_done > exp.schedule.cycles() {
+            return Err(EngineError::Mismatch(format!("{} cycles done of {}", state.cycles_done, exp.schedule.cycles())));
         }
         learner.gating = state.gating;
         learner.bias = state.bias;
@@ -240,7 +190,7 @@ impl Run {
             seed: state.seed,
             learner,
             order_rng: state.order_rng,
-            slots: state.arm_rngs.into_iter().map(|rng| Slot { rng, trial: None }).collect(),
+            arm_rngs: state.arm_rngs,
             cycles_done: state.cycles_done,
             agent_steps: state.agent_steps,
             queue: Vec::new(),
@@ -251,7 +201,7 @@ impl Run {
 }
 
 /// The observation of true state z: z itself, or z + ε with ε ~ N(0, σ_N²) per component.
-fn observe<R: Rng>(z: [f32; 4], noise: f32, rng: &mut R) -> [f32; 4] {
+pub fn observe<R: Rng>(z: [f32; 4], noise: f32, rng: &mut R) -> [f32; 4] {
     if noise == 0.0 {
         return z;
     }
@@ -261,19 +211,33 @@ fn observe<R: Rng>(z: [f32; 4], noise: f32, rng: &mut R) -> [f32; 4] {
     })
 }
 
-/// The step's end as the tasks see it. A non-finite state (never seen with sane gains) ends
-/// the trial like a collision of both links.
-fn step_end(code: u8) -> StepEnd {
-    match Event::from_code(code) {
-        None => StepEnd::Moving,
-        Some(Event::Arrival { .. }) => StepEnd::Arrived,
-        Some(Event::Collision(c)) => StepEnd::Collided { link1: c.link1, link2: c.link2 },
-        Some(Event::NonFinite) => StepEnd::Collided { link1: true, link2: true },
-    }
-}
-
 /// Lanes a group of learners fills: one SIMD chunk of the physics kernel.
 const GROUP_LANES: usize = crate::simd::W;
+
+/// A group's lanes and the scratch of its periods, allocated once.
+struct Group {
+    batch: ArmBatch,
+    lanes: Lanes,
+    /// Per lane: cells of the current observation x, the trial's β.
+    cells: Vec<Cells>,
+    beta: Vec<f32>,
+    /// Per lane: the next observation y and its cells.
+    observations: Vec<[f32; 4]>,
+    next_cells: Vec<Cells>,
+}
+
+impl Group {
+    fn new(lanes: usize) -> Self {
+        Group {
+            batch: ArmBatch::new(lanes),
+            lanes: Lanes::new(lanes),
+            cells: vec![[0; crate::cmac::TILINGS]; lanes],
+            beta: vec![0.0; lanes],
+            observations: vec![[0.0; 4]; lanes],
+            next_cells: vec![[0; crate::cmac::TILINGS]; lanes],
+        }
+    }
+}
 
 /// Learners × arms stepped in lockstep.
 ///
@@ -283,13 +247,13 @@ const GROUP_LANES: usize = crate::simd::W;
 /// thread count or its neighbours.
 pub struct Engine {
     pub exp: Experiment,
-    tasks: Vec<Task>,
+    rules: TrialRules,
     kernel: LaneKernel,
     encoder: LaneEncoder,
     pub runs: Vec<Run>,
-    /// Learners per group, and each group's batch.
+    /// Learners per group, and each group's lanes.
     group: usize,
-    batches: Vec<ArmBatch>,
+    groups: Vec<Group>,
 }
 
 impl Engine {
@@ -302,37 +266,47 @@ impl Engine {
     /// An engine over learners already part-way through training (from checkpoints).
     pub fn with_runs(exp: Experiment, runs: Vec<Run>) -> Self {
         let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
-        let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
+        let encoder = encoder_of(&exp);
         // A group fills one SIMD chunk, unless that would leave threads idle.
         let per_chunk = GROUP_LANES.div_ceil(exp.schedule.arms).max(1);
         let group = per_chunk.min(runs.len().div_ceil(rayon::current_num_threads()).max(1));
-        let mut engine = Self { tasks: exp.tasks(), kernel, encoder, runs, group, batches: Vec::new(), exp };
+        let mut engine = Self { rules: TrialRules::new(&exp), kernel, encoder, runs, group, groups: Vec::new(), exp };
         engine.set_group(group);
         engine
     }
 
-    /// Sets the learners per group (at least 1); results do not change, only speed.
+    /// Sets the learners per group (at least 1), between cycles; results do not change, only
+    /// speed.
     pub fn set_group(&mut self, learners: usize) {
         self.group = learners.max(1);
         let arms = self.exp.schedule.arms;
-        self.batches = self.runs.chunks(self.group).map(|g| ArmBatch::new(g.len() * arms)).collect();
+        self.groups = self.runs.chunks(self.group).map(|g| Group::new(g.len() * arms)).collect();
     }
 
     /// Runs one cycle of every learner that has cycles left; returns their metrics.
-    pub fn run_cycle(&mut self) -> Vec<(usize, CycleMetrics)> {
+    pub fn run_cycle(&mut self) -> Result<Vec<(usize, CycleMetrics)>, EngineError> {
         use rayon::prelude::*;
-        let (exp, tasks, kernel, encoder) = (&self.exp, &self.tasks, &self.kernel, &self.encoder);
+        let (exp, rules, kernel, encoder) = (&self.exp, &self.rules, &self.kernel, &self.encoder);
         let done: Vec<bool> = self.runs.iter().map(|r| r.finished(exp)).collect();
-        self.runs
-            .par_chunks_mut(self.group)
-            .zip(self.batches.par_iter_mut())
-            .for_each(|(runs, batch)| cycle_group(exp, tasks, kernel, encoder, runs, batch));
-        self.runs
-            .iter_mut()
-            .enumerate()
-            .filter(|(r, _)| !done[*r])
-            .map(|(r, run)| (r, run.end_cycle(exp)))
-            .collect()
+        self.runs.par_chunks_mut(self.group).zip(self.groups.par_iter_mut()).try_for_each(|(runs, group)| -> Result<(), EngineError> {
+            for run in runs.iter_mut().filter(|r| !r.finished(exp)) {
+                run.begin_cycle(exp);
+            }
+            // A finished learner has no trials queued: its arms stay parked.
+            let mut policy = Training {
+                exp,
+                tasks: &rules.tasks,
+                encoder,
+                runs,
+                cells: &mut group.cells,
+                beta: &mut group.beta,
+                observations: &mut group.observations,
+                next_cells: &mut group.next_cells,
+            };
+            while rollout::period(rules, kernel, &mut group.batch, &mut group.lanes, &mut policy)? {}
+            Ok(())
+        })?;
+        Ok(self.runs.iter_mut().enumerate().filter(|(r, _)| !done[*r]).map(|(r, run)| (r, run.end_cycle(exp))).collect())
     }
 
     pub fn finished(&self) -> bool {
@@ -342,219 +316,203 @@ impl Engine {
     /// Runs `periods` control periods of every learner inside its current cycle (beginning
     /// one where needed) and returns the agent steps taken; for benchmarks, which need a
     /// fixed amount of work. A cycle left unfinished here is not counted or checkpointed.
-    pub fn run_periods(&mut self, periods: usize) -> u64 {
+    pub fn run_periods(&mut self, periods: usize) -> Result<u64, EngineError> {
         use rayon::prelude::*;
-        let (exp, tasks, kernel, encoder) = (&self.exp, &self.tasks, &self.kernel, &self.encoder);
+        let (exp, rules, kernel, encoder) = (&self.exp, &self.rules, &self.kernel, &self.encoder);
         let before: u64 = self.runs.iter().map(|r| r.agent_steps).sum();
-        self.runs.par_chunks_mut(self.group).zip(self.batches.par_iter_mut()).for_each(|(runs, batch)| {
+        self.runs.par_chunks_mut(self.group).zip(self.groups.par_iter_mut()).try_for_each(|(runs, group)| -> Result<(), EngineError> {
             for run in runs.iter_mut().filter(|r| r.queue.is_empty()) {
                 run.begin_cycle(exp);
             }
+            let mut policy = Training {
+                exp,
+                tasks: &rules.tasks,
+                encoder,
+                runs,
+                cells: &mut group.cells,
+                beta: &mut group.beta,
+                observations: &mut group.observations,
+                next_cells: &mut group.next_cells,
+            };
             for _ in 0..periods {
-                period(exp, tasks, kernel, encoder, runs, batch);
+                rollout::period(rules, kernel, &mut group.batch, &mut group.lanes, &mut policy)?;
             }
-        });
-        self.runs.iter().map(|r| r.agent_steps).sum::<u64>() - before
+            Ok(())
+        })?;
+        Ok(self.runs.iter().map(|r| r.agent_steps).sum::<u64>() - before)
     }
 }
 
-/// One control period of a group: every active arm acts, the batch goes through the
-/// physics, and each learner learns from its arms in order. Returns whether any arm acted.
-fn period(exp: &Experiment, tasks: &[Task], kernel: &LaneKernel, encoder: &LaneEncoder, runs: &mut [Run], batch: &mut ArmBatch) -> bool {
-    let arms = exp.schedule.arms;
-    let mut any = false;
-    for (r, run) in runs.iter_mut().enumerate() {
-        for a in 0..arms {
-            any |= act(exp, tasks, encoder, run, a, batch, r * arms + a);
+/// The CMAC coder of an experiment (its joint ranges and resolution), in f32 lanes.
+pub fn encoder_of(exp: &Experiment) -> LaneEncoder {
+    Encoder::with_resolution(exp.world.theta1_range, exp.world.theta2_range, &exp.cmac).lanes()
+}
+
+/// The training policy of a group of learners: trials from each learner's queue, Boltzmann
+/// actions (Eq. 2), and every step learnt (SPEC §4 steps 4–6). Lane `r·arms + a` is arm `a`
+/// of the group's learner `r`.
+struct Training<'a> {
+    exp: &'a Experiment,
+    tasks: &'a [Task],
+    encoder: &'a LaneEncoder,
+    runs: &'a mut [Run],
+    cells: &'a mut [Cells],
+    beta: &'a mut [f32],
+    observations: &'a mut [[f32; 4]],
+    next_cells: &'a mut [Cells],
+}
+
+impl Policy for Training<'_> {
+    type Error = EngineError;
+
+    fn start(&mut self, lane: usize, batch: &mut ArmBatch) -> Result<Option<Trial>, EngineError> {
+        let exp = self.exp;
+        let arms = exp.schedule.arms;
+        let run = &mut self.runs[lane / arms];
+        if run.started >= run.queue.len() {
+            return Ok(None);
         }
-    }
-    if !any {
-        return false;
-    }
-    kernel.step(batch);
-    // Every active arm's next observation (its sensor noise drawn in arm order), coded into
-    // CMAC cells W lanes at a time.
-    let order: Vec<(usize, usize)> = (0..runs.len()).flat_map(|r| (0..arms).map(move |a| (r, a))).collect();
-    let observations: Vec<[f32; 4]> = order
-        .iter()
-        .map(|&(r, a)| {
-            let slot = &mut runs[r].slots[a];
-            match slot.trial {
-                Some(_) => observe(batch.state(r * arms + a), exp.learner.sensor_noise, &mut slot.rng),
-                None => [0.0; 4],
-            }
-        })
-        .collect();
-    let mut cells = vec![[0u32; crate::cmac::TILINGS]; order.len()];
-    encoder.cells_batch(&observations, &mut cells);
-    // Learn, one arm after another, each arm's weights prefetched while the previous arm
-    // updates (software pipelining; the order of every arm's draws is unchanged).
-    let mut ahead = order.first().and_then(|&(r, a)| prepare(exp, tasks, &mut runs[r], a, batch, r * arms + a, cells[0]));
-    for (k, &(r, a)) in order.iter().enumerate() {
-        let current = ahead.take();
-        if let Some(&(r2, a2)) = order.get(k + 1) {
-            ahead = prepare(exp, tasks, &mut runs[r2], a2, batch, r2 * arms + a2, cells[k + 1]);
-        }
-        if let Some(p) = current {
-            finish(exp, tasks, &mut runs[r], a, p);
-        }
-    }
-    true
-}
-
-/// One cycle of a group of learners in their own batch: every period each active arm acts,
-/// the batch goes through the physics, and each learner learns from its arms in order.
-fn cycle_group(exp: &Experiment, tasks: &[Task], kernel: &LaneKernel, encoder: &LaneEncoder, runs: &mut [Run], batch: &mut ArmBatch) {
-    for run in runs.iter_mut().filter(|r| !r.finished(exp)) {
-        run.begin_cycle(exp);
-    }
-    // A finished learner has no trials queued: its arms stay parked.
-    while period(exp, tasks, kernel, encoder, runs, batch) {}
-}
-
-/// Parks an idle lane where it collides at once (θ1 = 0 is inside the pedestal), so that it
-/// costs one substep and never holds its chunk back.
-fn park(batch: &mut ArmBatch, lane: usize) {
-    batch.set_state(lane, [0.0; 4]);
-    batch.cmd1[lane] = 0.0;
-    batch.cmd2[lane] = 0.0;
-    batch.arrival_mask[lane] = 0;
-}
-
-/// Starts a trial on arm `a` if it is idle and its learner has trials left, then chooses the
-/// arm's actions and writes its commands. Returns whether the arm is active.
-fn act(exp: &Experiment, tasks: &[Task], encoder: &LaneEncoder, run: &mut Run, a: usize, batch: &mut ArmBatch, lane: usize) -> bool {
-    if run.slots[a].trial.is_none() && run.started < run.queue.len() {
         let task = run.queue[run.started] as usize;
-        let beta = run.beta(exp);
+        self.beta[lane] = run.beta(exp);
         run.started += 1;
-        let slot = &mut run.slots[a];
-        let z = sampler::start_state(&mut slot.rng, &exp.arm, &exp.world, tasks[task].stages[0]);
-        let z = z.map(|v| v as f32);
+        let rng = &mut run.arm_rngs[lane % arms];
+        let z = sampler::start_state(rng, &exp.arm, &exp.world, self.tasks[task].stages[0])?.map(|v| v as f32);
         batch.set_state(lane, z);
-        let cells = encoder.cells_one(observe(z, exp.learner.sensor_noise, &mut slot.rng));
-        let module = run.learner.draw_module(task, 0, &mut slot.rng);
-        slot.trial = Some(Trial { task, augm: 0, steps: 0, module, cells, actions: [0; 2], beta });
+        self.cells[lane] = self.encoder.cells_one(observe(z, exp.learner.sensor_noise, rng));
+        let module = run.learner.draw_module(task, 0, rng);
+        Ok(Some(Trial::new(task, module)))
     }
-    let slot = &mut run.slots[a];
-    let Some(t) = slot.trial.as_mut() else {
-        park(batch, lane);
-        return false;
-    };
-    t.actions = run.learner.draw_actions(t.module, &t.cells, t.beta, &mut slot.rng);
-    batch.cmd1[lane] = ACTION_VALUES[t.actions[0]];
-    batch.cmd2[lane] = ACTION_VALUES[t.actions[1]];
-    // Only the current subtask's destination ends the period: reaching another does nothing.
-    batch.arrival_mask[lane] = 1 << tasks[t.task].current(t.augm).expect("a trial in progress has a subtask");
-    true
+
+    fn choose(&mut self, trials: &mut [Option<Trial>]) -> Result<(), EngineError> {
+        let arms = self.exp.schedule.arms;
+        for (lane, trial) in trials.iter_mut().enumerate() {
+            if let Some(t) = trial {
+                let run = &mut self.runs[lane / arms];
+                t.actions = run.learner.draw_actions(t.module, &self.cells[lane], self.beta[lane], &mut run.arm_rngs[lane % arms]);
+            }
+        }
+        Ok(())
+    }
+
+    fn after(&mut self, trials: &mut [Option<Trial>], steps: &[Option<Step>], batch: &ArmBatch) -> Result<(), EngineError> {
+        let exp = self.exp;
+        let arms = exp.schedule.arms;
+        // Every active arm's next observation (its sensor noise drawn in arm order), coded
+        // into CMAC cells W lanes at a time.
+        for (lane, trial) in trials.iter().enumerate() {
+            self.observations[lane] = match trial {
+                Some(_) => observe(batch.state(lane), exp.learner.sensor_noise, &mut self.runs[lane / arms].arm_rngs[lane % arms]),
+                None => [0.0; 4],
+            };
+        }
+        self.encoder.cells_batch(self.observations, self.next_cells);
+        // Learn, one arm after another, each arm's weights prefetched while the previous arm
+        // updates (software pipelining; the order of every arm's draws is unchanged).
+        let next_active = |trials: &[Option<Trial>], from: usize| (from..trials.len()).find(|&l| trials[l].is_some());
+        let mut next = next_active(trials, 0);
+        if let Some(l) = next {
+            self.prefetch(l, trials[l].as_ref().expect("active"), steps[l].as_ref().expect("a step"));
+        }
+        while let Some(lane) = next {
+            next = next_active(trials, lane + 1);
+            if let Some(l) = next {
+                self.prefetch(l, trials[l].as_ref().expect("active"), steps[l].as_ref().expect("a step"));
+            }
+            let step = steps[lane].expect("a step for every trial");
+            self.learn(lane, trials[lane].as_mut().expect("active"), &step);
+        }
+        Ok(())
+    }
 }
 
-/// An arm's step after the physics, before its learner's update.
-struct Pending {
-    outcome: tasks::Outcome,
-    reward: f32,
-    /// Cells of the next observation y.
-    y: Cells,
-}
-
-/// The first half of arm `a`'s learning step, given the cells y of its next observation:
-/// the step's outcome and payoff, and a prefetch of the weights its update will read (every
-/// module at x, the likely next module at y), so that the misses of one arm overlap the
-/// update of the previous one. Draws nothing.
-fn prepare(exp: &Experiment, tasks: &[Task], run: &mut Run, a: usize, batch: &ArmBatch, lane: usize, y: Cells) -> Option<Pending> {
-    let slot = &mut run.slots[a];
-    let t = slot.trial.as_mut()?;
-    let end = step_end(batch.event[lane]);
-    let z = batch.state(lane);
-    t.steps += 1;
-    let outcome = tasks::advance(&tasks[t.task], t.augm, end, t.steps);
-    let reward = tasks::payoff(end, [z[1], z[3]]);
-    let q = &run.learner.q;
-    for i in 0..exp.learner.modules {
-        for j in 0..2 {
-            q.prefetch(i, j, &t.cells);
+impl Training<'_> {
+    /// Hints the CPU to fetch the weight lines lane `lane`'s update will read — every module
+    /// at x, the likely next module at y — so that the misses of one arm overlap the update
+    /// of the previous one.
+    fn prefetch(&self, lane: usize, t: &Trial, step: &Step) {
+        let run = &self.runs[lane / self.exp.schedule.arms];
+        let q = &run.learner.q;
+        for i in 0..self.exp.learner.modules {
+            for j in 0..2 {
+                q.prefetch(i, j, &self.cells[lane]);
+            }
+        }
+        if !step.outcome.terminated {
+            let likely = run.learner.greedy_module(t.task, step.outcome.augm);
+            for j in 0..2 {
+                q.prefetch(likely, j, &self.next_cells[lane]);
+            }
         }
     }
-    if !outcome.terminated {
-        let likely = run.learner.greedy_module(t.task, outcome.augm);
-        for j in 0..2 {
-            q.prefetch(likely, j, &y);
-        }
-    }
-    Some(Pending { outcome, reward, y })
-}
 
-/// The second half: the next module drawn, the learner's update (SPEC §4 steps 4–6) and the
-/// trial's bookkeeping.
-fn finish(exp: &Experiment, tasks: &[Task], run: &mut Run, a: usize, p: Pending) {
-    let phase = exp.schedule.phase(run.cycles_done);
-    let slot = &mut run.slots[a];
-    let t = slot.trial.as_mut().expect("prepared for a trial in progress");
-    let task = &tasks[t.task];
-    let Pending { outcome, reward, y } = p;
-    run.agent_steps += 1;
-    run.counts.steps += 1;
-    let next_module = (!outcome.terminated).then(|| run.learner.draw_module(t.task, outcome.augm, &mut slot.rng));
-    run.learner.update(
-        &Transition {
-            task: t.task,
-            composite: task.is_composite(),
-            augm: t.augm,
-            next_augm: outcome.augm,
-            module: t.module,
-            actions: t.actions,
-            x: &t.cells,
-            reward,
-            terminated: outcome.terminated,
-            y: &y,
-            next_module,
-        },
-        phase,
-    );
-    if outcome.terminated || outcome.truncated {
-        let c = &mut run.counts;
-        c.trials += 1;
-        c.task_trials[t.task] += 1;
-        if outcome.success {
-            c.successes += 1;
-            c.task_successes[t.task] += 1;
-        } else if outcome.terminated {
-            c.collisions += 1;
+    /// The next module drawn, the learner's update (SPEC §4 steps 4–6), the cycle's counts.
+    fn learn(&mut self, lane: usize, t: &mut Trial, step: &Step) {
+        let exp = self.exp;
+        let arms = exp.schedule.arms;
+        let run = &mut self.runs[lane / arms];
+        let phase = exp.schedule.phase(run.cycles_done);
+        let outcome = step.outcome;
+        let y = self.next_cells[lane];
+        run.agent_steps += 1;
+        run.counts.steps += 1;
+        let next_module = (!outcome.terminated).then(|| run.learner.draw_module(t.task, outcome.augm, &mut run.arm_rngs[lane % arms]));
+        run.learner.update(
+            &Transition {
+                task: t.task,
+                composite: self.tasks[t.task].is_composite(),
+                augm: t.augm,
+                next_augm: outcome.augm,
+                module: t.module,
+                actions: t.actions,
+                x: &self.cells[lane],
+                reward: step.reward,
+                terminated: outcome.terminated,
+                y: &y,
+                next_module,
+            },
+            phase,
+        );
+        if outcome.ends_trial() {
+            let c = &mut run.counts;
+            c.trials += 1;
+            c.task_trials[t.task] += 1;
+            if outcome.success {
+                c.successes += 1;
+                c.task_successes[t.task] += 1;
+            } else if outcome.terminated {
+                c.collisions += 1;
+            } else {
+                c.timeouts += 1;
+            }
         } else {
-            c.timeouts += 1;
+            t.module = next_module.expect("drawn for a non-terminal step");
+            self.cells[lane] = y;
         }
-        slot.trial = None;
-    } else {
-        t.augm = outcome.augm;
-        t.module = next_module.expect("drawn for a non-terminal step");
-        t.cells = y;
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::{Ablation, Scale};
+    use crate::experiment::Scale;
 
     #[test]
     fn only_the_current_subtasks_destination_can_end_a_period() {
         // Out-of-order arrival does nothing: the kernel checks the current subtask only.
-        let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
-        let tasks = exp.tasks();
-        let encoder = Encoder::new(exp.world.theta1_range, exp.world.theta2_range).lanes();
-        let mut run = Run::new(&exp, 0);
+        let exp = Experiment::baseline(Scale::Quick);
+        let rules = TrialRules::new(&exp);
         let mut batch = ArmBatch::new(1);
-        let c1 = tasks.iter().position(|t| t.name == "C1").unwrap();
+        let c1 = rules.tasks.iter().position(|t| t.name == "C1").unwrap();
         for (augm, mask) in [(0b000, 0b001), (0b001, 0b100)] {
-            run.slots[0].trial = Some(Trial { task: c1, augm, steps: 0, module: 0, cells: [0; 4], actions: [0; 2], beta: 1.0 });
-            assert!(act(&exp, &tasks, &encoder, &mut run, 0, &mut batch, 0));
+            let trial = Trial { task: c1, augm, steps: 0, module: 0, actions: [0; 2] };
+            rules.command(&mut batch, 0, &trial);
             assert_eq!(batch.arrival_mask[0], mask);
         }
     }
 
     #[test]
     fn beta_rises_geometrically_over_phase_one_and_holds_in_phase_two() {
-        let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
+        let exp = Experiment::baseline(Scale::Quick);
         let mut run = Run::new(&exp, 0);
         assert_eq!(run.beta(&exp), exp.learner.beta_start);
         run.cycles_done = exp.schedule.cycles_elemental / 2;
@@ -566,7 +524,7 @@ mod tests {
 
     #[test]
     fn a_cycle_presents_each_phase_task_equally_often() {
-        let exp = Experiment::new(Ablation::Baseline, Scale::Quick);
+        let exp = Experiment::baseline(Scale::Quick);
         let mut run = Run::new(&exp, 0);
         run.begin_cycle(&exp);
         let counts: Vec<usize> = (0..6).map(|t| run.queue.iter().filter(|&&q| q as usize == t).count()).collect();

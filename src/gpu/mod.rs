@@ -1,8 +1,7 @@
 //! The GPU path (SPEC §8, cargo feature `gpu`): the WGSL kernel `kernels/q_values.wgsl`
 //! evaluates the Q-values of a batch of states for every module, joint and action through
 //! wgpu, from the same weight layout as the CPU path (uploaded once, updated by cell range).
-//! `cmac::q_values_batch` is the CPU implementation behind the same interface
-//! (`engine::eval::QSource`); the two agree to 1e-5 relative (in practice bit for bit: the
+//! `cmac::CpuQ` is the CPU implementation behind the same interface ([`QSource`]); the two agree to 1e-5 relative (in practice bit for bit: the
 //! same f32 operations in the same order, `tests/gpu.rs`).
 //!
 //! Without an adapter, [`GpuQ::new`] fails with one line that names the adapters tried.
@@ -11,7 +10,7 @@ use std::ops::Range;
 
 use crate::cmac::index::LaneEncoder;
 use crate::cmac::table::{Cell, STRIDE};
-use crate::cmac::QTable;
+use crate::cmac::{QSource, QTable};
 
 pub use crate::cmac::{q_values_batch as cpu_q_values, OUT_STRIDE};
 
@@ -76,10 +75,9 @@ impl GpuQ {
         let tried = if adapters.is_empty() { "none found".to_string() } else { adapters.iter().map(describe).collect::<Vec<_>>().join(", ") };
         let adapter = match wanted {
             Some(w) => adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&w.to_lowercase())),
-            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                ..Default::default()
-            }))
+            None => pollster::block_on(
+                instance.request_adapter(&wgpu::RequestAdapterOptions { power_preference: wgpu::PowerPreference::HighPerformance, ..Default::default() }),
+            )
             .ok(),
         }
         .ok_or_else(|| GpuError::NoAdapter { wanted: wanted.map(|w| format!(" named like \"{w}\"")).unwrap_or_default(), tried })?;
@@ -108,11 +106,8 @@ impl GpuQ {
             label: Some("q_values"),
             entries: &[entry(0, wgpu::BufferBindingType::Uniform), entry(1, storage(true)), entry(2, storage(true)), entry(3, storage(false))],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("q_values"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let pipeline_layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("q_values"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("q_values"),
             layout: Some(&pipeline_layout),
@@ -123,7 +118,7 @@ impl GpuQ {
         });
         let weights = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("weights"),
-            size: (table.as_slice().len() * std::mem::size_of::<Cell>()) as u64,
+            size: std::mem::size_of_val(table.as_slice()) as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -228,4 +223,18 @@ impl GpuQ {
 fn cells_as_floats(cells: &[Cell]) -> &[f32] {
     // SAFETY: `Cell` is `repr(C)` holding `[f32; 16]`, 64 bytes with no padding.
     unsafe { std::slice::from_raw_parts(cells.as_ptr() as *const f32, cells.len() * STRIDE) }
+}
+
+impl QSource for GpuQ {
+    type Error = GpuError;
+
+    fn load(&mut self, table: &QTable) -> Result<(), GpuError> {
+        self.update(table, 0..table.as_slice().len());
+        Ok(())
+    }
+
+    fn q_values(&mut self, _: &QTable, states: &[[f32; 4]], out: &mut Vec<f32>) -> Result<(), GpuError> {
+        *out = GpuQ::q_values(self, states)?;
+        Ok(())
+    }
 }

@@ -30,6 +30,34 @@ pub struct LearnerConfig {
     /// σ_N of the sensor noise added to every observed component; 0 for none. Default 0
     /// (the `noise` ablation: 0.125).
     pub sensor_noise: f32,
+    /// Which parts learn in which steps (the paper's §3.2 and §6.3 modifications of Singh's
+    /// rules). Default: the paper's.
+    #[serde(default)]
+    pub rules: Rules,
+}
+
+/// When each part of the architecture learns. Singh (1992) applied Eqs. 8–10 at every step
+/// to every module, the gating and the bias; the paper modifies that in four ways, each a
+/// switch here (all on by default; all off is Singh's rules, the `singh-rules` preset).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rules {
+    /// §3.2 (1): in a composite task the Q-modules do not learn in a step that changes the
+    /// augmenting bits (the bias has not converged yet). Default true.
+    pub q_skips_arrivals: bool,
+    /// §3.2 (2): the bias learns only in steps that change the augmenting bits. Default true.
+    pub bias_only_at_arrivals: bool,
+    /// §6.3: in phase 2 the Q-modules are frozen. Default true.
+    pub phase2_freezes_q: bool,
+    /// §6.3: in phase 2 the gating and the bias learn only in steps that change the
+    /// augmenting bits (an elemental task's arrival included). Default true.
+    pub phase2_arrivals_only: bool,
+}
+
+impl Default for Rules {
+    fn default() -> Self {
+        Self { q_skips_arrivals: true, bias_only_at_arrivals: true, phase2_freezes_q: true, phase2_arrivals_only: true }
+    }
 }
 
 impl Default for LearnerConfig {
@@ -44,6 +72,7 @@ impl Default for LearnerConfig {
             beta_end: 200.0,
             init_weight: 0.01,
             sensor_noise: 0.0,
+            rules: Rules::default(),
         }
     }
 }

@@ -10,7 +10,7 @@ pub mod config;
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 
-pub use config::{ConfigError, LearnerConfig, MAX_MODULES};
+pub use config::{ConfigError, LearnerConfig, Rules, MAX_MODULES};
 
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
@@ -188,15 +188,20 @@ impl Learner {
         let prior = softmax(s, 1.0);
         let posterior = softmax(&log_h[..m], 1.0);
 
-        // Step 6: which parts learn (the paper's §3.2 and §6.3). In a composite task the
-        // Q-modules learn only in steps that keep augm and the bias only in steps that change
-        // it; an elemental task's arrival is an ordinary terminal Q update. Phase 2 freezes Q
-        // and lets gating and bias learn only when augm changes.
-        let (updated_q, updated_gating) = match phase {
-            Phase::One => (!(t.composite && changed), true),
-            Phase::Two => (false, changed),
+        // Step 6: which parts learn (the paper's §3.2 and §6.3, each a switch of `Rules`). In
+        // a composite task the Q-modules learn only in steps that keep augm and the bias only
+        // in steps that change it; an elemental task's arrival is an ordinary terminal Q
+        // update. Phase 2 freezes Q and lets gating and bias learn only when augm changes.
+        let rules = &self.config.rules;
+        let q = !(rules.q_skips_arrivals && t.composite && changed);
+        let bias = t.composite && (changed || !rules.bias_only_at_arrivals);
+        let (updated_q, updated_gating, updated_bias) = match phase {
+            Phase::One => (q, true, bias),
+            Phase::Two => {
+                let gate = changed || !rules.phase2_arrivals_only;
+                (q && !rules.phase2_freezes_q, gate, bias && gate)
+            }
         };
-        let updated_bias = t.composite && changed;
 
         if updated_q {
             // Eqs. 6 and 8: q_{i,j}(x, a_j) += α_Q (1/σ²) h_i (q_des,j − q_{i,j}(x, a_j)).

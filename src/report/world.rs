@@ -10,26 +10,20 @@ use plotters::prelude::*;
 
 use crate::arm::world::{forward_kinematics, DESTINATIONS};
 use crate::arm::{ArmParams, World};
+use crate::rundir::atomic::write_with;
+use crate::rundir::OutputError;
 
-/// Why a figure could not be written.
-#[derive(Debug, thiserror::Error)]
-#[error("cannot draw {path}: {message}")]
-pub struct DrawError {
-    pub path: String,
-    pub message: String,
-}
-
-/// Writes the world picture as PNG or SVG, chosen by the file's extension.
-pub fn draw_world(arm: &ArmParams, world: &World, path: &Path) -> Result<(), DrawError> {
-    let fail = |message: String| DrawError { path: path.display().to_string(), message };
+/// Writes the world picture (atomically) as PNG or SVG, chosen by the file's extension.
+pub fn draw_world(arm: &ArmParams, world: &World, path: &Path) -> Result<(), OutputError> {
     let size = (900, 900);
     let svg = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"));
-    let result = if svg {
-        draw(SVGBackend::new(path, size).into_drawing_area(), arm, world)
-    } else {
-        draw(BitMapBackend::new(path, size).into_drawing_area(), arm, world)
-    };
-    result.map_err(fail)
+    write_with(path, |tmp| {
+        if svg {
+            draw(SVGBackend::new(tmp, size).into_drawing_area(), arm, world)
+        } else {
+            draw(BitMapBackend::new(tmp, size).into_drawing_area(), arm, world)
+        }
+    })
 }
 
 const DESTINATION_COLOURS: [RGBColor; DESTINATIONS] = [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
@@ -45,13 +39,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, arm: &ArmParams, world
         .y_label_area_size(50)
         .build_cartesian_2d(-reach..reach, -reach..reach)
         .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .light_line_style(WHITE)
-        .draw()
-        .map_err(e)?;
+    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").light_line_style(WHITE).draw().map_err(e)?;
 
     // The workspace reachable without collision: end-effector points of a grid of free poses.
     let n = 240;
@@ -106,11 +94,12 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, arm: &ArmParams, world
 
     // Obstacles: circles, drawn to scale with a polygon.
     let circle = |c: [f64; 2], r: f64| -> Vec<(f64, f64)> {
-        (0..64).map(|k| {
-            let a = 2.0 * PI * k as f64 / 64.0;
-            (c[0] + r * a.cos(), c[1] + r * a.sin())
-        })
-        .collect()
+        (0..64)
+            .map(|k| {
+                let a = 2.0 * PI * k as f64 / 64.0;
+                (c[0] + r * a.cos(), c[1] + r * a.sin())
+            })
+            .collect()
     };
     let obstacle = RGBColor(214, 39, 40);
     chart
@@ -133,9 +122,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, arm: &ArmParams, world
             .map_err(e)?
             .label(format!("D{} ({:.2}, {:.2}), r = {} m", k + 1, d[0], d[1], world.tolerance))
             .legend(move |(x, y)| Circle::new((x + 10, y), 6, colour.filled()));
-        chart
-            .draw_series(std::iter::once(Text::new(format!("D{}", k + 1), (d[0] + 0.07, d[1] + 0.07), ("sans-serif", 20))))
-            .map_err(e)?;
+        chart.draw_series(std::iter::once(Text::new(format!("D{}", k + 1), (d[0] + 0.07, d[1] + 0.07), ("sans-serif", 20)))).map_err(e)?;
     }
     chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 6, BLACK.filled()))).map_err(e)?;
 

@@ -1,16 +1,23 @@
 //! The run directory (SPEC §7): `manifest.json`, `metrics.csv`, `summary.json` and
-//! `checkpoint.bin`, every file written atomically (a temporary file in the same directory,
-//! then a rename), so a crash never leaves a half-written file.
+//! `checkpoint.bin`, every file written atomically ([`atomic`]), so a crash never leaves a
+//! half-written file. Reading them back is here too: the report and `eval` read what
+//! `train` and `sweep` wrote.
 
-use std::io::Write;
+pub mod atomic;
+pub mod checkpoint;
+
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::cmac::{QTable, WEIGHTS_PER_CMAC};
 use crate::cmac::table::JOINTS;
-use crate::engine::{bias_columns, gating_columns, CycleMetrics, Run, RunState};
+use crate::cmac::WEIGHTS_PER_CMAC;
+use crate::engine::{bias_columns, gating_columns, CycleMetrics, Run};
 use crate::experiment::Experiment;
+use crate::summary::Summary;
+
+pub use atomic::write_atomic;
 
 /// The build's version and git commit.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -19,29 +26,17 @@ pub const GIT_COMMIT: &str = env!("CQLARM_GIT_COMMIT");
 /// A file that could not be read or written: names it.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    #[error("cannot write {path}: {source}")]
-    Write { path: String, source: std::io::Error },
-    #[error("cannot read {path}: {source}")]
-    Read { path: String, source: std::io::Error },
+    #[error("cannot write {path}: {message}")]
+    Write { path: String, message: String },
+    #[error("cannot read {path}: {message}")]
+    Read { path: String, message: String },
     #[error("{path}: {message}")]
     Invalid { path: String, message: String },
 }
 
-/// Writes `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let fail = |source| OutputError::Write { path: path.display().to_string(), source };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(fail)
+/// A path as shown in a message: long ones are cut.
+pub(crate) fn shown_path(path: &Path) -> String {
+    crate::experiment::shown(&path.display().to_string())
 }
 
 /// The size of the learning architecture (the paper's Figure 1).
@@ -74,6 +69,31 @@ impl Manifest {
     pub fn new(exp: &Experiment, seed: u64) -> Self {
         Self { cqlarm_version: VERSION.into(), git_commit: GIT_COMMIT.into(), seed, architecture: Architecture::of(exp), experiment: exp.clone() }
     }
+
+    /// A manifest from its JSON text, older layouts included (a variant once called
+    /// `ablation`, tasks once written as objects, fields added since defaulted).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut m: Manifest = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        if m.experiment.preset.is_empty() {
+            m.experiment.preset = m.experiment.variant.clone();
+        }
+        Ok(m)
+    }
+}
+
+/// `metrics.csv` read back: every column by name, one value per cycle.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MetricsTable {
+    pub columns: BTreeMap<String, Vec<f64>>,
+    /// Rows (cycles) read.
+    pub rows: usize,
+}
+
+impl MetricsTable {
+    /// The column `name` (empty if absent).
+    pub fn column(&self, name: &str) -> &[f64] {
+        self.columns.get(name).map(Vec::as_slice).unwrap_or(&[])
+    }
 }
 
 /// One learner's run directory.
@@ -82,28 +102,15 @@ pub struct RunDir {
     pub path: PathBuf,
 }
 
-const CHECKPOINT_MAGIC: &[u8] = b"CQLARM-CHECKPOINT-1\n";
-
-/// The checkpoint's header: the run's state and the metrics so far.
-#[derive(Serialize, Deserialize)]
-struct CheckpointHeader {
-    modules: usize,
-    state: RunState,
-    metrics: Vec<CycleMetrics>,
-}
-
 impl RunDir {
     /// Creates the directory (and its parents) for a new run; refuses one that already holds
     /// a run, so nothing is overwritten.
     pub fn create(path: &Path) -> Result<Self, OutputError> {
         let dir = RunDir { path: path.to_path_buf() };
         if dir.file("manifest.json").exists() {
-            return Err(OutputError::Invalid {
-                path: path.display().to_string(),
-                message: "already holds a run (manifest.json); choose another --out".into(),
-            });
+            return Err(OutputError::Invalid { path: shown_path(path), message: "already holds a run (manifest.json); choose another --out".into() });
         }
-        std::fs::create_dir_all(path).map_err(|source| OutputError::Write { path: path.display().to_string(), source })?;
+        std::fs::create_dir_all(path).map_err(|e| OutputError::Write { path: shown_path(path), message: e.to_string() })?;
         Ok(dir)
     }
 
@@ -122,10 +129,19 @@ impl RunDir {
         write_atomic(&self.file(name), text.as_bytes())
     }
 
+    fn read_text(&self, name: &str) -> Result<String, OutputError> {
+        let path = self.file(name);
+        std::fs::read_to_string(&path).map_err(|e| OutputError::Read { path: shown_path(&path), message: e.to_string() })
+    }
+
     pub fn read_manifest(&self) -> Result<Manifest, OutputError> {
-        let path = self.file("manifest.json");
-        let text = std::fs::read_to_string(&path).map_err(|source| OutputError::Read { path: path.display().to_string(), source })?;
-        serde_json::from_str(&text).map_err(|e| OutputError::Invalid { path: path.display().to_string(), message: e.to_string() })
+        let text = self.read_text("manifest.json")?;
+        Manifest::parse(&text).map_err(|message| OutputError::Invalid { path: shown_path(&self.file("manifest.json")), message })
+    }
+
+    /// `summary.json`, if the run has one that reads.
+    pub fn read_summary(&self) -> Option<Summary> {
+        self.read_text("summary.json").ok().and_then(|t| serde_json::from_str(&t).ok())
     }
 
     /// `metrics.csv`: one row per cycle, rewritten whole (it is small) after every cycle.
@@ -158,41 +174,38 @@ impl RunDir {
         write_atomic(&self.file("metrics.csv"), &w.into_inner().expect("in memory"))
     }
 
+    /// `metrics.csv` as columns. A value that is not a number reads as NaN; a row of the
+    /// wrong length is an error naming its line.
+    pub fn read_metrics(&self) -> Result<MetricsTable, OutputError> {
+        let path = self.file("metrics.csv");
+        let invalid = |message: String| OutputError::Invalid { path: shown_path(&path), message };
+        let text = self.read_text("metrics.csv")?;
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let headers: Vec<String> = reader.headers().map_err(|e| invalid(e.to_string()))?.iter().map(String::from).collect();
+        let mut columns: BTreeMap<String, Vec<f64>> = headers.iter().map(|h| (h.clone(), Vec::new())).collect();
+        let mut rows = 0;
+        for record in reader.records() {
+            let record = record.map_err(|e| invalid(e.to_string()))?;
+            for (h, v) in headers.iter().zip(record.iter()) {
+                columns.get_mut(h).expect("a header").push(v.trim().parse().unwrap_or(f64::NAN));
+            }
+            rows += 1;
+        }
+        Ok(MetricsTable { columns, rows })
+    }
+
     /// After a cycle: `metrics.csv` rewritten, and the checkpoint every `every` cycles and at
     /// the run's end (what `train` and `sweep` both do).
     pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32) -> Result<(), OutputError> {
         self.write_metrics(exp, rows)?;
-        if run.cycles_done % every.max(1) == 0 || run.finished(exp) {
+        if run.cycles_done.is_multiple_of(every.max(1)) || run.finished(exp) {
             self.write_checkpoint(run, rows)?;
         }
         Ok(())
     }
 
-    /// `checkpoint.bin`: a magic line, a JSON header line (run state, metrics so far), then
-    /// the Q weights (11 little-endian f32 per cell, in layout order).
-    pub fn write_checkpoint(&self, run: &Run, metrics: &[CycleMetrics]) -> Result<(), OutputError> {
-        let header = CheckpointHeader { modules: run.learner.q.modules(), state: run.state(), metrics: metrics.to_vec() };
-        let mut bytes = CHECKPOINT_MAGIC.to_vec();
-        bytes.extend(serde_json::to_vec(&header).expect("serialisable"));
-        bytes.push(b'\n');
-        bytes.extend(run.learner.q.to_bytes());
-        write_atomic(&self.file("checkpoint.bin"), &bytes)
-    }
-
-    /// The run and its metrics from `checkpoint.bin`.
-    pub fn read_checkpoint(&self, exp: &Experiment) -> Result<(Run, Vec<CycleMetrics>), OutputError> {
-        let path = self.file("checkpoint.bin");
-        let shown = path.display().to_string();
-        let invalid = |message: String| OutputError::Invalid { path: shown.clone(), message };
-        let bytes = std::fs::read(&path).map_err(|source| OutputError::Read { path: shown.clone(), source })?;
-        let rest = bytes.strip_prefix(CHECKPOINT_MAGIC).ok_or_else(|| invalid("not a cqlarm checkpoint".into()))?;
-        let end = rest.iter().position(|&b| b == b'\n').ok_or_else(|| invalid("truncated header".into()))?;
-        let header: CheckpointHeader = serde_json::from_slice(&rest[..end]).map_err(|e| invalid(format!("header: {e}")))?;
-        let q = QTable::from_bytes(header.modules, &rest[end + 1..]).ok_or_else(|| invalid("weights truncated or of the wrong size".into()))?;
-        if header.modules != exp.learner.modules {
-            return Err(invalid(format!("{} modules, the manifest says {}", header.modules, exp.learner.modules)));
-        }
-        let run = Run::restore(exp, header.state, q).map_err(invalid)?;
-        Ok((run, header.metrics))
+    /// Removes temporary files a killed writer left here; returns how many.
+    pub fn remove_stale_temporaries(&self) -> usize {
+        atomic::remove_stale(&self.path)
     }
 }

@@ -1,131 +1,26 @@
 //! Per-cycle curves of one or more runs (the paper's Figures 4–6): successes and collisions
-//! per cycle, gating outputs, steps per trial. Several seeds of an ablation are drawn as
+//! per cycle, gating outputs, steps per trial. Several seeds of a variant are drawn as
 //! their mean with a min–max band.
 //!
 //! Modules are numbered arbitrarily within each learner, so gating outputs are relabelled
 //! before they are averaged: the module that serves T_k (m(T_k) in `summary.json`) is drawn
 //! as "module of T_k" in every seed.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::world::DrawError;
-use crate::output::{Manifest, RunDir};
-use crate::train::Summary;
+use super::load::RunData;
+use crate::rundir::atomic::write_with;
+use crate::rundir::OutputError;
 
-/// One run directory's data.
-#[derive(Clone, Debug)]
-pub struct RunData {
-    pub dir: PathBuf,
-    pub manifest: Manifest,
-    /// metrics.csv as columns.
-    pub columns: BTreeMap<String, Vec<f64>>,
-    pub summary: Option<Summary>,
-}
-
-impl RunData {
-    pub fn ablation(&self) -> &'static str {
-        self.manifest.experiment.ablation.name()
-    }
-
-    pub fn column(&self, name: &str) -> &[f64] {
-        self.columns.get(name).map(Vec::as_slice).unwrap_or(&[])
-    }
-
-    /// The module (1-based) serving elemental task k, or k+1 when unknown.
-    fn module_of(&self, k: usize) -> usize {
-        let name = &self.manifest.experiment.elemental[k].name;
-        self.summary
-            .as_ref()
-            .and_then(|s| s.module_of.get(name))
-            .and_then(|v| v.as_u64())
-            .map(|m| m as usize)
-            .unwrap_or(k + 1)
-    }
-
-    /// Module labels in drawing order: the modules of T1, T2, T3, then the unused ones.
-    fn module_order(&self) -> Vec<(usize, String)> {
-        let e = &self.manifest.experiment;
-        let mut out: Vec<(usize, String)> = (0..e.elemental.len()).map(|k| (self.module_of(k), format!("module of {}", e.elemental[k].name))).collect();
-        let used: Vec<usize> = out.iter().map(|o| o.0).collect();
-        if (1..=e.learner.modules).filter(|m| used.contains(m)).count() != used.len() {
-            // Not a one-to-one assignment: keep the learner's own numbering.
-            return (1..=e.learner.modules).map(|m| (m, format!("module {m}"))).collect();
-        }
-        out.extend((1..=e.learner.modules).filter(|m| !used.contains(m)).map(|m| (m, format!("unused module {m}"))));
-        out
-    }
-}
-
-/// Every run directory at or below `dir` (a run, or a folder of runs up to 3 levels deep).
-pub fn load_runs(dir: &Path) -> Result<Vec<RunData>, DrawError> {
-    let mut found = Vec::new();
-    collect(dir, 0, &mut found);
-    found.sort();
-    if found.is_empty() {
-        return Err(DrawError { path: dir.display().to_string(), message: "no run directories (metrics.csv) found".into() });
-    }
-    found.iter().map(|d| load_run(d)).collect()
-}
-
-fn collect(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
-    if dir.join("metrics.csv").is_file() && dir.join("manifest.json").is_file() {
-        out.push(dir.to_path_buf());
-        return;
-    }
-    if depth >= 3 {
-        return;
-    }
-    if let Ok(entries) = std::fs::read_dir(dir) {
-        for e in entries.flatten() {
-            if e.path().is_dir() {
-                collect(&e.path(), depth + 1, out);
-            }
-        }
-    }
-}
-
-fn load_run(dir: &Path) -> Result<RunData, DrawError> {
-    let fail = |message: String| DrawError { path: dir.display().to_string(), message };
-    let rd = RunDir::open(dir);
-    let manifest = rd.read_manifest().map_err(|e| fail(e.to_string()))?;
-    let mut reader = csv::Reader::from_path(rd.file("metrics.csv")).map_err(|e| fail(e.to_string()))?;
-    let headers: Vec<String> = reader.headers().map_err(|e| fail(e.to_string()))?.iter().map(String::from).collect();
-    let mut columns: BTreeMap<String, Vec<f64>> = headers.iter().map(|h| (h.clone(), Vec::new())).collect();
-    for record in reader.records() {
-        let record = record.map_err(|e| fail(e.to_string()))?;
-        for (h, v) in headers.iter().zip(record.iter()) {
-            columns.get_mut(h).expect("a header").push(v.parse().unwrap_or(f64::NAN));
-        }
-    }
-    let summary = std::fs::read_to_string(rd.file("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
-    Ok(RunData { dir: dir.to_path_buf(), manifest, columns, summary })
-}
-
-/// Runs grouped by experiment (everything but the seed), in the order first seen, each
-/// named by its ablation; two groups of one ablation with different settings are told apart
-/// as `baseline`, `baseline-2`, ….
-pub fn by_ablation(runs: &[RunData]) -> Vec<(String, Vec<&RunData>)> {
-    let mut groups: Vec<(String, Vec<&RunData>)> = Vec::new();
-    for r in runs {
-        match groups.iter_mut().find(|g| g.1[0].manifest.experiment == r.manifest.experiment) {
-            Some(g) => g.1.push(r),
-            None => {
-                let same = groups.iter().filter(|g| g.1[0].ablation() == r.ablation()).count();
-                let name = if same == 0 { r.ablation().to_string() } else { format!("{}-{}", r.ablation(), same + 1) };
-                groups.push((name, vec![r]));
-            }
-        }
-    }
-    groups
-}
+/// A per-cycle series across runs: (cycle, centre, low, high) per cycle.
+pub type Band = Vec<(f64, f64, f64, f64)>;
 
 /// Mean, min and max over runs of a per-cycle series, cycle by cycle (as far as every run
 /// has reached).
-fn band(series: &[Vec<f64>]) -> Vec<(f64, f64, f64, f64)> {
+fn band(series: &[Vec<f64>]) -> Band {
     let n = series.iter().map(Vec::len).min().unwrap_or(0);
     (0..n)
         .map(|c| {
@@ -154,7 +49,7 @@ fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     y_label: &str,
-    series: &[(String, Vec<(f64, f64, f64, f64)>)],
+    series: &[(String, Band)],
     phase_boundary: Option<f64>,
 ) -> Result<(), String> {
     let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
@@ -177,18 +72,9 @@ fn panel<DB: DrawingBackend>(
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..x_max, (y_min - pad)..(y_max + pad))
         .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("cycle")
-        .y_desc(y_label)
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .light_line_style(WHITE.mix(0.0))
-        .draw()
-        .map_err(e)?;
+    chart.configure_mesh().x_desc("cycle").y_desc(y_label).x_label_formatter(&|x| format!("{x:.0}")).light_line_style(WHITE.mix(0.0)).draw().map_err(e)?;
     if let Some(b) = phase_boundary {
-        chart
-            .draw_series(std::iter::once(PathElement::new(vec![(b, y_min - pad), (b, y_max + pad)], BLACK.mix(0.4).stroke_width(1))))
-            .map_err(e)?;
+        chart.draw_series(std::iter::once(PathElement::new(vec![(b, y_min - pad), (b, y_max + pad)], BLACK.mix(0.4).stroke_width(1)))).map_err(e)?;
     }
     for (k, (name, s)) in series.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()];
@@ -227,20 +113,21 @@ fn phase_boundary(runs: &[&RunData]) -> Option<f64> {
     (c > 0.0).then_some(c + 0.5)
 }
 
-/// Figure 4: successes and collisions per cycle, one panel per ablation.
+/// Figure 4: successes and collisions per cycle, one panel per variant.
 pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(String, Vec<&RunData>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let panels = root.split_evenly((groups.len(), 1));
     for (area, (name, runs)) in panels.iter().zip(groups) {
         let get = |col: &str| band(&runs.iter().map(|r| r.column(col).to_vec()).collect::<Vec<_>>());
-        let series = vec![("successes".to_string(), get("successes")), ("collisions".to_string(), get("collisions")), ("timeouts".to_string(), get("timeouts"))];
+        let series =
+            vec![("successes".to_string(), get("successes")), ("collisions".to_string(), get("collisions")), ("timeouts".to_string(), get("timeouts"))];
         let title = format!("Figure 4 — {name}: trials ending in success, collision, timeout per cycle ({})", seeds_note(runs));
         panel(area, &title, "trials per cycle", &series, phase_boundary(runs))?;
     }
     root.present().map_err(|e| e.to_string())
 }
 
-/// Figure 6: mean steps per trial per cycle, one line per ablation.
+/// Figure 6: mean steps per trial per cycle, one line per variant.
 pub fn figure_6<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(String, Vec<&RunData>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let series: Vec<(String, _)> = groups
@@ -252,7 +139,7 @@ pub fn figure_6<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(Str
     root.present().map_err(|e| e.to_string())
 }
 
-/// Figure 5: gating outputs s for every (task, augm) of one ablation, one panel each.
+/// Figure 5: gating outputs s for every (task, augm) of one variant, one panel each.
 pub fn figure_5<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, name: &str, runs: &[&RunData]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let exp = &runs[0].manifest.experiment;
@@ -284,10 +171,13 @@ pub fn figure_5<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, name: &str, ru
     root.present().map_err(|e| e.to_string())
 }
 
-/// Writes a figure as PNG (or SVG by extension) through `draw`.
-pub fn save<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), DrawError>
+/// A PNG canvas.
+pub type Canvas<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Writes a PNG figure (atomically) through `draw`.
+pub fn save<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), OutputError>
 where
-    F: FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+    F: FnOnce(Canvas) -> Result<(), String>,
 {
-    draw(BitMapBackend::new(path, size).into_drawing_area()).map_err(|message| DrawError { path: path.display().to_string(), message })
+    write_with(path, |tmp| draw(BitMapBackend::new(tmp, size).into_drawing_area()))
 }

@@ -1,0 +1,71 @@
+//! The summary of one learner's run (`summary.json`, a row of `summary.csv`): greedy
+//! success per task on the held-out starts, the modules chosen, the decomposition, whether
+//! the learning diverged, and the work it took.
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::eval::{decomposition, BackendError, Evaluator};
+use crate::experiment::Experiment;
+use crate::learner::Learner;
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub seed: u64,
+    /// The variant's name.
+    #[serde(alias = "ablation")]
+    pub variant: String,
+    /// Greedy success on the held-out start states, per task.
+    pub greedy_success: serde_json::Map<String, serde_json::Value>,
+    /// m(T_i) = argmax g(T_i, 0), 1-based.
+    pub module_of: serde_json::Map<String, serde_json::Value>,
+    /// Whether each composite task is decomposed (SPEC §4.3).
+    pub decomposed: serde_json::Map<String, serde_json::Value>,
+    pub held_out_starts: usize,
+    /// Whether the learning diverged: a Q weight became infinite or NaN.
+    pub diverged: bool,
+    pub cycles: u32,
+    pub agent_steps: u64,
+    /// Wall time of the training (not the evaluation), s.
+    pub seconds: f64,
+    pub agent_steps_per_second: f64,
+}
+
+/// The work behind a learner: for the summary's last fields.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Work {
+    pub seed: u64,
+    pub cycles: u32,
+    pub agent_steps: u64,
+    /// Wall time of the training, s.
+    pub seconds: f64,
+}
+
+impl Summary {
+    /// Evaluates a learner (greedy success on `evaluator`'s backend, the decomposition).
+    pub fn evaluate(evaluator: &mut Evaluator, exp: &Experiment, learner: &Learner, work: Work) -> Result<Self, BackendError> {
+        let success = evaluator.greedy_success(exp, learner)?;
+        let d = decomposition(exp, learner);
+        let greedy_success = exp.tasks().iter().zip(&success).map(|(t, s)| (t.name.clone(), serde_json::json!(s))).collect();
+        let module_of = exp.elemental.iter().zip(&d.module_of).map(|(t, m)| (t.name.clone(), serde_json::json!(m))).collect();
+        let decomposed = exp.composite.iter().zip(&d.decomposed).map(|(t, b)| (t.name.clone(), serde_json::json!(b))).collect();
+        Ok(Summary {
+            seed: work.seed,
+            variant: exp.variant.clone(),
+            greedy_success,
+            module_of,
+            decomposed,
+            held_out_starts: exp.eval_starts,
+            diverged: !learner.q.max_abs().is_finite(),
+            cycles: work.cycles,
+            agent_steps: work.agent_steps,
+            seconds: work.seconds,
+            agent_steps_per_second: if work.seconds > 0.0 { work.agent_steps as f64 / work.seconds } else { 0.0 },
+        })
+    }
+
+    /// Whether every composite task is decomposed (false without composites).
+    pub fn all_decomposed(&self) -> bool {
+        !self.decomposed.is_empty() && self.decomposed.values().all(|v| v.as_bool() == Some(true))
+    }
+}

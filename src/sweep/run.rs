@@ -1,0 +1,130 @@
+//! Running a plan: one [`Engine`] per variant, engines (and the groups inside them) in
+//! parallel a cycle at a time; after every cycle each learner's metrics are written and,
+//! every K cycles and at its end, its checkpoint; at the end every learner is evaluated and
+//! `summary.csv` written. With `resume`, every learner continues from its checkpoint.
+
+use std::path::Path;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::plan::Plan;
+use super::{summary, SweepError};
+use crate::engine::eval::{Backend, Evaluator};
+use crate::engine::{CycleMetrics, Engine, Run};
+use crate::rundir::{Manifest, OutputError, RunDir, GIT_COMMIT, VERSION};
+use crate::summary::{Summary, Work};
+
+/// The sweep's own `manifest.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepManifest {
+    pub cqlarm_version: String,
+    pub git_commit: String,
+    pub plan: Plan,
+}
+
+/// Progress after a sweep cycle.
+pub struct Progress {
+    pub learner_cycles_done: u64,
+    pub learner_cycles: u64,
+    pub agent_steps: u64,
+    pub seconds: f64,
+}
+
+/// Where a sweep's learners are and what they have done.
+struct Slot {
+    engine: usize,
+    index: usize,
+    dir: RunDir,
+    rows: Vec<CycleMetrics>,
+}
+
+/// The sweep directory's manifest, checked against `plan` (resume) or written (a new sweep).
+fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepError> {
+    let top = RunDir::open(out);
+    let shown = crate::rundir::shown_path(out);
+    if resume {
+        let text = std::fs::read_to_string(top.file("manifest.json")).map_err(|_| SweepError::Missing(shown.clone()))?;
+        let old: SweepManifest = serde_json::from_str(&text)
+            .map_err(|e| OutputError::Invalid { path: crate::rundir::shown_path(&top.file("manifest.json")), message: e.to_string() })?;
+        if old.plan != *plan {
+            return Err(SweepError::Different(shown, old.plan.first_difference(plan)));
+        }
+    } else {
+        if top.file("manifest.json").exists() {
+            return Err(SweepError::Exists(shown));
+        }
+        std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: shown.clone(), message: e.to_string() })?;
+        top.write_json("manifest.json", &SweepManifest { cqlarm_version: VERSION.into(), git_commit: GIT_COMMIT.into(), plan: plan.clone() })?;
+    }
+    Ok(top)
+}
+
+/// Runs (or, with `resume`, continues) the plan in `out`; returns the summaries in plan order.
+pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress: impl FnMut(&Progress)) -> Result<Vec<Summary>, SweepError> {
+    let mut evaluator = Evaluator::new(backend)?;
+    let top = open_sweep(plan, out, resume)?;
+
+    // Every learner: fresh, or from its latest checkpoint.
+    let mut engines: Vec<Engine> = Vec::new();
+    let mut slots = Vec::new();
+    for exp in &plan.experiments {
+        let mut runs = Vec::new();
+        for l in plan.learners.iter().filter(|l| l.variant == exp.variant) {
+            let dir = RunDir::open(&out.join(&l.dir));
+            let (run, rows) = if resume && dir.file("checkpoint.bin").exists() {
+                dir.remove_stale_temporaries();
+                dir.read_checkpoint(exp)?
+            } else {
+                std::fs::create_dir_all(&dir.path).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(&dir.path), message: e.to_string() })?;
+                dir.write_json("manifest.json", &Manifest::new(exp, l.seed))?;
+                (Run::new(exp, l.seed), Vec::new())
+            };
+            slots.push(Slot { engine: engines.len(), index: runs.len(), dir, rows });
+            runs.push(run);
+        }
+        if !runs.is_empty() {
+            engines.push(Engine::with_runs(exp.clone(), runs));
+        }
+    }
+
+    let start = Instant::now();
+    let total = plan.learner_cycles();
+    let steps_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
+    while !engines.iter().all(Engine::finished) {
+        let metrics: Vec<Vec<(usize, CycleMetrics)>> = engines.par_iter_mut().map(|e| e.run_cycle()).collect::<Result<_, _>>()?;
+        for slot in &mut slots {
+            let engine = &engines[slot.engine];
+            let Some((_, m)) = metrics[slot.engine].iter().find(|(r, _)| *r == slot.index) else { continue };
+            slot.rows.push(m.clone());
+            slot.dir.record_cycle(&engine.exp, &engine.runs[slot.index], &slot.rows, plan.checkpoint_every)?;
+        }
+        let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
+        let steps: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
+        progress(&Progress { learner_cycles_done: done, learner_cycles: total, agent_steps: steps - steps_before, seconds: start.elapsed().as_secs_f64() });
+    }
+    let seconds = start.elapsed().as_secs_f64();
+
+    // Greedy evaluation of every learner: in parallel on the CPU, one after another on a GPU.
+    let evaluate = |slot: &Slot, evaluator: &mut Evaluator| -> Result<Summary, SweepError> {
+        let engine = &engines[slot.engine];
+        let run = &engine.runs[slot.index];
+        match slot.dir.read_summary() {
+            // A learner already finished before a resume keeps its summary.
+            Some(s) if s.cycles == run.cycles_done && s.agent_steps == run.agent_steps => Ok(s),
+            _ => {
+                let work = Work { seed: run.seed, cycles: run.cycles_done, agent_steps: run.agent_steps, seconds };
+                let s = Summary::evaluate(evaluator, &engine.exp, &run.learner, work)?;
+                slot.dir.write_json("summary.json", &s)?;
+                Ok(s)
+            }
+        }
+    };
+    let summaries: Vec<Summary> = match backend {
+        Backend::Cpu => slots.par_iter().map(|s| evaluate(s, &mut Evaluator::new(Backend::Cpu)?)).collect::<Result<_, _>>()?,
+        Backend::Gpu => slots.iter().map(|s| evaluate(s, &mut evaluator)).collect::<Result<_, _>>()?,
+    };
+    summary::write_csv(&top.file("summary.csv"), plan, &summaries)?;
+    Ok(summaries)
+}

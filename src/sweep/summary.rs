@@ -1,0 +1,45 @@
+//! `summary.csv`: one row per learner of a sweep — variant, seed, greedy success per task, the
+//! module of each elemental task, decomposed per composite, diverged, agent steps.
+
+use std::path::Path;
+
+use super::plan::Plan;
+use crate::rundir::{write_atomic, OutputError};
+use crate::summary::Summary;
+
+/// Writes `summary.csv` for `summaries` (in plan order) at `path`.
+pub fn write_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<(), OutputError> {
+    let mut tasks: Vec<String> = Vec::new();
+    let mut composites: Vec<String> = Vec::new();
+    for e in &plan.experiments {
+        for t in e.tasks() {
+            if !tasks.contains(&t.name) {
+                tasks.push(t.name.clone());
+            }
+            if t.is_composite() && !composites.contains(&t.name) {
+                composites.push(t.name.clone());
+            }
+        }
+    }
+    let elemental: Vec<String> = plan.experiments[0].elemental.iter().map(|t| t.name.clone()).collect();
+    let mut header = vec!["variant".to_string(), "seed".to_string()];
+    header.extend(tasks.iter().map(|t| format!("greedy_{t}")));
+    header.extend(elemental.iter().map(|t| format!("module_of_{t}")));
+    header.extend(composites.iter().map(|t| format!("decomposed_{t}")));
+    header.extend(["all_decomposed", "diverged", "agent_steps", "seconds"].map(String::from));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header).expect("in memory");
+    for s in summaries {
+        let mut row = vec![s.variant.clone(), s.seed.to_string()];
+        let cell = |v: Option<&serde_json::Value>| v.map(|v| v.to_string()).unwrap_or_default();
+        row.extend(tasks.iter().map(|t| cell(s.greedy_success.get(t))));
+        row.extend(elemental.iter().map(|t| cell(s.module_of.get(t))));
+        row.extend(composites.iter().map(|t| cell(s.decomposed.get(t))));
+        row.push(s.all_decomposed().to_string());
+        row.push(s.diverged.to_string());
+        row.push(s.agent_steps.to_string());
+        row.push(format!("{:.1}", s.seconds));
+        w.write_record(&row).expect("in memory");
+    }
+    write_atomic(path, &w.into_inner().expect("in memory"))
+}
