@@ -15,10 +15,11 @@
 //! 5. [`learner`]: the CQ-L update (SPEC §4);
 //! 6. [`experiment`]: what a run is, presets, variants and plan files;
 //! 7. [`engine`]: learners × arms in lockstep, the rollout loop, greedy evaluation;
-//! 8. [`summary`]: the summary of a learner's run;
-//! 9. [`rundir`]: the run directory's files, written atomically;
-//! 10. [`train`], [`sweep`], [`report`], [`simulate`]: the commands' logic;
-//! 11. [`error`]: the crate-level error the command line prints.
+//! 8. [`measures`]: the timing measures of a learner from its per-cycle metrics;
+//! 9. [`summary`]: the summary of a learner's run;
+//! 10. [`rundir`]: the run directory's files, written atomically;
+//! 11. [`train`], [`sweep`], [`report`], [`simulate`]: the commands' logic;
+//! 12. [`error`]: the crate-level error the command line prints.
 
 pub mod arm;
 pub mod cmac;
@@ -28,6 +29,7 @@ pub mod experiment;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod learner;
+pub mod measures;
 pub mod report;
 pub mod rng;
 pub mod rundir;

@@ -181,7 +181,7 @@ struct ExperimentArgs {
     #[arg(long)]
     world: Option<PathBuf>,
     /// Set any parameter by its path in manifest.json's "experiment", e.g.
-    /// `--set learner.q_rate=0.5` (repeatable).
+    /// `--set learner.alpha_q=0.02` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
 }

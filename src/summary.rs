@@ -5,8 +5,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::engine::eval::{decomposition, BackendError, Evaluator};
+use crate::engine::MetricsTable;
 use crate::experiment::Experiment;
 use crate::learner::Learner;
+use crate::measures::{self, Timing};
 
 /// `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -22,13 +24,17 @@ pub struct Summary {
     /// Whether each composite task is decomposed (SPEC §4.3).
     pub decomposed: serde_json::Map<String, serde_json::Value>,
     pub held_out_starts: usize,
-    /// Whether the learning diverged: a Q weight became infinite or NaN.
+    /// Whether the learning diverged: a Q weight beyond `measures::DIVERGENCE_BOUND` in any
+    /// cycle, or one not finite (the cycle is `timing.diverged_at`).
     pub diverged: bool,
     pub cycles: u32,
     pub agent_steps: u64,
     /// Wall time of the training (not the evaluation), s.
     pub seconds: f64,
     pub agent_steps_per_second: f64,
+    /// The timing measures (from the metrics; recomputed by `report`).
+    #[serde(default)]
+    pub timing: Timing,
 }
 
 /// The work behind a learner: for the summary's last fields.
@@ -42,10 +48,12 @@ pub struct Work {
 }
 
 impl Summary {
-    /// Evaluates a learner (greedy success on `evaluator`'s backend, the decomposition).
-    pub fn evaluate(evaluator: &mut Evaluator, exp: &Experiment, learner: &Learner, work: Work) -> Result<Self, BackendError> {
+    /// Evaluates a learner (greedy success on `evaluator`'s backend, the decomposition) and
+    /// measures its metrics.
+    pub fn evaluate(evaluator: &mut Evaluator, exp: &Experiment, learner: &Learner, work: Work, metrics: &MetricsTable) -> Result<Self, BackendError> {
         let success = evaluator.greedy_success(exp, learner)?;
         let d = decomposition(exp, learner);
+        let timing = measures::timing(exp, metrics, measures::MARGIN);
         let greedy_success = exp.tasks().iter().zip(&success).map(|(t, s)| (t.name.clone(), serde_json::json!(s))).collect();
         let module_of = exp.elemental.iter().zip(&d.module_of).map(|(t, m)| (t.name.clone(), serde_json::json!(m))).collect();
         let decomposed = exp.composite.iter().zip(&d.decomposed).map(|(t, b)| (t.name.clone(), serde_json::json!(b))).collect();
@@ -56,11 +64,12 @@ impl Summary {
             module_of,
             decomposed,
             held_out_starts: exp.eval_starts,
-            diverged: !learner.q.max_abs().is_finite(),
+            diverged: !learner.q.max_abs().is_finite() || timing.diverged_at.is_some(),
             cycles: work.cycles,
             agent_steps: work.agent_steps,
             seconds: work.seconds,
             agent_steps_per_second: if work.seconds > 0.0 { work.agent_steps as f64 / work.seconds } else { 0.0 },
+            timing,
         })
     }
 

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use crate::engine::eval::{Backend, BackendError, Evaluator};
-use crate::engine::{CycleMetrics, Engine, EngineError};
+use crate::engine::{CycleMetrics, Engine, EngineError, MetricsTable};
 use crate::experiment::{limits, Experiment, ExperimentError};
 use crate::rundir::{Manifest, OutputError, RunDir};
 use crate::summary::{Summary, Work};
@@ -59,7 +59,7 @@ pub fn train(exp: &Experiment, seed: u64, out: &Path, mut progress: impl FnMut(&
     let seconds = start.elapsed().as_secs_f64();
     let run = &engine.runs[0];
     let work = Work { seed, cycles: run.cycles_done, agent_steps: run.agent_steps, seconds };
-    let summary = Summary::evaluate(&mut Evaluator::new(Backend::Cpu)?, exp, &run.learner, work)?;
+    let summary = Summary::evaluate(&mut Evaluator::new(Backend::Cpu)?, exp, &run.learner, work, &MetricsTable::of_rows(exp, &rows))?;
     dir.write_json("summary.json", &summary)?;
     Ok(summary)
 }
@@ -78,7 +78,7 @@ pub fn evaluate_dir(path: &Path, starts: Option<usize>, backend: Backend) -> Res
         exp.eval_starts = n;
     }
     exp.validate().map_err(|source| TrainError::Manifest { path: crate::rundir::shown_path(path), source })?;
-    let (run, _) = dir.read_checkpoint(&exp)?;
+    let (run, rows) = dir.read_checkpoint(&exp)?;
     let work = Work { seed: manifest.seed, cycles: run.cycles_done, agent_steps: run.agent_steps, seconds: 0.0 };
-    Ok(Summary::evaluate(&mut evaluator, &exp, &run.learner, work)?)
+    Ok(Summary::evaluate(&mut evaluator, &exp, &run.learner, work, &MetricsTable::of_rows(&exp, &rows))?)
 }

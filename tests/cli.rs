@@ -190,12 +190,12 @@ fn tiny_train(out: &std::path::Path, extra: &[&str]) -> Output {
 fn train_writes_a_complete_run_directory_and_eval_reads_it() {
     let dir = scratch("train");
     let out = dir.join("run");
-    let o = tiny_train(&out, &["--set", "learner.q_rate=0.6"]);
+    let o = tiny_train(&out, &["--set", "learner.alpha_q=0.06"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["architecture"], serde_json::json!({"modules": 3, "cmacs": 66, "weights_per_cmac": 20736, "weights_total": 1368576}));
     assert_eq!(manifest["seed"], 5);
-    assert_eq!(manifest["experiment"]["learner"]["q_rate"], 0.6);
+    assert_eq!(manifest["experiment"]["learner"]["alpha_q"], 0.06);
     assert_eq!(manifest["experiment"]["schedule"]["trials_per_cycle"], 60);
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().collect();

@@ -14,6 +14,7 @@ const LAYERS: &[&[&str]] = &[
     &["learner"],
     &["experiment"],
     &["engine"],
+    &["measures"],
     &["summary"],
     &["rundir"],
     &["train", "sweep", "report", "simulate"],

@@ -5,9 +5,18 @@
 use cqlarm::cmac::{Encoder, QTable, TILINGS};
 use cqlarm::learner::{Cells, Learner, LearnerConfig, Phase, Transition};
 use cqlarm::rng::{stream, uniform};
+use cqlarm::tasks::{elemental, Task};
 
+/// α_Q/σ² = 0.045/0.09 = 0.5: the step the hand computations below use.
 fn config() -> LearnerConfig {
-    LearnerConfig { q_rate: 0.5, sigma: 0.3, gating_rate: 0.1, bias_rate: 0.2, ..LearnerConfig::default() }
+    LearnerConfig { alpha_q: 0.045, sigma: 0.3, gating_rate: 0.1, bias_rate: 0.2, ..LearnerConfig::default() }
+}
+
+/// T1, T2, T3 and C1 (task 3).
+fn tasks() -> Vec<Task> {
+    let mut t = elemental();
+    t.push(Task::of(&[0, 2]));
+    t
 }
 
 /// Cells of two inputs that share no cell in any tiling.
@@ -25,7 +34,7 @@ fn learner(values: [[f32; 2]; 3], next: [f32; 3], s_row: [f32; 3]) -> Learner {
             q.learn(i, j, &Y, 7, 1.0, next[i]);
         }
     }
-    let mut l = Learner::with_table(config(), 4, q);
+    let mut l = Learner::with_table(config(), &tasks(), q);
     for (task, augm) in [(0usize, 0u8), (3, 0b001), (3, 0b000)] {
         let r = (task * 8 + augm as usize) * 3;
         l.gating[r..r + 3].copy_from_slice(&s_row);
@@ -207,7 +216,7 @@ fn two_inputs_share_a_weight_iff_they_share_a_cell() {
 fn zero_initial_weights_never_specialise() {
     // With all Q weights equal, every module predicts the same: the posterior equals the
     // prior and the gating never moves (why the SPEC starts Q at small random values).
-    let mut l = Learner::with_table(config(), 4, QTable::zeros(3));
+    let mut l = Learner::with_table(config(), &tasks(), QTable::zeros(3));
     for k in 0..50 {
         let mut t = step(0, false, 0, 0, k % 7 == 0);
         t.reward = if k % 7 == 0 { 0.9 } else { -0.025 };

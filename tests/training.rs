@@ -109,7 +109,7 @@ fn every_ablation_trains_with_its_own_architecture() {
         let exp = tiny(ablation);
         let (engine, rows) = train(&exp, &[1]);
         let run = &engine.runs[0];
-        assert_eq!(run.learner.q.modules(), exp.learner.modules);
+        assert_eq!(run.learner.q.modules(), exp.modules());
         assert_eq!(rows[0].len(), 3);
         // Phase 2 presents every task, the composites included.
         let last = &rows[0][2];

@@ -3,7 +3,7 @@
 //! success per task, the decomposition and per-cycle successes.
 //!
 //!     cargo run --release --example calibrate -- --trials 1000 --elemental 60 --composite 20 \
-//!         --seeds 0,1,2 --grid learner.q_rate=0.2,0.4 --grid learner.sigma=0.1,0.3
+//!         --seeds 0,1,2 --grid learner.alpha_q=0.01,0.02 --grid learner.sigma=0.1,0.3
 
 use std::time::Instant;
 

@@ -2,7 +2,7 @@
 //! trials per cycle for N elemental cycles and prints, every 5 cycles, learner 0's outcomes
 //! and its largest and smallest Q weight (and stops once a weight is not finite).
 //!
-//!     cargo run --release --example noise_probe -- 80 [KEY=VALUE ...]     # e.g. learner.q_rate=0.7
+//!     cargo run --release --example noise_probe -- 80 [KEY=VALUE ...]     # e.g. learner.alpha_q=0.028
 use cqlarm::engine::Engine;
 use cqlarm::experiment::{Experiment, Scale};
 

@@ -288,14 +288,15 @@ pub struct Decomposition {
     pub decomposed: Vec<bool>,
 }
 
+/// The decomposition of SPEC §4.3; for the `monolithic` architecture, which has no gating to
+/// decompose with, `decomposed` is empty.
 pub fn decomposition(exp: &Experiment, learner: &Learner) -> Decomposition {
     let module_of: Vec<usize> = (0..exp.elemental.len()).map(|i| learner.greedy_module(i, 0)).collect();
     let mut sorted = module_of.clone();
     sorted.sort_unstable();
     sorted.dedup();
     let distinct = sorted.len() == module_of.len();
-    let decomposed = exp
-        .composite
+    let decomposed = if learner.monolithic() { &[][..] } else { &exp.composite[..] }
         .iter()
         .enumerate()
         .map(|(ci, task)| {

@@ -2,6 +2,8 @@
 //! divergence watch, and the gating outputs and biases at the cycle's end, with the column
 //! names `metrics.csv` gives them.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::experiment::Experiment;
@@ -33,9 +35,13 @@ pub struct CycleMetrics {
     pub bias: Vec<f32>,
 }
 
-/// Column names of [`CycleMetrics::gating`]: `s_<task>_<augm>_m<i>`.
+/// Column names of [`CycleMetrics::gating`]: `s_<task>_<augm>_m<i>` (none for the
+/// `monolithic` architecture, which has no gating).
 pub fn gating_columns(exp: &Experiment) -> Vec<String> {
     let mut out = Vec::new();
+    if exp.learner.architecture == crate::learner::Architecture::Monolithic {
+        return out;
+    }
     for t in exp.tasks() {
         for u in t.stage_augms() {
             for i in 0..exp.learner.modules {
@@ -46,9 +52,13 @@ pub fn gating_columns(exp: &Experiment) -> Vec<String> {
     out
 }
 
-/// Column names of [`CycleMetrics::bias`]: `b_<task>_<augm>_j<joint>`.
+/// Column names of [`CycleMetrics::bias`]: `b_<task>_<augm>_j<joint>` (none for the
+/// `monolithic` architecture).
 pub fn bias_columns(exp: &Experiment) -> Vec<String> {
     let mut out = Vec::new();
+    if exp.learner.architecture == crate::learner::Architecture::Monolithic {
+        return out;
+    }
     for t in exp.tasks().iter().filter(|t| t.is_composite()) {
         for u in t.stage_augms() {
             for j in 1..=2 {
@@ -57,4 +67,76 @@ pub fn bias_columns(exp: &Experiment) -> Vec<String> {
         }
     }
     out
+}
+
+/// The per-cycle metrics as a table: every column of `metrics.csv` by name, one value per
+/// cycle. It is what the measures and the report read, whether from a file or from the
+/// metrics of a run just finished ([`MetricsTable::of_rows`] goes through the same text, so
+/// both give the same numbers to the last bit).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MetricsTable {
+    pub columns: BTreeMap<String, Vec<f64>>,
+    /// Rows (cycles).
+    pub rows: usize,
+}
+
+impl MetricsTable {
+    /// The column `name` (empty if absent).
+    pub fn column(&self, name: &str) -> &[f64] {
+        self.columns.get(name).map(Vec::as_slice).unwrap_or(&[])
+    }
+
+    /// The table of `rows` of an experiment, as `metrics.csv` would give it.
+    pub fn of_rows(exp: &Experiment, rows: &[CycleMetrics]) -> MetricsTable {
+        parse_csv(&render_csv(exp, rows)).expect("rendered metrics parse")
+    }
+}
+
+/// `metrics.csv`'s text: a header, then one row per cycle — cycle, phase, trials,
+/// outcomes, mean steps, the divergence watch, trials and successes per task, the gating
+/// outputs ([`gating_columns`]) and the biases ([`bias_columns`]).
+pub fn render_csv(exp: &Experiment, rows: &[CycleMetrics]) -> String {
+    let names: Vec<String> = exp.tasks().iter().map(|t| t.name.clone()).collect();
+    let mut header: Vec<String> =
+        ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "max_abs_weight"].map(String::from).to_vec();
+    header.extend(names.iter().map(|n| format!("trials_{n}")));
+    header.extend(names.iter().map(|n| format!("successes_{n}")));
+    header.extend(gating_columns(exp));
+    header.extend(bias_columns(exp));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header).expect("in memory");
+    for m in rows {
+        let mut r: Vec<String> = vec![
+            m.cycle.to_string(),
+            m.phase.to_string(),
+            m.trials.to_string(),
+            m.successes.to_string(),
+            m.collisions.to_string(),
+            m.timeouts.to_string(),
+            format!("{:.3}", m.steps as f64 / m.trials.max(1) as f64),
+            m.max_abs_weight.to_string(),
+        ];
+        r.extend(m.task_trials.iter().map(u32::to_string));
+        r.extend(m.task_successes.iter().map(u32::to_string));
+        r.extend(m.gating.iter().chain(&m.bias).map(|v| v.to_string()));
+        w.write_record(&r).expect("in memory");
+    }
+    String::from_utf8(w.into_inner().expect("in memory")).expect("CSV of numbers is UTF-8")
+}
+
+/// Parses `metrics.csv`'s text. A value that is not a number reads as NaN; a row of another
+/// length than the header is an error naming its line.
+pub fn parse_csv(text: &str) -> Result<MetricsTable, String> {
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let headers: Vec<String> = reader.headers().map_err(|e| e.to_string())?.iter().map(String::from).collect();
+    let mut columns: BTreeMap<String, Vec<f64>> = headers.iter().map(|h| (h.clone(), Vec::new())).collect();
+    let mut rows = 0;
+    for record in reader.records() {
+        let record = record.map_err(|e| e.to_string())?;
+        for (h, v) in headers.iter().zip(record.iter()) {
+            columns.get_mut(h).expect("a header").push(v.trim().parse().unwrap_or(f64::NAN));
+        }
+        rows += 1;
+    }
+    Ok(MetricsTable { columns, rows })
 }

@@ -26,11 +26,11 @@ use crate::arm::sampler::{self, NoFreeStart};
 use crate::cmac::index::LaneEncoder;
 use crate::cmac::{Encoder, QTable};
 use crate::experiment::Experiment;
-use crate::learner::{Cells, Learner, Phase, Transition};
+use crate::learner::{Cells, Learner, Phase, Transition, DIVERGENCE_BOUND};
 use crate::rng::{stream, uniform};
 use crate::tasks::Task;
 
-pub use metrics::{bias_columns, gating_columns, CycleMetrics};
+pub use metrics::{bias_columns, gating_columns, CycleMetrics, MetricsTable};
 use rollout::{Lanes, Policy, Step, Trial, TrialRules};
 
 /// Stream ids under a learner's seed.
@@ -59,6 +59,9 @@ pub struct Run {
     pub cycles_done: u32,
     /// Agent steps over all cycles.
     pub agent_steps: u64,
+    /// The cycle at whose end the Q weights were found diverged (beyond
+    /// `learner::DIVERGENCE_BOUND` or not finite): training stopped there.
+    pub stopped_at: Option<u32>,
     /// The current cycle's tasks, in order, and how many have started.
     queue: Vec<u8>,
     started: usize,
@@ -68,7 +71,7 @@ pub struct Run {
 impl Run {
     /// A learner at the start of training: random Q weights from its seed's weight stream.
     pub fn new(exp: &Experiment, seed: u64) -> Self {
-        let learner = Learner::new(exp.learner.clone(), exp.tasks().len(), &mut stream(seed, &[WEIGHTS]));
+        let learner = Learner::new(exp.learner.clone(), &exp.tasks(), &mut stream(seed, &[WEIGHTS]));
         Self {
             seed,
             learner,
@@ -76,6 +79,7 @@ impl Run {
             arm_rngs: (0..exp.schedule.arms).map(|a| stream(seed, &[ARM, a as u64])).collect(),
             cycles_done: 0,
             agent_steps: 0,
+            stopped_at: None,
             queue: Vec::new(),
             started: 0,
             counts: CycleMetrics::default(),
@@ -126,17 +130,22 @@ impl Run {
         for (ti, t) in exp.tasks().iter().enumerate() {
             for u in t.stage_augms() {
                 m.gating.extend_from_slice(self.learner.gating_outputs(ti, u));
-                if t.is_composite() {
+                if t.is_composite() && !self.learner.monolithic() {
                     m.bias.extend_from_slice(&self.learner.bias(ti, u));
                 }
             }
         }
         self.cycles_done += 1;
+        // Diverged weights only grow: the learner stops here, the others go on.
+        if !(m.max_abs_weight as f64).is_finite() || m.max_abs_weight as f64 > DIVERGENCE_BOUND {
+            self.stopped_at = Some(m.cycle);
+        }
         m
     }
 
+    /// Whether the run is over: every cycle done, or stopped by divergence.
     pub fn finished(&self, exp: &Experiment) -> bool {
-        self.cycles_done >= exp.schedule.cycles()
+        self.cycles_done >= exp.schedule.cycles() || self.stopped_at.is_some()
     }
 }
 
@@ -150,6 +159,8 @@ pub struct RunState {
     pub bias: Vec<[f32; 2]>,
     order_rng: Xoshiro256PlusPlus,
     arm_rngs: Vec<Xoshiro256PlusPlus>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped_at: Option<u32>,
 }
 
 impl Run {
@@ -163,15 +174,16 @@ impl Run {
             bias: self.learner.bias.clone(),
             order_rng: self.order_rng.clone(),
             arm_rngs: self.arm_rngs.clone(),
+            stopped_at: self.stopped_at,
         }
     }
 
     /// A run continued from a checkpoint's state and Q weights.
     pub fn restore(exp: &Experiment, state: RunState, q: QTable) -> Result<Run, EngineError> {
-        if q.modules() != exp.learner.modules {
-            return Err(EngineError::Mismatch(format!("{} modules, the experiment has {}", q.modules(), exp.learner.modules)));
+        if q.modules() != exp.modules() {
+            return Err(EngineError::Mismatch(format!("{} modules, the experiment has {}", q.modules(), exp.modules())));
         }
-        let mut learner = Learner::with_table(exp.learner.clone(), exp.tasks().len(), q);
+        let mut learner = Learner::with_table(exp.learner.clone(), &exp.tasks(), q);
         for (what, got, want) in [
             ("gating entries", state.gating.len(), learner.gating.len()),
             ("bias entries", state.bias.len(), learner.bias.len()),
@@ -193,6 +205,7 @@ impl Run {
             arm_rngs: state.arm_rngs,
             cycles_done: state.cycles_done,
             agent_steps: state.agent_steps,
+            stopped_at: state.stopped_at,
             queue: Vec::new(),
             started: 0,
             counts: CycleMetrics::default(),
@@ -432,9 +445,15 @@ impl Training<'_> {
     fn prefetch(&self, lane: usize, t: &Trial, step: &Step) {
         let run = &self.runs[lane / self.exp.schedule.arms];
         let q = &run.learner.q;
-        for i in 0..self.exp.learner.modules {
+        if run.learner.monolithic() {
             for j in 0..2 {
-                q.prefetch(i, j, &self.cells[lane]);
+                q.prefetch(t.module, j, &self.cells[lane]);
+            }
+        } else {
+            for i in 0..self.exp.learner.modules {
+                for j in 0..2 {
+                    q.prefetch(i, j, &self.cells[lane]);
+                }
             }
         }
         if !step.outcome.terminated {

@@ -92,14 +92,14 @@ impl Scale {
         }
     }
 
-    /// α_Q/σ² at this scale: 0.3 at the paper's (greedy success 0.99 on every task against
-    /// 0.92–0.99 with 0.7, and it is stable under sensor noise, where 0.7 diverges), 0.7 at
-    /// the quick scale, which needs the larger step to learn in 60,000 trials
-    /// (experiments/calibration, experiments/noise).
-    pub fn q_rate(self) -> f32 {
+    /// α_Q at this scale, with σ = 0.2: α_Q/σ² = 0.3 at the paper's (greedy success 0.99 on
+    /// every task against 0.92–0.99 with 0.7, and it is stable under sensor noise, where 0.7
+    /// diverges), 0.7 at the quick scale, which needs the larger step to learn in 60,000
+    /// trials (experiments/calibration, experiments/noise).
+    pub fn alpha_q(self) -> f32 {
         match self {
-            Scale::Paper => 0.3,
-            Scale::Quick => 0.7,
+            Scale::Paper => 0.012,
+            Scale::Quick => 0.028,
         }
     }
 
@@ -213,7 +213,7 @@ pub(crate) fn shown(text: &str) -> String {
 impl Experiment {
     /// The baseline at a scale, with the SPEC's arm and world.
     pub fn baseline(scale: Scale) -> Self {
-        let learner = LearnerConfig { gating_rate: scale.gating_rate(), q_rate: scale.q_rate(), ..LearnerConfig::default() };
+        let learner = LearnerConfig { gating_rate: scale.gating_rate(), alpha_q: scale.alpha_q(), ..LearnerConfig::default() };
         Experiment {
             variant: "baseline".into(),
             preset: "baseline".into(),
@@ -264,6 +264,12 @@ impl Experiment {
             (Phase::One, PhaseTasks::Elemental) => 0..self.elemental.len(),
             _ => 0..self.elemental.len() + self.composite.len(),
         }
+    }
+
+    /// The Q-modules of a learner of this experiment (M, or one per (task, stage) for the
+    /// `monolithic` architecture).
+    pub fn modules(&self) -> usize {
+        crate::learner::module_count(&self.learner, &self.tasks())
     }
 
     /// The index among the elemental tasks of the one that reaches destination `dest`.
@@ -363,13 +369,16 @@ impl Experiment {
                 return Err(invalid("elemental/composite", format!("{} is listed twice", t.name)));
             }
         }
-        if self.learner.modules > crate::learner::MAX_MODULES {
-            return Err(invalid("learner.modules", format!("at most {}", crate::learner::MAX_MODULES)));
+        if self.modules() > crate::learner::MAX_MONOLITHIC_MODULES {
+            return Err(invalid(
+                "learner.architecture",
+                format!("monolithic with these tasks needs {} Q-modules, more than {}", self.modules(), crate::learner::MAX_MONOLITHIC_MODULES),
+            ));
         }
         Ok(())
     }
 
-    /// Sets one field by its dotted path (`learner.q_rate`, `schedule.arms`, `world.tolerance`)
+    /// Sets one field by its dotted path (`learner.alpha_q`, `schedule.arms`, `world.tolerance`)
     /// to a JSON value written as text (a bare word is taken as a string). The result is
     /// validated; on error nothing changes.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), ExperimentError> {
@@ -480,8 +489,8 @@ mod tests {
     #[test]
     fn set_changes_a_field_and_names_bad_ones() {
         let mut e = Experiment::baseline(Scale::Quick);
-        e.set("learner.q_rate", "0.5").unwrap();
-        assert_eq!(e.learner.q_rate, 0.5);
+        e.set("learner.alpha_q", "0.5").unwrap();
+        assert_eq!(e.learner.alpha_q, 0.5);
         e.set("schedule.arms", "4").unwrap();
         assert_eq!(e.schedule.arms, 4);
         let msg = |r: Result<(), ExperimentError>| r.unwrap_err().to_string();
@@ -493,7 +502,7 @@ mod tests {
         assert!(msg(e.set("composite.0", "\"T1T4\"")).contains("T1T4"));
         assert!(msg(e.set("elemental", "[\"T1\", \"T2\"]")).contains("T3 which is not among the elemental tasks"));
         assert!(msg(e.set("eval_starts", "1000000000000")).contains("limit"));
-        assert_eq!(e.learner.q_rate, 0.5, "a failed --set changes nothing");
+        assert_eq!(e.learner.alpha_q, 0.5, "a failed --set changes nothing");
     }
 
     #[test]

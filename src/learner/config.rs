@@ -7,11 +7,17 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LearnerConfig {
-    /// Q-modules M. Default 3.
+    /// `cql`: M Q-modules, a gating table and a bias table (the paper's); `monolithic`:
+    /// Singh's one-for-one architecture, a Q-module of its own for every (task, stage) and no
+    /// gating or bias (the `monolithic` preset). Default `cql`.
+    #[serde(default)]
+    pub architecture: Architecture,
+    /// Q-modules M of the `cql` architecture (the `monolithic` one has one per (task, stage)
+    /// instead). Default 3.
     pub modules: usize,
-    /// α_Q / σ²: the step size of Eq. 8 on a CMAC output (times the posterior h_i).
-    /// Calibrated; set per scale (`Scale::q_rate`: 0.3 at the paper's, 0.7 at the quick one).
-    pub q_rate: f32,
+    /// α_Q of Eq. 8: a learning step moves a CMAC output by α_Q/σ² · h_i times its error.
+    /// Calibrated; set per scale (`Scale::alpha_q`).
+    pub alpha_q: f32,
     /// σ, the standard deviation of each module's Gaussian prediction (Eq. 4). Calibrated.
     pub sigma: f32,
     /// α_g, the gating step size (Eq. 9). Calibrated; set per scale (`Scale::gating_rate`:
@@ -60,11 +66,26 @@ impl Default for Rules {
     }
 }
 
+/// How the Q-values of a (task, augm) are represented.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Architecture {
+    /// Compositional Q-learning: M shared Q-modules chosen by the gating, offsets in the bias.
+    #[default]
+    Cql,
+    /// Singh's one-for-one architecture (the paper's §9): every (task, augm) a task passes
+    /// through has a Q-module of its own, learnt by one-step Q-learning over the augmented
+    /// state at every step of both phases (the gating and bias rules have nothing to apply
+    /// to), with the same payoffs, step size α_Q/σ² and exploration.
+    Monolithic,
+}
+
 impl Default for LearnerConfig {
     fn default() -> Self {
         Self {
+            architecture: Architecture::Cql,
             modules: 3,
-            q_rate: 0.3,
+            alpha_q: 0.012,
             sigma: 0.2,
             gating_rate: 0.002,
             bias_rate: 0.1,
@@ -77,8 +98,11 @@ impl Default for LearnerConfig {
     }
 }
 
-/// Largest number of Q-modules supported (fixed-size arrays in the update).
+/// Largest number of Q-modules of the `cql` architecture (fixed-size arrays in the update).
 pub const MAX_MODULES: usize = 8;
+
+/// Largest number of Q-modules of the `monolithic` architecture (one per (task, stage)).
+pub const MAX_MONOLITHIC_MODULES: usize = 64;
 
 /// A learner parameter out of range: names it and its value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -96,7 +120,7 @@ impl LearnerConfig {
             return err("modules", "must be between 1 and 8", self.modules as f64);
         }
         let positive = [
-            ("q_rate", self.q_rate),
+            ("alpha_q", self.alpha_q),
             ("sigma", self.sigma),
             ("gating_rate", self.gating_rate),
             ("bias_rate", self.bias_rate),

@@ -10,13 +10,18 @@ pub mod config;
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 
-pub use config::{ConfigError, LearnerConfig, Rules, MAX_MODULES};
+pub use config::{Architecture, ConfigError, LearnerConfig, Rules, MAX_MODULES, MAX_MONOLITHIC_MODULES};
 
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
 use crate::rng::uniform;
 use crate::simd::{F32s, W};
-use crate::tasks::AUGM_STATES;
+use crate::tasks::{Task, AUGM_STATES};
+
+/// A Q weight beyond this magnitude is divergence: no return in these tasks exceeds a few
+/// units (at most 1 per subtask reached; at worst 400 steps of cost 0.025 plus the
+/// over-speed penalty, −30), and a CMAC output is the sum of only K = 4 weights.
+pub const DIVERGENCE_BOUND: f64 = 100.0;
 
 /// Active CMAC cells of an observation, one per tiling.
 pub type Cells = [u32; TILINGS];
@@ -72,34 +77,65 @@ pub struct Update {
     pub updated_bias: bool,
 }
 
-/// A CQ-L learner: Q-modules, gating and bias.
+/// A CQ-L learner: Q-modules, gating and bias (or, `monolithic`, a Q-module per row).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Learner {
     pub config: LearnerConfig,
     pub q: QTable,
-    /// s[task][augm][module], flattened.
+    /// s[task][augm][module], flattened (empty for `monolithic`).
     pub gating: Vec<f32>,
-    /// b[task][augm] per joint, flattened.
+    /// b[task][augm] per joint, flattened (empty for `monolithic`).
     pub bias: Vec<[f32; JOINTS]>,
     tasks: usize,
+    /// `monolithic`: the module of each (task, augm) row (`u16::MAX` for rows no task visits).
+    rows: Vec<u16>,
+}
+
+/// The Q-modules a learner of `config` has for `tasks`: M for `cql`; one per (task, stage
+/// augm) for `monolithic`, numbered in task order.
+pub fn module_count(config: &LearnerConfig, tasks: &[Task]) -> usize {
+    match config.architecture {
+        Architecture::Cql => config.modules,
+        Architecture::Monolithic => tasks.iter().map(|t| t.stages.len()).sum(),
+    }
 }
 
 impl Learner {
-    /// Random Q weights in (−init_weight, init_weight), s = 0, b = 0, for `tasks` tasks.
-    pub fn new<R: Rng>(config: LearnerConfig, tasks: usize, rng: &mut R) -> Self {
-        let q = QTable::random(config.modules, config.init_weight as f64, rng);
+    /// Random Q weights in (−init_weight, init_weight), s = 0, b = 0, for `tasks`.
+    pub fn new<R: Rng>(config: LearnerConfig, tasks: &[Task], rng: &mut R) -> Self {
+        let q = QTable::random(module_count(&config, tasks), config.init_weight as f64, rng);
         Self::with_table(config, tasks, q)
     }
 
     /// A learner with the given Q table, s = 0, b = 0.
-    pub fn with_table(config: LearnerConfig, tasks: usize, q: QTable) -> Self {
-        let m = config.modules;
+    pub fn with_table(config: LearnerConfig, tasks: &[Task], q: QTable) -> Self {
+        let m = module_count(&config, tasks);
         assert_eq!(q.modules(), m);
-        Self { config, q, gating: vec![0.0; tasks * AUGM_STATES * m], bias: vec![[0.0; JOINTS]; tasks * AUGM_STATES], tasks }
+        let n = tasks.len();
+        match config.architecture {
+            Architecture::Cql => {
+                Self { config, q, gating: vec![0.0; n * AUGM_STATES * m], bias: vec![[0.0; JOINTS]; n * AUGM_STATES], tasks: n, rows: Vec::new() }
+            }
+            Architecture::Monolithic => {
+                let mut rows = vec![u16::MAX; n * AUGM_STATES];
+                let mut next = 0u16;
+                for (ti, t) in tasks.iter().enumerate() {
+                    for u in t.stage_augms() {
+                        rows[ti * AUGM_STATES + u as usize] = next;
+                        next += 1;
+                    }
+                }
+                Self { config, q, gating: Vec::new(), bias: Vec::new(), tasks: n, rows }
+            }
+        }
     }
 
     pub fn tasks(&self) -> usize {
         self.tasks
+    }
+
+    pub fn monolithic(&self) -> bool {
+        self.config.architecture == Architecture::Monolithic
     }
 
     fn row(&self, task: usize, augm: u8) -> usize {
@@ -107,8 +143,18 @@ impl Learner {
         task * AUGM_STATES + augm as usize
     }
 
-    /// The gating outputs s[task][augm][·].
+    /// `monolithic`: the module of row (task, augm).
+    fn row_module(&self, task: usize, augm: u8) -> usize {
+        let m = self.rows[self.row(task, augm)];
+        debug_assert!(m != u16::MAX, "a row the task passes through");
+        m as usize
+    }
+
+    /// The gating outputs s[task][augm][·] (empty for `monolithic`).
     pub fn gating_outputs(&self, task: usize, augm: u8) -> &[f32] {
+        if self.monolithic() {
+            return &[];
+        }
         let m = self.config.modules;
         let r = self.row(task, augm) * m;
         &self.gating[r..r + m]
@@ -125,18 +171,28 @@ impl Learner {
         softmax(self.gating_outputs(task, augm), 1.0)
     }
 
-    /// b(task, augm).
+    /// b(task, augm) (0 for `monolithic`).
     pub fn bias(&self, task: usize, augm: u8) -> [f32; JOINTS] {
+        if self.monolithic() {
+            return [0.0; JOINTS];
+        }
         self.bias[self.row(task, augm)]
     }
 
-    /// sel drawn from g(task, augm).
+    /// sel drawn from g(task, augm); `monolithic`: the row's own module (no draw).
     pub fn draw_module<R: Rng>(&self, task: usize, augm: u8, rng: &mut R) -> usize {
+        if self.monolithic() {
+            return self.row_module(task, augm);
+        }
         draw(&self.prior(task, augm)[..self.config.modules], rng)
     }
 
-    /// The module with the largest gating output (the first on a tie).
+    /// The module with the largest gating output (the first on a tie); `monolithic`: the
+    /// row's own module.
     pub fn greedy_module(&self, task: usize, augm: u8) -> usize {
+        if self.monolithic() {
+            return self.row_module(task, augm);
+        }
         argmax(self.gating_outputs(task, augm))
     }
 
@@ -156,6 +212,9 @@ impl Learner {
     /// The learning rule of one control step (SPEC §4 steps 4–6), under the paper's rules on
     /// which parts learn when.
     pub fn update(&mut self, t: &Transition<'_>, phase: Phase) -> Update {
+        if self.monolithic() {
+            return self.update_monolithic(t);
+        }
         let m = self.config.modules;
         let sigma2 = self.config.sigma * self.config.sigma;
         let changed = t.next_augm != t.augm;
@@ -205,9 +264,10 @@ impl Learner {
 
         if updated_q {
             // Eqs. 6 and 8: q_{i,j}(x, a_j) += α_Q (1/σ²) h_i (q_des,j − q_{i,j}(x, a_j)).
+            let rate = self.config.alpha_q / sigma2;
             for i in 0..m {
                 for j in 0..JOINTS {
-                    let step = self.config.q_rate * posterior[i];
+                    let step = rate * posterior[i];
                     self.q.learn(i, j, t.x, t.actions[j], step, q_des[j] - q_i[i][j]);
                 }
             }
@@ -229,6 +289,29 @@ impl Learner {
             }
         }
         Update { target, q_des, prior, posterior, updated_q, updated_gating, updated_bias }
+    }
+
+    /// Singh's one-for-one architecture: one-step Q-learning of the row's own module over the
+    /// augmented state, D = R + max_l q_{(τ,u')}(y, l) (R when terminal), at every step, with
+    /// the step α_Q/σ² that CQ-L gives a module of posterior 1.
+    fn update_monolithic(&mut self, t: &Transition<'_>) -> Update {
+        let rate = self.config.alpha_q / (self.config.sigma * self.config.sigma);
+        let mut target = [t.reward; JOINTS];
+        if !t.terminated {
+            let next = t.next_module.expect("a non-terminal step draws sel(t+1)");
+            for (j, d) in target.iter_mut().enumerate() {
+                *d += self.q.q_all(next, j, t.y).iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            }
+        }
+        for (j, d) in target.iter().enumerate() {
+            let q = self.q.q(t.module, j, t.x, t.actions[j]);
+            self.q.learn(t.module, j, t.x, t.actions[j], rate, d - q);
+        }
+        let mut one = [0.0; MAX_MODULES];
+        if t.module < MAX_MODULES {
+            one[t.module] = 1.0;
+        }
+        Update { target, q_des: target, prior: one, posterior: one, updated_q: true, updated_gating: false, updated_bias: false }
     }
 }
 

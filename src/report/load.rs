@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use super::ReportError;
-use crate::rundir::{Manifest, MetricsTable, RunDir};
+use crate::engine::MetricsTable;
+use crate::rundir::{Manifest, RunDir};
 use crate::summary::Summary;
 
 /// One run directory's data.

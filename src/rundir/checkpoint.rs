@@ -37,8 +37,8 @@ impl RunDir {
         let rest = bytes.strip_prefix(MAGIC).ok_or_else(|| invalid("not a cqlarm checkpoint".into()))?;
         let end = rest.iter().position(|&b| b == b'\n').ok_or_else(|| invalid("truncated header".into()))?;
         let header: Header = serde_json::from_slice(&rest[..end]).map_err(|e| invalid(format!("header: {e}")))?;
-        if header.modules != exp.learner.modules {
-            return Err(invalid(format!("{} modules, the manifest says {}", header.modules, exp.learner.modules)));
+        if header.modules != exp.modules() {
+            return Err(invalid(format!("{} modules, the manifest says {}", header.modules, exp.modules())));
         }
         let q = QTable::from_bytes(header.modules, &rest[end + 1..]).ok_or_else(|| invalid("weights truncated or of the wrong size".into()))?;
         let run = Run::restore(exp, header.state, q).map_err(|e| invalid(e.to_string()))?;

@@ -6,14 +6,13 @@
 pub mod atomic;
 pub mod checkpoint;
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use crate::cmac::table::JOINTS;
 use crate::cmac::WEIGHTS_PER_CMAC;
-use crate::engine::{bias_columns, gating_columns, CycleMetrics, Run};
+use crate::engine::{CycleMetrics, MetricsTable, Run};
 use crate::experiment::Experiment;
 use crate::summary::Summary;
 
@@ -50,8 +49,8 @@ pub struct Architecture {
 
 impl Architecture {
     pub fn of(exp: &Experiment) -> Self {
-        let cmacs = exp.learner.modules * JOINTS * crate::cmac::ACTIONS;
-        Self { modules: exp.learner.modules, cmacs, weights_per_cmac: WEIGHTS_PER_CMAC, weights_total: cmacs * WEIGHTS_PER_CMAC }
+        let cmacs = exp.modules() * JOINTS * crate::cmac::ACTIONS;
+        Self { modules: exp.modules(), cmacs, weights_per_cmac: WEIGHTS_PER_CMAC, weights_total: cmacs * WEIGHTS_PER_CMAC }
     }
 }
 
@@ -71,28 +70,22 @@ impl Manifest {
     }
 
     /// A manifest from its JSON text, older layouts included (a variant once called
-    /// `ablation`, tasks once written as objects, fields added since defaulted).
+    /// `ablation`, tasks once written as objects, α_Q once stored as α_Q/σ² (`q_rate`),
+    /// fields added since defaulted).
     pub fn parse(text: &str) -> Result<Self, String> {
-        let mut m: Manifest = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let mut value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        if let Some(learner) = value.pointer_mut("/experiment/learner").and_then(|l| l.as_object_mut()) {
+            if let (Some(rate), None) = (learner.get("q_rate").and_then(|v| v.as_f64()), learner.get("alpha_q")) {
+                let sigma = learner.get("sigma").and_then(|v| v.as_f64()).unwrap_or(0.2);
+                learner.insert("alpha_q".into(), serde_json::json!((rate * sigma * sigma) as f32));
+                learner.remove("q_rate");
+            }
+        }
+        let mut m: Manifest = serde_json::from_value(value).map_err(|e| e.to_string())?;
         if m.experiment.preset.is_empty() {
             m.experiment.preset = m.experiment.variant.clone();
         }
         Ok(m)
-    }
-}
-
-/// `metrics.csv` read back: every column by name, one value per cycle.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct MetricsTable {
-    pub columns: BTreeMap<String, Vec<f64>>,
-    /// Rows (cycles) read.
-    pub rows: usize,
-}
-
-impl MetricsTable {
-    /// The column `name` (empty if absent).
-    pub fn column(&self, name: &str) -> &[f64] {
-        self.columns.get(name).map(Vec::as_slice).unwrap_or(&[])
     }
 }
 
@@ -146,52 +139,13 @@ impl RunDir {
 
     /// `metrics.csv`: one row per cycle, rewritten whole (it is small) after every cycle.
     pub fn write_metrics(&self, exp: &Experiment, rows: &[CycleMetrics]) -> Result<(), OutputError> {
-        let names: Vec<String> = exp.tasks().iter().map(|t| t.name.clone()).collect();
-        let mut header: Vec<String> =
-            ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "max_abs_weight"].map(String::from).to_vec();
-        header.extend(names.iter().map(|n| format!("trials_{n}")));
-        header.extend(names.iter().map(|n| format!("successes_{n}")));
-        header.extend(gating_columns(exp));
-        header.extend(bias_columns(exp));
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&header).expect("in memory");
-        for m in rows {
-            let mut r: Vec<String> = vec![
-                m.cycle.to_string(),
-                m.phase.to_string(),
-                m.trials.to_string(),
-                m.successes.to_string(),
-                m.collisions.to_string(),
-                m.timeouts.to_string(),
-                format!("{:.3}", m.steps as f64 / m.trials.max(1) as f64),
-                m.max_abs_weight.to_string(),
-            ];
-            r.extend(m.task_trials.iter().map(u32::to_string));
-            r.extend(m.task_successes.iter().map(u32::to_string));
-            r.extend(m.gating.iter().chain(&m.bias).map(|v| v.to_string()));
-            w.write_record(&r).expect("in memory");
-        }
-        write_atomic(&self.file("metrics.csv"), &w.into_inner().expect("in memory"))
+        write_atomic(&self.file("metrics.csv"), crate::engine::metrics::render_csv(exp, rows).as_bytes())
     }
 
-    /// `metrics.csv` as columns. A value that is not a number reads as NaN; a row of the
-    /// wrong length is an error naming its line.
+    /// `metrics.csv` as columns.
     pub fn read_metrics(&self) -> Result<MetricsTable, OutputError> {
-        let path = self.file("metrics.csv");
-        let invalid = |message: String| OutputError::Invalid { path: shown_path(&path), message };
         let text = self.read_text("metrics.csv")?;
-        let mut reader = csv::Reader::from_reader(text.as_bytes());
-        let headers: Vec<String> = reader.headers().map_err(|e| invalid(e.to_string()))?.iter().map(String::from).collect();
-        let mut columns: BTreeMap<String, Vec<f64>> = headers.iter().map(|h| (h.clone(), Vec::new())).collect();
-        let mut rows = 0;
-        for record in reader.records() {
-            let record = record.map_err(|e| invalid(e.to_string()))?;
-            for (h, v) in headers.iter().zip(record.iter()) {
-                columns.get_mut(h).expect("a header").push(v.trim().parse().unwrap_or(f64::NAN));
-            }
-            rows += 1;
-        }
-        Ok(MetricsTable { columns, rows })
+        crate::engine::metrics::parse_csv(&text).map_err(|message| OutputError::Invalid { path: shown_path(&self.file("metrics.csv")), message })
     }
 
     /// After a cycle: `metrics.csv` rewritten, and the checkpoint every `every` cycles and at

@@ -147,7 +147,7 @@ impl Plan {
 
     /// Bytes of one learner's tables (Q weights in memory, gating, bias).
     pub fn learner_bytes(exp: &Experiment) -> usize {
-        let cells = exp.learner.modules * JOINTS * TILINGS * CELLS;
+        let cells = exp.modules() * JOINTS * TILINGS * CELLS;
         let tasks = exp.tasks().len() * crate::tasks::AUGM_STATES;
         cells * std::mem::size_of::<Cell>() + tasks * (exp.learner.modules + JOINTS) * 4
     }
@@ -242,7 +242,7 @@ impl Plan {
         lines.push(format!(
             "memory: {:.1} MB of learner tables ({:.1} MB per 3-module learner)",
             bytes as f64 / 1e6,
-            Plan::learner_bytes(exp0) as f64 / 1e6 * 3.0 / exp0.learner.modules as f64
+            Plan::learner_bytes(exp0) as f64 / 1e6 * 3.0 / exp0.modules() as f64
         ));
         let steps = self.estimated_agent_steps();
         lines.push(format!(

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::plan::Plan;
 use super::{summary, SweepError};
 use crate::engine::eval::{Backend, Evaluator};
-use crate::engine::{CycleMetrics, Engine, Run};
+use crate::engine::{CycleMetrics, Engine, MetricsTable, Run};
 use crate::rundir::{Manifest, OutputError, RunDir, GIT_COMMIT, VERSION};
 use crate::summary::{Summary, Work};
 
@@ -115,7 +115,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress
             Some(s) if s.cycles == run.cycles_done && s.agent_steps == run.agent_steps => Ok(s),
             _ => {
                 let work = Work { seed: run.seed, cycles: run.cycles_done, agent_steps: run.agent_steps, seconds };
-                let s = Summary::evaluate(evaluator, &engine.exp, &run.learner, work)?;
+                let s = Summary::evaluate(evaluator, &engine.exp, &run.learner, work, &MetricsTable::of_rows(&engine.exp, &slot.rows))?;
                 slot.dir.write_json("summary.json", &s)?;
                 Ok(s)
             }

@@ -1,5 +1,7 @@
 //! `summary.csv`: one row per learner of a sweep — variant, seed, greedy success per task, the
-//! module of each elemental task, decomposed per composite, diverged, agent steps.
+//! module of each elemental task, decomposed per composite, diverged, agent steps, and the
+//! timing measures (gating divergence per elemental task, decomposed-at per composite, the
+//! phase-2 recovery, success at fixed cycles, the cycle divergence began; empty: never).
 
 use std::path::Path;
 
@@ -26,7 +28,15 @@ pub fn write_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<(), 
     header.extend(tasks.iter().map(|t| format!("greedy_{t}")));
     header.extend(elemental.iter().map(|t| format!("module_of_{t}")));
     header.extend(composites.iter().map(|t| format!("decomposed_{t}")));
-    header.extend(["all_decomposed", "diverged", "agent_steps", "seconds"].map(String::from));
+    header.extend(["all_decomposed", "diverged"].map(String::from));
+    let mut checkpoints: Vec<u32> = summaries.iter().flat_map(|s| s.timing.success_at.keys().copied()).collect();
+    checkpoints.sort_unstable();
+    checkpoints.dedup();
+    header.extend(elemental.iter().map(|t| format!("divergence_{t}")));
+    header.extend(composites.iter().map(|t| format!("decomposed_at_{t}")));
+    header.push("recovery".into());
+    header.extend(checkpoints.iter().map(|k| format!("success_at_{k}")));
+    header.extend(["diverged_at", "agent_steps", "seconds"].map(String::from));
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(&header).expect("in memory");
     for s in summaries {
@@ -37,6 +47,13 @@ pub fn write_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<(), 
         row.extend(composites.iter().map(|t| cell(s.decomposed.get(t))));
         row.push(s.all_decomposed().to_string());
         row.push(s.diverged.to_string());
+        let cycle = |c: Option<&Option<u32>>| c.copied().flatten().map(|c| c.to_string()).unwrap_or_default();
+        let t = &s.timing;
+        row.extend(elemental.iter().map(|e| cycle(t.divergence.get(e))));
+        row.extend(composites.iter().map(|c| cycle(t.decomposed_at.get(c))));
+        row.push(cycle(Some(&t.recovery)));
+        row.extend(checkpoints.iter().map(|k| t.success_at.get(k).map(|v| format!("{v:.4}")).unwrap_or_default()));
+        row.push(cycle(Some(&t.diverged_at)));
         row.push(s.agent_steps.to_string());
         row.push(format!("{:.1}", s.seconds));
         w.write_record(&row).expect("in memory");
