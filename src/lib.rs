@@ -18,8 +18,9 @@
 //! 8. [`measures`]: the timing measures of a learner from its per-cycle metrics;
 //! 9. [`summary`]: the summary of a learner's run;
 //! 10. [`rundir`]: the run directory's files, written atomically;
-//! 11. [`train`], [`sweep`], [`report`], [`simulate`]: the commands' logic;
-//! 12. [`error`]: the crate-level error the command line prints.
+//! 11. [`train`], [`sweep`], [`simulate`]: the commands' logic;
+//! 12. [`report`]: tables, statistics, claims and figures from run and sweep directories;
+//! 13. [`error`]: the crate-level error the command line prints.
 
 pub mod arm;
 pub mod cmac;

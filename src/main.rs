@@ -128,18 +128,26 @@ enum Command {
         #[arg(long, value_enum, default_value = "cpu")]
         backend: Backend,
     },
-    /// Write report.md with the paper's Figures 2, 4, 5 and 6 from run directories.
+    /// Write report.md: statistics across seeds, the claims table, Figures 2 and 4–8.
     ///
     /// Each DIR is a run directory or a folder holding several (up to 3 levels down: a
-    /// sweep, its shards, train runs); seeds of the same variant are drawn as their mean
-    /// with a min–max band.
+    /// sweep, its shards, train runs). Seeds of the same variant are summarised with
+    /// bootstrap and Wilson intervals and tested against the baseline; the arrays behind
+    /// every figure and table go to data/ (.npy and CSV).
     Report {
         /// Run directories, or folders of them.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Where report.md and the figures go (default: the first DIR/report).
+        /// Where report.md, the figures and data/ go (default: the first DIR/report).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The seed whose checkpoint Figures 7 and 8 show (default: each variant's first
+        /// finished seed that has one).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Where Figure 7's Q-values are computed (the same numbers either way).
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
     },
     /// Check the world (inverse kinematics, closed-loop stability, free starts, blocked
     /// paths) and draw it (Figure 2).
@@ -285,9 +293,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .map_err(|e| Error::Usage(format!("cannot read {}: {e}", out.join("summary.csv").display())))?;
             emit(csv.trim_end())
         }
-        Command::Report { dirs, out } => {
+        Command::Report { dirs, out, seed, backend } => {
             let out = out.unwrap_or_else(|| dirs[0].join("report"));
-            let written = cqlarm::report::report(&dirs, &out)?;
+            let options = cqlarm::report::Options { seed, backend, ..Default::default() };
+            let written = cqlarm::report::report(&dirs, &out, &options)?;
             emit(&written.iter().map(|p| format!("wrote {}", p.display())).collect::<Vec<_>>().join("\n"))
         }
         Command::Eval { run_dir, starts, backend } => {

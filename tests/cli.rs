@@ -266,7 +266,36 @@ fn report_draws_figures_for_a_folder_of_runs() {
         assert_eq!(&bytes[..4], b"\x89PNG", "{f}");
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(md.contains("2 run(s)") && md.contains("| 1 | 3 |") && md.contains("| 2 | 3 |") && md.contains("mean [min, max]"), "{md}");
+    assert!(md.contains("2 run(s)") && md.contains("| baseline | baseline | 2 |"), "{md}");
+    // The report's numbers are those of the files they come from. The greedy table's mean of
+    // T1 is the mean of the two summaries' values.
+    let summary = |seed: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(format!("runs/seed{seed}/summary.json"))).unwrap()).unwrap()
+    };
+    let (s1, s2) = (summary("1"), summary("2"));
+    let t1 = (s1["greedy_success"]["T1"].as_f64().unwrap() + s2["greedy_success"]["T1"].as_f64().unwrap()) / 2.0;
+    assert!(md.contains(&format!("| baseline | T1 | 2 | {t1:.3} |")), "T1 mean {t1:.3} not in {md}");
+    // tidy.csv repeats metrics.csv, cycle by cycle.
+    let tidy = std::fs::read_to_string(out.join("data/tidy.csv")).unwrap();
+    let metrics = std::fs::read_to_string(dir.join("runs/seed2/metrics.csv")).unwrap();
+    let numbers = |s: &str| -> Vec<f64> { s.split(',').map(|v| v.parse().unwrap()).collect() };
+    for row in metrics.lines().skip(1) {
+        let want = numbers(&row.split(',').take(8).collect::<Vec<_>>().join(","));
+        let line =
+            tidy.lines().find(|l| l.starts_with(&format!("baseline,2,{},", want[0]))).unwrap_or_else(|| panic!("cycle {} of seed 2 not in tidy.csv", want[0]));
+        assert_eq!(numbers(line.split_once(',').unwrap().1.split_once(',').unwrap().1), want, "{line}");
+    }
+    // The gating array is relabelled: slot k of seed s is the module that serves T(k+1).
+    let gating: ndarray::Array4<f64> = ndarray_npy::read_npy(out.join("data/baseline_gating.npy")).unwrap();
+    assert_eq!(gating.shape()[..2], [2, 3]);
+    let csv = std::fs::read_to_string(dir.join("runs/seed1/metrics.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+    for (slot, task) in ["T1", "T2", "T3"].iter().enumerate() {
+        let m = s1["module_of"][task].as_u64().unwrap();
+        let col = header.iter().position(|h| *h == format!("s_T1_000_m{m}")).unwrap();
+        assert_eq!(gating[[0, 2, 0, slot]], last[col], "row T1/000, the slot of {task}'s module {m}");
+    }
     let e = one_line_failure(&cqlarm(&["report", dir.join("nothing").to_str().unwrap()]));
     assert!(e.contains("no run directories"), "{e}");
 }

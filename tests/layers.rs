@@ -17,7 +17,8 @@ const LAYERS: &[&[&str]] = &[
     &["measures"],
     &["summary"],
     &["rundir"],
-    &["train", "sweep", "report", "simulate"],
+    &["train", "sweep", "simulate"],
+    &["report"],
     &["error"],
 ];
 

@@ -88,14 +88,38 @@ fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
     child.wait().unwrap();
     assert!(first.exists(), "no checkpoint was written");
     let finished_before_kill = killed.join("summary.csv").exists();
+    let names = ["baseline/seed-0", "baseline/seed-1", "baseline/seed-2", "noise/seed-0", "noise/seed-1", "noise/seed-2"];
+    // The learner-cycles the checkpoints hold: what a resume must not run again.
+    let checkpointed: u64 = names
+        .iter()
+        .map(|l| {
+            let rd = cqlarm::rundir::RunDir::open(&killed.join(l));
+            match rd.read_manifest() {
+                Ok(m) if rd.file("checkpoint.bin").exists() => rd.read_checkpoint(&m.experiment).unwrap().0.cycles_done as u64,
+                _ => 0,
+            }
+        })
+        .sum();
+    // A temporary file left by a write the kill interrupted is removed by the resume.
+    let stale = killed.join("noise/seed-2/.checkpoint.tmp-999999.bin");
+    std::fs::write(&stale, b"half a checkpoint").unwrap();
     let mut resume = args.clone();
     resume.push("--resume");
     ok(&cqlarm(&resume));
-    for learner in ["baseline/seed-0", "baseline/seed-1", "baseline/seed-2", "noise/seed-0", "noise/seed-1", "noise/seed-2"] {
+    for learner in names {
         same_learner(&killed.join(learner), &whole.join(learner));
     }
     assert_eq!(summary_without_seconds(&killed), summary_without_seconds(&whole));
     assert!(!finished_before_kill, "the sweep finished before it was killed: make it longer");
+    assert!(!stale.exists(), "the stale temporary file was not removed");
+    // Resuming is not retraining: the resumed process ran only the cycles after the checkpoints.
+    let sessions = String::from_utf8(read(&killed.join("sessions.jsonl"))).unwrap();
+    let last: serde_json::Value = serde_json::from_str(sessions.lines().last().unwrap()).unwrap();
+    let total = 6 * 10;
+    assert!(checkpointed > 0, "nothing was checkpointed before the kill");
+    assert_eq!(last["resumed"], true);
+    assert_eq!(last["learner_cycles_before"], checkpointed, "{sessions}");
+    assert_eq!(last["learner_cycles_run"], total - checkpointed, "{sessions}");
 }
 
 #[test]
@@ -121,11 +145,15 @@ fn shards_partition_the_learners() {
     assert_eq!(seen.len(), 6, "every learner in exactly one shard: {seen:?}");
     seen.dedup();
     assert_eq!(seen.len(), 6);
-    // report reads the shards' directories together.
-    let o = cqlarm(&["report", dir.to_str().unwrap(), "--out", dir.join("report").to_str().unwrap()]);
+    // report reads the shards' directories together: 3 seeds of each variant.
+    let o = cqlarm(&["report", dir.join("shard0").to_str().unwrap(), dir.join("shard1").to_str().unwrap(), "--out", dir.join("report").to_str().unwrap()]);
     ok(&o);
     let md = String::from_utf8(read(&dir.join("report/report.md"))).unwrap();
-    assert!(md.contains("### baseline") && md.contains("### six-modules"), "{md}");
+    assert!(md.contains("| baseline | baseline | 3 |") && md.contains("| six-modules | six-modules | 3 |"), "{md}");
+    // The same learners twice (the whole sweep beside its shards): each seed counted once.
+    ok(&cqlarm(&["report", dir.to_str().unwrap(), "--out", dir.join("report2").to_str().unwrap()]));
+    let md = String::from_utf8(read(&dir.join("report2/report.md"))).unwrap();
+    assert!(md.contains("| baseline | baseline | 3 |") && md.contains("appears in more than one directory"), "{md}");
 }
 
 #[test]

@@ -98,7 +98,7 @@ impl<S: QSource> Policy for Greedy<'_, S> {
         self.batch_observations.clear();
         self.batch_observations.extend(trials.iter().zip(&self.observations).filter(|(t, _)| t.is_some()).map(|(_, o)| *o));
         self.source.q_values(&self.learner.q, &self.batch_observations, &mut self.q).map_err(EvalError::Source)?;
-        let m = self.learner.config.modules;
+        let m = self.learner.q.modules();
         for (i, t) in trials.iter_mut().flatten().enumerate() {
             t.module = self.learner.greedy_module(t.task, t.augm);
             let at = |j: usize| ((i * m + t.module) * 2 + j) * OUT_STRIDE;
@@ -151,6 +151,60 @@ pub fn evaluate_task<S: QSource>(exp: &Experiment, learner: &Learner, source: &m
     let mut lanes = Lanes::new(n);
     while rollout::period(&rules, &kernel, &mut batch, &mut lanes, &mut policy)? {}
     Ok(TaskEval { successes: policy.successes, trials: n, trajectories: policy.trajectories })
+}
+
+/// The random policy over one task's held-out starts: uniform actions from a stream of its
+/// own, the same starts and noise-free bookkeeping as the greedy evaluation.
+struct Random {
+    exp: Experiment,
+    task: usize,
+    first: u8,
+    rng: Xoshiro256PlusPlus,
+    started: Vec<bool>,
+    successes: usize,
+}
+
+impl Policy for Random {
+    type Error = NoFreeStart;
+
+    fn start(&mut self, lane: usize, batch: &mut ArmBatch) -> Result<Option<Trial>, NoFreeStart> {
+        if self.started[lane] {
+            return Ok(None);
+        }
+        self.started[lane] = true;
+        batch.set_state(lane, held_out_start(&self.exp, self.first, lane)?.map(|v| v as f32));
+        Ok(Some(Trial::new(self.task, 0)))
+    }
+
+    fn choose(&mut self, trials: &mut [Option<Trial>]) -> Result<(), NoFreeStart> {
+        for t in trials.iter_mut().flatten() {
+            t.actions = [0, 1].map(|_| ((crate::rng::uniform(&mut self.rng) * ACTIONS as f64) as usize).min(ACTIONS - 1));
+        }
+        Ok(())
+    }
+
+    fn after(&mut self, _: &mut [Option<Trial>], steps: &[Option<Step>], _: &ArmBatch) -> Result<(), NoFreeStart> {
+        self.successes += steps.iter().flatten().filter(|s| s.outcome.success).count();
+        Ok(())
+    }
+}
+
+/// The success rate of the uniformly random policy on each task from the held-out starts
+/// (the floor a learnt policy is measured against), with actions from stream `seed`.
+pub fn random_success(exp: &Experiment, seed: u64) -> Result<Vec<f64>, NoFreeStart> {
+    let rules = TrialRules::new(exp);
+    let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
+    let n = exp.eval_starts;
+    (0..rules.tasks.len())
+        .map(|ti| {
+            let mut policy =
+                Random { exp: exp.clone(), task: ti, first: rules.tasks[ti].stages[0], rng: stream(seed, &[ti as u64]), started: vec![false; n], successes: 0 };
+            let mut batch = ArmBatch::new(n);
+            let mut lanes = Lanes::new(n);
+            while rollout::period(&rules, &kernel, &mut batch, &mut lanes, &mut policy)? {}
+            Ok(policy.successes as f64 / n as f64)
+        })
+        .collect()
 }
 
 /// Greedy success rate of each task of the experiment, with Q-values from `source`.

@@ -23,15 +23,18 @@ pub struct CycleMetrics {
     pub steps: u64,
     /// The largest |Q weight| at the cycle's end (∞ once any weight is not finite): no true
     /// Q-value exceeds a few units, so growth here means the learning is diverging.
+    #[serde(with = "super::floats::one")]
     pub max_abs_weight: f32,
     /// Trials and successes per task (the experiment's task order).
     pub task_trials: Vec<u32>,
     pub task_successes: Vec<u32>,
     /// Gating outputs s at the cycle's end for every (task, augm) a task passes through,
     /// module by module, in [`gating_columns`] order.
+    #[serde(with = "super::floats::vec")]
     pub gating: Vec<f32>,
     /// Bias values b at the cycle's end for every (composite task, stage augm), per joint, in
     /// [`bias_columns`] order.
+    #[serde(with = "super::floats::vec")]
     pub bias: Vec<f32>,
 }
 

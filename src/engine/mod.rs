@@ -13,6 +13,7 @@
 //! where state is complete and checkpoints are exact.
 
 pub mod eval;
+pub mod floats;
 pub mod metrics;
 pub mod rollout;
 
@@ -155,7 +156,9 @@ pub struct RunState {
     pub seed: u64,
     pub cycles_done: u32,
     pub agent_steps: u64,
+    #[serde(with = "floats::vec")]
     pub gating: Vec<f32>,
+    #[serde(with = "floats::pairs")]
     pub bias: Vec<[f32; 2]>,
     order_rng: Xoshiro256PlusPlus,
     arm_rngs: Vec<Xoshiro256PlusPlus>,

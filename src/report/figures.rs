@@ -1,10 +1,13 @@
 //! Per-cycle curves of one or more runs (the paper's Figures 4–6): successes and collisions
-//! per cycle, gating outputs, steps per trial. Several seeds of a variant are drawn as
-//! their mean with a min–max band.
+//! per cycle, gating outputs, steps per trial. Several seeds of a variant are drawn as their
+//! median across seeds, a 95 % bootstrap band of that median, and a lighter min–max band.
 //!
 //! Modules are numbered arbitrarily within each learner, so gating outputs are relabelled
-//! before they are averaged: the module that serves T_k (m(T_k) in `summary.json`) is drawn
+//! before they are summarised: the module that serves T_k (m(T_k) in `summary.json`) is drawn
 //! as "module of T_k" in every seed.
+//!
+//! Values that are not finite, or beyond ±1e12, are left out of the bands and the axes (the
+//! report lists where they were).
 
 use std::path::Path;
 
@@ -14,26 +17,53 @@ use plotters::prelude::*;
 use super::load::RunData;
 use crate::rundir::atomic::write_with;
 use crate::rundir::OutputError;
+use crate::stats;
 
-/// A per-cycle series across runs: (cycle, centre, low, high) per cycle.
-pub type Band = Vec<(f64, f64, f64, f64)>;
+/// Bootstrap resamples of a band, per cycle.
+const BAND_RESAMPLES: usize = 1000;
 
-/// Mean, min and max over runs of a per-cycle series, cycle by cycle (as far as every run
-/// has reached).
-fn band(series: &[Vec<f64>]) -> Band {
+/// Values beyond this magnitude are treated as missing in figures.
+pub const PLOTTABLE: f64 = 1e12;
+
+/// One cycle of a series across runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BandPoint {
+    pub cycle: f64,
+    pub median: f64,
+    /// The 95 % bootstrap interval of the median.
+    pub lo: f64,
+    pub hi: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// A per-cycle series across runs.
+pub type Band = Vec<BandPoint>;
+
+/// Median, its bootstrap band and the range over runs of a per-cycle series, cycle by cycle
+/// (as far as every run has reached); a cycle with no plottable value is left out.
+pub fn band(series: &[Vec<f64>]) -> Band {
     let n = series.iter().map(Vec::len).min().unwrap_or(0);
     (0..n)
-        .map(|c| {
-            let v: Vec<f64> = series.iter().map(|s| s[c]).collect();
-            let mean = v.iter().sum::<f64>() / v.len() as f64;
-            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            ((c + 1) as f64, mean, lo, hi)
+        .filter_map(|c| {
+            let v: Vec<f64> = series.iter().map(|s| s[c]).filter(|x| x.is_finite() && x.abs() <= PLOTTABLE).collect();
+            if v.is_empty() {
+                return None;
+            }
+            let median = stats::median(&v);
+            let ci = if v.len() > 1 {
+                stats::bootstrap_ci(&v, stats::median, BAND_RESAMPLES, 0.95, c as u64)
+            } else {
+                stats::Interval { lo: median, hi: median, level: 0.95 }
+            };
+            let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            Some(BandPoint { cycle: (c + 1) as f64, median, lo: ci.lo, hi: ci.hi, min, max })
         })
         .collect()
 }
 
-const PALETTE: [RGBColor; 8] = [
+pub const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -53,18 +83,18 @@ fn panel<DB: DrawingBackend>(
     phase_boundary: Option<f64>,
 ) -> Result<(), String> {
     let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
-    let x_max = series.iter().flat_map(|s| s.1.last().map(|p| p.0)).fold(1.0, f64::max);
+    let x_max = series.iter().flat_map(|s| s.1.last().map(|p| p.cycle)).fold(1.0, f64::max);
     let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
     for (_, s) in series {
-        for &(_, _, lo, hi) in s {
-            y_min = y_min.min(lo);
-            y_max = y_max.max(hi);
+        for p in s {
+            y_min = y_min.min(p.min);
+            y_max = y_max.max(p.max);
         }
     }
-    if !y_min.is_finite() {
+    if !(y_min.is_finite() && y_max.is_finite()) {
         (y_min, y_max) = (0.0, 1.0);
     }
-    let pad = 0.05 * (y_max - y_min).max(1e-9);
+    let pad = 0.05 * (y_max - y_min).max(1e-9 * y_max.abs().max(1.0));
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(8)
@@ -78,13 +108,17 @@ fn panel<DB: DrawingBackend>(
     }
     for (k, (name, s)) in series.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()];
-        if s.iter().any(|p| p.3 > p.2) {
-            let mut outline: Vec<(f64, f64)> = s.iter().map(|p| (p.0, p.3)).collect();
-            outline.extend(s.iter().rev().map(|p| (p.0, p.2)));
-            chart.draw_series(std::iter::once(Polygon::new(outline, colour.mix(0.2).filled()))).map_err(e)?;
+        let area_of = |lo: fn(&BandPoint) -> f64, hi: fn(&BandPoint) -> f64| -> Vec<(f64, f64)> {
+            let mut outline: Vec<(f64, f64)> = s.iter().map(|p| (p.cycle, hi(p))).collect();
+            outline.extend(s.iter().rev().map(|p| (p.cycle, lo(p))));
+            outline
+        };
+        if s.iter().any(|p| p.max > p.min) {
+            chart.draw_series(std::iter::once(Polygon::new(area_of(|p| p.min, |p| p.max), colour.mix(0.10).filled()))).map_err(e)?;
+            chart.draw_series(std::iter::once(Polygon::new(area_of(|p| p.lo, |p| p.hi), colour.mix(0.30).filled()))).map_err(e)?;
         }
         chart
-            .draw_series(LineSeries::new(s.iter().map(|p| (p.0, p.1)), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(s.iter().map(|p| (p.cycle, p.median)), colour.stroke_width(2)))
             .map_err(e)?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
@@ -104,7 +138,7 @@ fn seeds_note(runs: &[&RunData]) -> String {
     if runs.len() == 1 {
         format!("seed {}", runs[0].manifest.seed)
     } else {
-        format!("{} seeds, mean and min–max", runs.len())
+        format!("{} seeds: median, 95 % bootstrap band, min–max", runs.len())
     }
 }
 
@@ -113,14 +147,17 @@ fn phase_boundary(runs: &[&RunData]) -> Option<f64> {
     (c > 0.0).then_some(c + 0.5)
 }
 
-/// Figure 4: successes and collisions per cycle, one panel per variant.
+/// The band of column `col` over `runs`.
+pub fn column_band(runs: &[&RunData], col: &str) -> Band {
+    band(&runs.iter().map(|r| r.column(col).to_vec()).collect::<Vec<_>>())
+}
+
+/// Figure 4: successes, collisions and timeouts per cycle, one panel per variant.
 pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(String, Vec<&RunData>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let panels = root.split_evenly((groups.len(), 1));
     for (area, (name, runs)) in panels.iter().zip(groups) {
-        let get = |col: &str| band(&runs.iter().map(|r| r.column(col).to_vec()).collect::<Vec<_>>());
-        let series =
-            vec![("successes".to_string(), get("successes")), ("collisions".to_string(), get("collisions")), ("timeouts".to_string(), get("timeouts"))];
+        let series: Vec<(String, Band)> = ["successes", "collisions", "timeouts"].iter().map(|c| (c.to_string(), column_band(runs, c))).collect();
         let title = format!("Figure 4 — {name}: trials ending in success, collision, timeout per cycle ({})", seeds_note(runs));
         panel(area, &title, "trials per cycle", &series, phase_boundary(runs))?;
     }
@@ -130,44 +167,48 @@ pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(Str
 /// Figure 6: mean steps per trial per cycle, one line per variant.
 pub fn figure_6<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(String, Vec<&RunData>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let series: Vec<(String, _)> = groups
-        .iter()
-        .map(|(name, runs)| (format!("{name} ({})", seeds_note(runs)), band(&runs.iter().map(|r| r.column("mean_steps").to_vec()).collect::<Vec<_>>())))
-        .collect();
+    let series: Vec<(String, Band)> = groups.iter().map(|(name, runs)| (format!("{name} ({})", seeds_note(runs)), column_band(runs, "mean_steps"))).collect();
     let boundary = groups.first().and_then(|g| phase_boundary(&g.1));
     panel(&root, "Figure 6 — average number of steps per trial", "steps per trial", &series, boundary)?;
     root.present().map_err(|e| e.to_string())
 }
 
-/// Figure 5: gating outputs s for every (task, augm) of one variant, one panel each.
-pub fn figure_5<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, name: &str, runs: &[&RunData]) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+/// The (task, augm) rows of a variant's gating table, as (task, augm name).
+pub fn gating_rows(runs: &[&RunData]) -> Vec<(String, String)> {
     let exp = &runs[0].manifest.experiment;
-    let stages: Vec<(String, String)> =
-        exp.tasks().iter().flat_map(|t| t.stage_augms().into_iter().map(move |u| (t.name.clone(), crate::tasks::augm_name(u)))).collect();
+    exp.tasks().iter().flat_map(|t| t.stage_augms().into_iter().map(move |u| (t.name.clone(), crate::tasks::augm_name(u)))).collect()
+}
+
+/// The relabelled gating series of row (task, augm): per module slot, per run.
+pub fn gating_series(runs: &[&RunData], task: &str, augm: &str) -> Vec<(String, Vec<Vec<f64>>)> {
+    let order = runs[0].module_order();
+    order
+        .iter()
+        .enumerate()
+        .map(|(slot, (_, label))| {
+            let per_run: Vec<Vec<f64>> = runs
+                .iter()
+                .map(|r| {
+                    let m = r.module_order().get(slot).map(|o| o.0).unwrap_or(slot + 1);
+                    r.column(&format!("s_{task}_{augm}_m{m}")).to_vec()
+                })
+                .collect();
+            (label.clone(), per_run)
+        })
+        .collect()
+}
+
+/// Figure 5: gating outputs s for every (task, augm) of one variant, one panel each.
+pub fn figure_5<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, runs: &[&RunData]) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let stages = gating_rows(runs);
     let cols = 3;
     let rows = stages.len().div_ceil(cols);
     let panels = root.split_evenly((rows, cols));
     for (area, (task, augm)) in panels.iter().zip(&stages) {
-        let order = runs[0].module_order();
-        let series: Vec<(String, _)> = order
-            .iter()
-            .enumerate()
-            .map(|(slot, (_, label))| {
-                let per_run: Vec<Vec<f64>> = runs
-                    .iter()
-                    .map(|r| {
-                        let m = r.module_order().get(slot).map(|o| o.0).unwrap_or(slot + 1);
-                        r.column(&format!("s_{task}_{augm}_m{m}")).to_vec()
-                    })
-                    .collect();
-                (label.clone(), band(&per_run))
-            })
-            .collect();
-        let title = format!("{task}, augm {augm}");
-        panel(area, &title, "s", &series, phase_boundary(runs))?;
+        let series: Vec<(String, Band)> = gating_series(runs, task, augm).into_iter().map(|(label, per_run)| (label, band(&per_run))).collect();
+        panel(area, &format!("{task}, augm {augm}"), "s", &series, phase_boundary(runs))?;
     }
-    let _ = name;
     root.present().map_err(|e| e.to_string())
 }
 

@@ -32,10 +32,25 @@ impl RunData {
         (self.metrics.rows, self.manifest.experiment.schedule.cycles())
     }
 
-    /// Whether the run finished: every cycle recorded and a summary written.
+    /// Whether the run finished: a summary written for every cycle recorded, all of the
+    /// schedule's or the ones before its learning diverged and stopped.
     pub fn finished(&self) -> bool {
         let (done, total) = self.cycles();
-        self.summary.is_some() && done == total as usize
+        self.summary.as_ref().is_some_and(|s| s.cycles as usize == done && (done == total as usize || s.diverged))
+    }
+
+    /// Values of `metrics.csv` that are not finite or beyond ±`figures::PLOTTABLE`: per column,
+    /// how many and the first cycle.
+    pub fn odd_values(&self) -> Vec<(String, usize, f64)> {
+        let cycles = self.column("cycle");
+        self.metrics
+            .columns
+            .iter()
+            .filter_map(|(name, v)| {
+                let odd: Vec<usize> = (0..v.len()).filter(|&k| !(v[k].is_finite() && v[k].abs() <= super::figures::PLOTTABLE)).collect();
+                (!odd.is_empty()).then(|| (name.clone(), odd.len(), cycles.get(odd[0]).copied().unwrap_or(f64::NAN)))
+            })
+            .collect()
     }
 
     /// The module (1-based) serving elemental task k, or k+1 when unknown.
@@ -59,25 +74,48 @@ impl RunData {
 }
 
 /// Every run directory at or below each of `dirs` (a run, or a folder of runs up to 3
-/// levels deep), in path order, each read once.
+/// levels deep), in path order, each read once. Sweep directories met on the way (shards of
+/// one sweep included) must be of one configuration: shards of different ones are refused,
+/// naming the difference.
 pub fn load_runs(dirs: &[PathBuf]) -> Result<Vec<RunData>, ReportError> {
     let mut found = Vec::new();
+    let mut sweeps = Vec::new();
     for dir in dirs {
         let before = found.len();
-        collect(dir, 0, &mut found);
+        collect(dir, 0, &mut found, &mut sweeps);
         if found.len() == before {
             return Err(ReportError::NoRuns(crate::rundir::shown_path(dir)));
         }
     }
+    check_shards(&sweeps)?;
     found.sort();
     found.dedup();
     found.iter().map(|d| load_run(d)).collect()
 }
 
-fn collect(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
+/// Sweeps whose plans (the shard aside) differ cannot be merged.
+fn check_shards(sweeps: &[(PathBuf, crate::sweep::Plan)]) -> Result<(), ReportError> {
+    let Some((first_dir, first)) = sweeps.first() else { return Ok(()) };
+    let strip = |p: &crate::sweep::Plan| crate::sweep::Plan { shard: None, learners: Vec::new(), ..p.clone() };
+    for (dir, plan) in &sweeps[1..] {
+        if plan.shard.is_some() && first.shard.is_some() && strip(plan) != strip(first) {
+            return Err(ReportError::ShardsDiffer {
+                a: crate::rundir::shown_path(first_dir),
+                b: crate::rundir::shown_path(dir),
+                difference: strip(first).first_difference(&strip(plan)),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn collect(dir: &Path, depth: usize, out: &mut Vec<PathBuf>, sweeps: &mut Vec<(PathBuf, crate::sweep::Plan)>) {
     if dir.join("metrics.csv").is_file() && dir.join("manifest.json").is_file() {
         out.push(dir.to_path_buf());
         return;
+    }
+    if let Some(m) = std::fs::read_to_string(dir.join("manifest.json")).ok().and_then(|t| serde_json::from_str::<crate::sweep::SweepManifest>(&t).ok()) {
+        sweeps.push((dir.to_path_buf(), m.plan));
     }
     if depth >= 3 {
         return;
@@ -86,7 +124,7 @@ fn collect(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
         let mut subdirs: Vec<PathBuf> = entries.flatten().filter(|e| e.file_type().is_ok_and(|t| t.is_dir())).map(|e| e.path()).collect();
         subdirs.sort();
         for d in subdirs {
-            collect(&d, depth + 1, out);
+            collect(&d, depth + 1, out, sweeps);
         }
     }
 }
@@ -98,10 +136,18 @@ fn load_run(dir: &Path) -> Result<RunData, ReportError> {
     Ok(RunData { dir: dir.to_path_buf(), manifest, metrics, summary: rd.read_summary() })
 }
 
-/// Runs grouped by experiment (everything but the seed), in the order first seen, each named
-/// by its variant; two groups of one variant with different settings are told apart as
-/// `baseline`, `baseline-2`, ….
+/// Runs grouped by experiment (everything but the seed), each named by its variant; two
+/// groups of one variant with different settings are told apart as `baseline`,
+/// `baseline-2`, …. The groups come in the presets' order (the baseline first), then by name.
 pub fn by_variant(runs: &[RunData]) -> Vec<(String, Vec<&RunData>)> {
+    let mut groups = group(runs);
+    let presets = crate::experiment::presets::names();
+    let rank = |g: &(String, Vec<&RunData>)| presets.iter().position(|p| *p == g.1[0].manifest.experiment.preset).unwrap_or(presets.len());
+    groups.sort_by(|a, b| rank(a).cmp(&rank(b)).then_with(|| a.0.cmp(&b.0)));
+    groups
+}
+
+fn group(runs: &[RunData]) -> Vec<(String, Vec<&RunData>)> {
     let mut groups: Vec<(String, Vec<&RunData>)> = Vec::new();
     for r in runs {
         match groups.iter_mut().find(|g| g.1[0].manifest.experiment == r.manifest.experiment) {

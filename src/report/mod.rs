@@ -1,20 +1,27 @@
-//! Figures and reports (SPEC §7): `cqlarm report DIR...` reads every run directory at or
-//! below the given directories and writes `report.md` with the paper's figures — the world
-//! (Figure 2), outcomes per cycle (Figure 4), gating outputs (Figure 5), steps per trial
-//! (Figure 6) — and the greedy success of every run. Several seeds of a variant are drawn with
-//! their spread.
+//! Reports (SPEC §7): `cqlarm report DIR...` reads every run directory at or below the given
+//! directories (sweeps, shards of one sweep, train runs, in any mix) and writes `report.md`:
+//! the runs (finished and partial), the statistics across seeds, each variant against the
+//! baseline, the claims table, and the paper's figures — the world (Figure 2), outcomes per
+//! cycle (Figure 4), gating outputs (Figure 5), steps per trial (Figure 6), Q-value surfaces
+//! (Figure 7) and greedy trajectories (Figure 8) — with the arrays behind them in `data/`.
 //!
 //! - [`load`] reads run directories and groups them by experiment;
-//! - [`figures`] and [`world`] draw (plotters), every file written atomically;
-//! - [`markdown`] writes `report.md`.
+//! - [`evidence`] computes the per-seed values, estimates and tests; [`claims`] the claims;
+//! - [`figures`], [`world`] and [`surfaces`] draw (plotters), every file written atomically;
+//! - [`export`] writes the arrays; [`markdown`] writes `report.md`.
 
+pub mod claims;
+pub mod evidence;
+pub mod export;
 pub mod figures;
 pub mod load;
 pub mod markdown;
+pub mod surfaces;
 pub mod world;
 
 use std::path::{Path, PathBuf};
 
+use crate::engine::eval::{Backend, Evaluator};
 use crate::rundir::OutputError;
 
 /// Why a report could not be written.
@@ -24,14 +31,58 @@ pub enum ReportError {
     Output(#[from] OutputError),
     #[error("{0}: no run directories (manifest.json and metrics.csv) at or below it")]
     NoRuns(String),
+    #[error("{a} and {b} are shards of different sweeps ({difference}); report them separately")]
+    ShardsDiffer { a: String, b: String, difference: String },
+    #[error(transparent)]
+    Engine(#[from] crate::engine::EngineError),
+    #[error(transparent)]
+    Backend(#[from] crate::engine::eval::BackendError),
 }
 
-/// Writes `report.md` and its figures into `out` from the runs at or below `dirs`; returns
-/// the files written.
-pub fn report(dirs: &[PathBuf], out: &Path) -> Result<Vec<PathBuf>, ReportError> {
+/// What a report draws beyond the curves.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The seed whose checkpoint Figures 7 and 8 show (default: each variant's first
+    /// finished seed with a checkpoint).
+    pub seed: Option<u64>,
+    /// Where Figure 7's Q-values are computed.
+    pub backend: Backend,
+    /// Grid points per joint of Figure 7.
+    pub grid: usize,
+    /// Held-out starts per task drawn in Figure 8.
+    pub starts: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { seed: None, backend: Backend::Cpu, grid: 96, starts: 3 }
+    }
+}
+
+/// Writes `report.md`, its figures and `data/` into `out` from the runs at or below `dirs`;
+/// returns the files written.
+pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<PathBuf>, ReportError> {
     let runs = load::load_runs(dirs)?;
     std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(out), message: e.to_string() })?;
     let groups = load::by_variant(&runs);
+    let evidence: Vec<(evidence::Group, evidence::PerSeed)> = groups
+        .iter()
+        .map(|(name, rs)| {
+            let g = evidence::Group::of(name, rs);
+            let p = evidence::PerSeed::of(&g);
+            (g, p)
+        })
+        .collect();
+    let comparisons = match evidence.iter().find(|(g, p)| g.preset() == "baseline" && !p.seeds.is_empty()) {
+        Some((bg, bp)) => {
+            let others: Vec<(&evidence::Group, &evidence::PerSeed)> =
+                evidence.iter().filter(|(g, p)| g.name != bg.name && !p.seeds.is_empty()).map(|(g, p)| (g, p)).collect();
+            evidence::comparisons(bg, bp, &others)
+        }
+        None => Vec::new(),
+    };
+    let claims = claims::claims(&evidence);
+
     let mut written = Vec::new();
     let mut figure = |name: &str, size: (u32, u32), draw: &dyn Fn(figures::Canvas) -> Result<(), String>| -> Result<String, ReportError> {
         let path = out.join(name);
@@ -39,21 +90,68 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<Vec<PathBuf>, ReportError>
         written.push(path);
         Ok(name.to_string())
     };
-
     let first = &runs[0].manifest.experiment;
     world::draw_world(&first.arm, &first.world, &out.join("fig2_world.png"))?;
-    let fig4 = figure("fig4_outcomes.png", (1400, 420 * groups.len() as u32), &|root| figures::figure_4(root, &groups))?;
-    let fig6 = figure("fig6_steps.png", (1400, 500), &|root| figures::figure_6(root, &groups))?;
-    let mut fig5 = Vec::new();
-    for (name, group) in &groups {
-        let stages: usize = group[0].manifest.experiment.tasks().iter().map(|t| t.stages.len()).sum();
-        let rows = stages.div_ceil(3) as u32;
-        fig5.push((name.clone(), figure(&format!("fig5_gating_{name}.png"), (1500, 300 * rows), &|root| figures::figure_5(root, name, group))?));
+    // The curves of each variant: its finished seeds (its partial ones where none finished).
+    let plotted: Vec<(String, Vec<&load::RunData>)> = evidence
+        .iter()
+        .map(|(g, _)| (g.name.clone(), if g.finished.is_empty() { g.partial.clone() } else { g.finished.clone() }))
+        .filter(|(_, r)| !r.is_empty())
+        .collect();
+    let mut figs = markdown::Figures {
+        fig4: figure("fig4_outcomes.png", (1400, 420 * plotted.len() as u32), &|root| figures::figure_4(root, &plotted))?,
+        fig6: figure("fig6_steps.png", (1400, 500), &|root| figures::figure_6(root, &plotted))?,
+        ..Default::default()
+    };
+    for (name, group) in &plotted {
+        if figures::gating_rows(group).is_empty() || group[0].manifest.experiment.learner.architecture == crate::learner::Architecture::Monolithic {
+            continue;
+        }
+        let rows = figures::gating_rows(group).len().div_ceil(3) as u32;
+        figs.fig5.push((name.clone(), figure(&format!("fig5_gating_{name}.png"), (1500, 300 * rows), &|root| figures::figure_5(root, group))?));
     }
-    let md = markdown::report_md(dirs, &runs, &groups, &fig4, &fig5, &fig6);
+
+    // Figures 7 and 8 from each variant's chosen checkpoint.
+    let data = out.join("data");
+    let mut arrays = export::export(&data, &groups, &evidence)?;
+    let mut evaluator = Evaluator::new(options.backend)?;
+    for (g, _) in &evidence {
+        let chosen = g.finished.iter().find(|r| options.seed.is_none_or(|s| r.manifest.seed == s) && r.dir.join("checkpoint.bin").is_file());
+        let Some(run) = chosen else {
+            let why = match options.seed {
+                Some(s) => format!("no finished run of seed {s} with a checkpoint"),
+                None => "no finished run with a checkpoint (records keep metrics, not the 5 MB checkpoints)".to_string(),
+            };
+            figs.fig7.push((g.name.clone(), Err(why.clone())));
+            figs.fig8.push((g.name.clone(), Err(why)));
+            continue;
+        };
+        let seed = run.manifest.seed;
+        let learner = surfaces::learner_of(run)?;
+        let s = surfaces::surface(run, &learner, &mut evaluator, options.grid)?;
+        let cols = s.modules.len().min(4) as u32;
+        let rows = s.modules.len().div_ceil(4) as u32;
+        let title = format!("Figure 7 — {}, seed {seed}: Q-network of joint 2, action Δθ2 = {} rad, at dθ1/dt = dθ2/dt = 0.5 rad/s", g.name, s.action.1);
+        let f7 = figure(&format!("fig7_q_{}_seed{seed}.png", g.name), (420 * cols + 110, 400 * rows + 50), &|root| surfaces::figure_7(root, run, &s, &title))?;
+        let path = data.join(format!("fig7_{}_seed{seed}.npy", g.name));
+        export::npy(&path, &s.values)?;
+        arrays.push(path);
+        figs.fig7.push((g.name.clone(), Ok((f7, seed))));
+        let t = surfaces::trajectories(run, &learner, options.starts)?;
+        let title = format!("Figure 8 — {}, seed {seed}: greedy trajectories from the first {} held-out starts of each task", g.name, options.starts);
+        let rows = t.tasks.len().div_ceil(3) as u32;
+        let f8 = figure(&format!("fig8_trajectories_{}_seed{seed}.png", g.name), (1500, 500 * rows + 50), &|root| surfaces::figure_8(root, run, &t, &title))?;
+        let path = data.join(format!("fig8_{}_seed{seed}.npy", g.name));
+        export::npy(&path, &t.array())?;
+        arrays.push(path);
+        figs.fig8.push((g.name.clone(), Ok((f8, seed))));
+    }
+
+    let md = markdown::report_md(dirs, &runs, &groups, &evidence, &comparisons, &claims, &figs);
     let path = out.join("report.md");
     crate::rundir::write_atomic(&path, md.as_bytes())?;
     written.push(out.join("fig2_world.png"));
+    written.extend(arrays);
     written.push(path);
     Ok(written)
 }

@@ -1,15 +1,19 @@
 //! `checkpoint.bin`: everything needed to continue a run at a cycle boundary — the run's
 //! state (counters, gating, bias, random streams), the metrics so far, and the Q weights.
 //!
-//! Layout: a magic line, a JSON header line, then the Q weights (11 little-endian f32 per
-//! cell, in the table's layout order).
+//! Layout (format 2): the magic line `CQLARM-CHECKPOINT-2`, a JSON header line, the Q weights
+//! (11 little-endian f32 per cell, in the table's layout order), then the CRC-32 of all the
+//! bytes before it (4 bytes, little-endian). Reading checks the checksum first, so a flipped
+//! byte or an edited field anywhere is refused, naming the file; non-finite values (a
+//! diverged learner) round-trip. Format-1 files (no checksum) are still read.
 
 use super::{shown_path, OutputError, RunDir};
 use crate::cmac::QTable;
-use crate::engine::{CycleMetrics, Run, RunState};
+use crate::engine::{bias_columns, gating_columns, CycleMetrics, Run, RunState};
 use crate::experiment::Experiment;
 
-const MAGIC: &[u8] = b"CQLARM-CHECKPOINT-1\n";
+const MAGIC: &[u8] = b"CQLARM-CHECKPOINT-2\n";
+const MAGIC_V1: &[u8] = b"CQLARM-CHECKPOINT-1\n";
 
 /// The checkpoint's header: the run's state and the metrics so far.
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -19,29 +23,60 @@ struct Header {
     metrics: Vec<CycleMetrics>,
 }
 
+/// The bytes of a checkpoint of `run` after `metrics`.
+pub fn encode(run: &Run, metrics: &[CycleMetrics]) -> Vec<u8> {
+    let header = Header { modules: run.learner.q.modules(), state: run.state(), metrics: metrics.to_vec() };
+    let mut bytes = MAGIC.to_vec();
+    bytes.extend(serde_json::to_vec(&header).expect("serialisable: non-finite floats are written as strings"));
+    bytes.push(b'\n');
+    bytes.extend(run.learner.q.to_bytes());
+    let crc = crc32fast::hash(&bytes);
+    bytes.extend(crc.to_le_bytes());
+    bytes
+}
+
+/// The run and its metrics from a checkpoint's bytes, for experiment `exp`.
+pub fn decode(bytes: &[u8], exp: &Experiment) -> Result<(Run, Vec<CycleMetrics>), String> {
+    let rest = if let Some(body) = bytes.strip_prefix(MAGIC) {
+        let (data, crc) = body.split_at_checked(body.len().saturating_sub(4)).filter(|(_, c)| c.len() == 4).ok_or("truncated")?;
+        let stored = u32::from_le_bytes(crc.try_into().expect("4 bytes"));
+        if crc32fast::hash(&bytes[..MAGIC.len() + data.len()]) != stored {
+            return Err("checksum mismatch: the file is damaged (truncated, flipped or edited bytes); it cannot be resumed from".into());
+        }
+        data
+    } else if let Some(body) = bytes.strip_prefix(MAGIC_V1) {
+        body
+    } else {
+        return Err("not a cqlarm checkpoint".into());
+    };
+    let end = rest.iter().position(|&b| b == b'\n').ok_or("truncated header")?;
+    let header: Header = serde_json::from_slice(&rest[..end]).map_err(|e| format!("header: {e}"))?;
+    if header.modules != exp.modules() {
+        return Err(format!("{} modules, the manifest says {}", header.modules, exp.modules()));
+    }
+    if header.metrics.len() as u32 != header.state.cycles_done {
+        return Err(format!("{} rows of metrics for {} cycles done", header.metrics.len(), header.state.cycles_done));
+    }
+    let (tasks, gating, bias) = (exp.tasks().len(), gating_columns(exp).len(), bias_columns(exp).len());
+    if let Some(m) =
+        header.metrics.iter().find(|m| m.task_trials.len() != tasks || m.task_successes.len() != tasks || m.gating.len() != gating || m.bias.len() != bias)
+    {
+        return Err(format!("the metrics of cycle {} do not have the experiment's columns", m.cycle));
+    }
+    let q = QTable::from_bytes(header.modules, &rest[end + 1..]).ok_or("weights truncated or of the wrong size")?;
+    let run = Run::restore(exp, header.state, q).map_err(|e| e.to_string())?;
+    Ok((run, header.metrics))
+}
+
 impl RunDir {
     pub fn write_checkpoint(&self, run: &Run, metrics: &[CycleMetrics]) -> Result<(), OutputError> {
-        let header = Header { modules: run.learner.q.modules(), state: run.state(), metrics: metrics.to_vec() };
-        let mut bytes = MAGIC.to_vec();
-        bytes.extend(serde_json::to_vec(&header).expect("serialisable"));
-        bytes.push(b'\n');
-        bytes.extend(run.learner.q.to_bytes());
-        super::write_atomic(&self.file("checkpoint.bin"), &bytes)
+        super::write_atomic(&self.file("checkpoint.bin"), &encode(run, metrics))
     }
 
     /// The run and its metrics from `checkpoint.bin`.
     pub fn read_checkpoint(&self, exp: &Experiment) -> Result<(Run, Vec<CycleMetrics>), OutputError> {
         let path = self.file("checkpoint.bin");
-        let invalid = |message: String| OutputError::Invalid { path: shown_path(&path), message };
         let bytes = std::fs::read(&path).map_err(|e| OutputError::Read { path: shown_path(&path), message: e.to_string() })?;
-        let rest = bytes.strip_prefix(MAGIC).ok_or_else(|| invalid("not a cqlarm checkpoint".into()))?;
-        let end = rest.iter().position(|&b| b == b'\n').ok_or_else(|| invalid("truncated header".into()))?;
-        let header: Header = serde_json::from_slice(&rest[..end]).map_err(|e| invalid(format!("header: {e}")))?;
-        if header.modules != exp.modules() {
-            return Err(invalid(format!("{} modules, the manifest says {}", header.modules, exp.modules())));
-        }
-        let q = QTable::from_bytes(header.modules, &rest[end + 1..]).ok_or_else(|| invalid("weights truncated or of the wrong size".into()))?;
-        let run = Run::restore(exp, header.state, q).map_err(|e| invalid(e.to_string()))?;
-        Ok((run, header.metrics))
+        decode(&bytes, exp).map_err(|message| OutputError::Invalid { path: shown_path(&path), message })
     }
 }

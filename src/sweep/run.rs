@@ -61,6 +61,19 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
     Ok(top)
 }
 
+/// Appends this process's line to `sessions.jsonl`: whether it resumed, the learner-cycles
+/// that were done before it and those it ran — so a resumed sweep shows that it ran only the
+/// missing cycles.
+fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64) -> Result<(), SweepError> {
+    let path = top.file("sessions.jsonl");
+    let mut text = std::fs::read_to_string(&path).unwrap_or_default();
+    let line =
+        serde_json::json!({"pid": std::process::id(), "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds});
+    text.push_str(&line.to_string());
+    text.push('\n');
+    Ok(crate::rundir::write_atomic(&path, text.as_bytes())?)
+}
+
 /// Runs (or, with `resume`, continues) the plan in `out`; returns the summaries in plan order.
 pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress: impl FnMut(&Progress)) -> Result<Vec<Summary>, SweepError> {
     let mut evaluator = Evaluator::new(backend)?;
@@ -92,6 +105,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress
     let start = Instant::now();
     let total = plan.learner_cycles();
     let steps_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
+    let cycles_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
     while !engines.iter().all(Engine::finished) {
         let metrics: Vec<Vec<(usize, CycleMetrics)>> = engines.par_iter_mut().map(|e| e.run_cycle()).collect::<Result<_, _>>()?;
         for slot in &mut slots {
@@ -126,5 +140,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress
         Backend::Gpu => slots.iter().map(|s| evaluate(s, &mut evaluator)).collect::<Result<_, _>>()?,
     };
     summary::write_csv(&top.file("summary.csv"), plan, &summaries)?;
+    let cycles_after: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
+    log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds)?;
     Ok(summaries)
 }

@@ -1,0 +1,143 @@
+//! The arrays behind the report's figures and tables, for numpy and pandas: `.npy` files
+//! (ndarray-npy) and two tidy CSV files, every one written atomically into `data/`.
+//!
+//! - `tidy.csv`: one row per (variant, seed, cycle) — phase, trials, successes, collisions,
+//!   timeouts, mean steps, the largest |Q weight|;
+//! - `per_seed.csv`: one row per (variant, seed) — greedy success per task, decomposed per
+//!   composite, the timing measures, modules used, agent steps;
+//! - `<variant>_curves.npy`: `[seed, cycle, 6]` (trials, successes, collisions, timeouts,
+//!   mean steps, max |w|), NaN after a partial run's last cycle — Figures 4 and 6;
+//! - `<variant>_gating.npy`: `[seed, cycle, row, slot]`, rows in Figure 5's order and module
+//!   slots relabelled by the task they serve — Figure 5;
+//! - `<variant>_greedy.npy`: `[seed, task]` — the greedy-success tables;
+//! - `fig7_<variant>_seed<s>.npy`: `[module, θ1, θ2]`; `fig8_<variant>_seed<s>.npy`:
+//!   `[task, start, step, (θ1, θ̇1, θ2, θ̇2)]`, NaN-padded.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use ndarray::{Array3, Array4};
+use ndarray_npy::WriteNpyExt;
+
+use super::evidence::{Group, PerSeed};
+use super::figures::{gating_rows, gating_series};
+use super::load::RunData;
+use crate::rundir::{write_atomic, OutputError};
+
+/// The metrics columns of `tidy.csv` and `<variant>_curves.npy`, in order.
+pub const CURVE_COLUMNS: [&str; 6] = ["trials", "successes", "collisions", "timeouts", "mean_steps", "max_abs_weight"];
+
+/// Writes `array` as `.npy` at `path`, atomically.
+pub fn npy<A: WriteNpyExt>(path: &Path, array: &A) -> Result<(), OutputError> {
+    let mut bytes = Vec::new();
+    array.write_npy(&mut bytes).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(path), message: e.to_string() })?;
+    write_atomic(path, &bytes)
+}
+
+/// A file name for a variant (its name is already a safe directory name).
+fn stem(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect()
+}
+
+/// `<variant>_curves.npy` and `<variant>_gating.npy` of one group's runs (finished and partial).
+fn curves(dir: &Path, name: &str, runs: &[&RunData], written: &mut Vec<PathBuf>) -> Result<(), OutputError> {
+    let cycles = runs.iter().map(|r| r.metrics.rows).max().unwrap_or(0);
+    let c = Array3::from_shape_fn((runs.len(), cycles, CURVE_COLUMNS.len()), |(s, k, m)| runs[s].column(CURVE_COLUMNS[m]).get(k).copied().unwrap_or(f64::NAN));
+    let path = dir.join(format!("{}_curves.npy", stem(name)));
+    npy(&path, &c)?;
+    written.push(path);
+    let rows = gating_rows(runs);
+    if rows.is_empty() || runs[0].column(&format!("s_{}_{}_m1", rows[0].0, rows[0].1)).is_empty() {
+        return Ok(());
+    }
+    let series: Vec<Vec<(String, Vec<Vec<f64>>)>> = rows.iter().map(|(t, u)| gating_series(runs, t, u)).collect();
+    let slots = series[0].len();
+    let g = Array4::from_shape_fn((runs.len(), cycles, rows.len(), slots), |(s, k, r, m)| {
+        series[r].get(m).and_then(|x| x.1[s].get(k)).copied().unwrap_or(f64::NAN)
+    });
+    let path = dir.join(format!("{}_gating.npy", stem(name)));
+    npy(&path, &g)?;
+    written.push(path);
+    Ok(())
+}
+
+fn cell(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+fn cycle(c: Option<u32>) -> String {
+    c.map(|c| c.to_string()).unwrap_or_default()
+}
+
+/// Writes every array and table into `dir` (created); returns the files written.
+pub fn export(dir: &Path, groups: &[(String, Vec<&RunData>)], evidence: &[(Group, PerSeed)]) -> Result<Vec<PathBuf>, OutputError> {
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(dir), message: e.to_string() })?;
+    let mut written = Vec::new();
+    let mut tidy = String::from("variant,seed,cycle,phase");
+    for c in CURVE_COLUMNS {
+        tidy += &format!(",{c}");
+    }
+    tidy.push('\n');
+    for (name, runs) in groups {
+        for r in runs {
+            for k in 0..r.metrics.rows {
+                let _ =
+                    write!(tidy, "{name},{},{},{}", r.manifest.seed, cell(r.column("cycle")[k]), cell(r.column("phase").get(k).copied().unwrap_or(f64::NAN)));
+                for c in CURVE_COLUMNS {
+                    let _ = write!(tidy, ",{}", cell(r.column(c).get(k).copied().unwrap_or(f64::NAN)));
+                }
+                tidy.push('\n');
+            }
+        }
+        curves(dir, name, runs, &mut written)?;
+    }
+    let path = dir.join("tidy.csv");
+    write_atomic(&path, tidy.as_bytes())?;
+    written.push(path);
+
+    let mut rows = String::from("variant,seed,measure,value\n");
+    for (g, p) in evidence {
+        for (i, seed) in p.seeds.iter().enumerate() {
+            let mut put = |measure: String, value: String| {
+                let _ = writeln!(rows, "{},{seed},{measure},{value}", g.name);
+            };
+            for (k, t) in p.tasks.iter().enumerate() {
+                put(format!("greedy_{t}"), cell(p.greedy[[i, k]]));
+            }
+            for (k, c) in p.composites.iter().enumerate() {
+                put(format!("decomposed_{c}"), cell(p.decomposed[[i, k]]));
+            }
+            let t = &p.timing[i];
+            for (task, c) in &t.divergence {
+                put(format!("divergence_{task}"), cycle(*c));
+            }
+            for (row, c) in &t.stage_divergence {
+                put(format!("divergence_{row}"), cycle(*c));
+            }
+            for (task, c) in &t.decomposed_at {
+                put(format!("decomposed_at_{task}"), cycle(*c));
+            }
+            put("recovery".into(), cycle(t.recovery));
+            for (k, v) in &t.success_at {
+                put(format!("success_at_{k}"), cell(*v));
+            }
+            put("diverged_at".into(), cycle(t.diverged_at));
+            put("modules_used".into(), cell(p.modules_used[i]));
+            put("drop_ratio".into(), cell(p.drop_ratio[i]));
+            put("agent_steps".into(), cell(p.agent_steps[i]));
+        }
+        if !p.seeds.is_empty() {
+            let path = dir.join(format!("{}_greedy.npy", stem(&g.name)));
+            npy(&path, &p.greedy)?;
+            written.push(path);
+        }
+    }
+    let path = dir.join("per_seed.csv");
+    write_atomic(&path, rows.as_bytes())?;
+    written.push(path);
+    Ok(written)
+}
