@@ -38,6 +38,9 @@ pub enum Error {
     Stdout(std::io::Error),
     #[error("the state stopped being finite during period {0} (the last line holds the last finite state)")]
     NonFinite(usize),
+    /// A sweep stopped on request (a signal), checkpointed, to be resumed.
+    #[error("stopped on request; continue with --resume")]
+    Stopped,
 }
 
 impl Error {

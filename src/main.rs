@@ -117,6 +117,14 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// The progress of a sweep or a folder of its shards, read while it runs.
+    ///
+    /// Per directory: finished, running (the lock's holder, the newest checkpoint's age) or
+    /// stopped; learners and learner-cycles done of the total; shards that are missing.
+    Status {
+        /// A sweep directory, or a folder of shard directories.
+        dir: PathBuf,
+    },
     /// Greedy success of a saved learner (its run directory's checkpoint) on held-out starts.
     Eval {
         /// A run directory written by `train` or `sweep`.
@@ -226,6 +234,7 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Error::Stopped) => ExitCode::from(143),
         Err(e) => {
             eprintln!("error: {}", e.line());
             ExitCode::FAILURE
@@ -281,12 +290,21 @@ fn run(cli: Cli) -> Result<(), Error> {
                 return emit(&plan.describe(&out, &request.baseline()?, rate, rayon::current_num_threads()));
             }
             backend.check()?;
+            let stop = stop_on_signals()?;
             let bar = progress_bar(plan.learner_cycles(), quiet, "learner-cycles");
-            let summaries = cqlarm::sweep::run(&plan, &out, resume, backend, |p| {
+            let finish = cqlarm::sweep::run(&plan, &out, resume, backend, &stop, |p| {
                 bar.set_position(p.learner_cycles_done);
                 bar.set_message(format!("{:.0}k agent steps/s", p.agent_steps as f64 / p.seconds.max(1e-9) / 1e3));
             })?;
             bar.finish_and_clear();
+            let summaries = match finish {
+                cqlarm::sweep::Finish::Done(s) => s,
+                cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
+                    eprintln!("stopped at a cycle boundary ({learner_cycles_done} of {learner_cycles} learner-cycles); every learner is checkpointed: continue with --resume");
+                    // 128 + SIGTERM: the status a scheduler expects of a job it asked to stop.
+                    return Err(Error::Stopped);
+                }
+            };
             let decomposed = summaries.iter().filter(|s| s.all_decomposed()).count();
             eprintln!("wrote {} ({} learners, {decomposed} decomposed every composite)", out.join("summary.csv").display(), summaries.len());
             let csv = std::fs::read_to_string(out.join("summary.csv"))
@@ -299,11 +317,35 @@ fn run(cli: Cli) -> Result<(), Error> {
             let written = cqlarm::report::report(&dirs, &out, &options)?;
             emit(&written.iter().map(|p| format!("wrote {}", p.display())).collect::<Vec<_>>().join("\n"))
         }
+        Command::Status { dir } => {
+            let (dirs, missing) = cqlarm::sweep::status::status(&dir)?;
+            let mut lines: Vec<String> = dirs.iter().map(|d| d.line()).collect();
+            let (done, total): (u64, u64) = dirs.iter().fold((0, 0), |(a, b), d| (a + d.learner_cycles_done, b + d.learner_cycles));
+            if dirs.len() > 1 {
+                lines.push(format!("all: learner-cycles {done}/{total} ({:.1} %)", 100.0 * done as f64 / total.max(1) as f64));
+            }
+            for m in missing {
+                lines.push(format!("missing: {m} (no directory holds it yet)"));
+            }
+            emit(&lines.join("\n"))
+        }
         Command::Eval { run_dir, starts, backend } => {
             let summary = cqlarm::train::evaluate_dir(&run_dir, starts, backend)?;
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
     }
+}
+
+/// A flag that SIGTERM or SIGINT sets: the sweep stops at the next cycle boundary. A second
+/// signal ends the process at once (every file is written atomically, so all stay valid).
+fn stop_on_signals() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, Error> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for (signal, code) in [(SIGTERM, 143), (SIGINT, 130)] {
+        signal_hook::flag::register_conditional_shutdown(signal, code, stop.clone()).map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
+        signal_hook::flag::register(signal, stop.clone()).map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
+    }
+    Ok(stop)
 }
 
 /// Prints `text` and a newline to standard output; a closed pipe (`| head`) is not an error.

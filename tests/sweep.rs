@@ -201,3 +201,90 @@ fn dry_run_prints_the_plan_and_writes_nothing() {
     assert!(text.contains("memory:") && text.contains("estimated agent steps:") && text.contains("min"), "{text}");
     assert!(!out.exists());
 }
+
+/// Sends SIGTERM to `pid`.
+fn terminate(pid: u32) {
+    assert!(Command::new("kill").args(["-TERM", &pid.to_string()]).status().unwrap().success());
+}
+
+/// Waits until `path` exists (or 60 s pass).
+fn wait_for(path: &Path) {
+    let start = Instant::now();
+    while !path.exists() && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Property: a sweep sent SIGTERM stops at the next cycle boundary with every learner
+/// checkpointed there and exit status 143 (128 + SIGTERM); resumed, it ends byte-identical
+/// to an uninterrupted sweep. Tried at three moments (after 1, 3 and 6 cycles' metrics).
+#[test]
+fn a_terminated_sweep_stops_cleanly_and_resumes_to_the_same_result() {
+    let dir = scratch("sigterm");
+    let learners = ["--seeds", "3", "--ablation", "baseline", "--ablation", "noise", "--checkpoint-every", "5"];
+    let schedule = &LONG[..10];
+    let whole = dir.join("whole");
+    ok(&cqlarm(&sweep_args(&whole, schedule, &learners)));
+    let mut stopped = 0;
+    for (k, after) in [1usize, 3, 6].into_iter().enumerate() {
+        let out = dir.join(format!("term{k}"));
+        let args = sweep_args(&out, schedule, &learners);
+        let child = Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+        // Wait for the metrics of cycle `after` of the last learner, then ask it to stop.
+        let metrics = out.join("noise/seed-2/metrics.csv");
+        let start = Instant::now();
+        while std::fs::read_to_string(&metrics).map(|t| t.lines().count()).unwrap_or(0) < after + 1 && start.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        terminate(child.id());
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        if out.join("summary.csv").exists() {
+            continue; // It finished before the signal arrived: nothing to resume.
+        }
+        assert_eq!(o.status.code(), Some(143), "{stderr}");
+        assert!(stderr.contains("--resume"), "{stderr}");
+        stopped += 1;
+        // Every learner's checkpoint is at the cycle its metrics reached.
+        for l in ["baseline/seed-0", "noise/seed-2"] {
+            let rd = cqlarm::rundir::RunDir::open(&out.join(l));
+            let m = rd.read_manifest().unwrap();
+            let (run, rows) = rd.read_checkpoint(&m.experiment).unwrap();
+            let recorded = std::fs::read_to_string(rd.file("metrics.csv")).unwrap().lines().count() - 1;
+            assert_eq!((run.cycles_done as usize, rows.len()), (recorded, recorded), "{l}: checkpointed at the boundary");
+        }
+        let mut resume = args.clone();
+        resume.push("--resume");
+        ok(&cqlarm(&resume));
+        for l in ["baseline/seed-0", "baseline/seed-1", "baseline/seed-2", "noise/seed-0", "noise/seed-1", "noise/seed-2"] {
+            same_learner(&out.join(l), &whole.join(l));
+        }
+        assert_eq!(summary_without_seconds(&out), summary_without_seconds(&whole));
+    }
+    assert!(stopped >= 2, "only {stopped} of 3 sweeps were still running when signalled: make them longer");
+}
+
+/// Property: while a sweep runs, a second process on its directory is refused with one line
+/// naming the holder (pid and host); once the holder is killed (SIGKILL: no chance to
+/// clean up), the kernel has released the lock and a resume takes the directory over.
+#[test]
+fn a_directory_in_use_is_refused_and_a_dead_holders_is_taken_over() {
+    let dir = scratch("lock");
+    let out = dir.join("s");
+    let args = sweep_args(&out, &LONG, &["--seeds", "2"]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(&args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    wait_for(&out.join("baseline/seed-1/metrics.csv"));
+    let mut resume = args.clone();
+    resume.push("--resume");
+    let e = one_line_failure(&cqlarm(&resume));
+    assert!(e.contains("in use by") && e.contains(&format!("pid {}", child.id())), "{e}");
+    let status = cqlarm(&["status", out.to_str().unwrap()]);
+    ok(&status);
+    let text = String::from_utf8_lossy(&status.stdout);
+    assert!(text.contains("running (pid") && text.contains("learners 0/2 finished"), "{text}");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    ok(&cqlarm(&resume));
+    let text = String::from_utf8(cqlarm(&["status", out.to_str().unwrap()]).stdout).unwrap();
+    assert!(text.contains("finished; learners 2/2 finished; learner-cycles 20/20 (100.0 %)"), "{text}");
+}

@@ -7,16 +7,20 @@
 //! - [`summary`]: `summary.csv`, one row per learner.
 //!
 //! Checkpoints are written at cycle boundaries (atomically), so a killed sweep resumes with
-//! `--resume` and ends bit-identical to an uninterrupted one. `--shard i/n` runs a fixed
+//! `--resume` and ends bit-identical to an uninterrupted one. A stop request (SIGTERM, SIGINT)
+//! is honoured at the next cycle boundary, after every learner's checkpoint is written; a
+//! directory is locked ([`lock`]) while a process writes to it; [`status`] reads progress. `--shard i/n` runs a fixed
 //! subset of the learners, so shards can run on different machines (a Slurm job array) and
 //! `report` reads their directories together.
 
+pub mod lock;
 pub mod plan;
 pub mod run;
+pub mod status;
 pub mod summary;
 
 pub use plan::{Plan, PlanLearner, Request, Shard};
-pub use run::{run, Progress, SweepManifest};
+pub use run::{run, Finish, Progress, SweepManifest};
 
 /// Why a sweep cannot start or continue.
 #[derive(Debug, thiserror::Error)]
@@ -37,4 +41,6 @@ pub enum SweepError {
     Different(String, String),
     #[error("{0} holds no sweep to resume (no manifest.json)")]
     Missing(String),
+    #[error("{0} is in use by {1}: one sweep process per directory (a killed holder's lock is released by the kernel)")]
+    Locked(String, String),
 }

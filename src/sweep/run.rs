@@ -4,13 +4,14 @@
 //! `summary.csv` written. With `resume`, every learner continues from its checkpoint.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::plan::Plan;
-use super::{summary, SweepError};
+use super::{lock, summary, SweepError};
 use crate::engine::eval::{Backend, Evaluator};
 use crate::engine::{CycleMetrics, Engine, MetricsTable, Run};
 use crate::rundir::{Manifest, OutputError, RunDir, GIT_COMMIT, VERSION};
@@ -22,6 +23,15 @@ pub struct SweepManifest {
     pub cqlarm_version: String,
     pub git_commit: String,
     pub plan: Plan,
+}
+
+/// How a sweep ended.
+#[derive(Debug)]
+pub enum Finish {
+    /// Every learner finished: the summaries in plan order (`summary.csv` written).
+    Done(Vec<Summary>),
+    /// A stop was requested: every learner's checkpoint is at the cycle boundary reached.
+    Stopped { learner_cycles_done: u64, learner_cycles: u64 },
 }
 
 /// Progress after a sweep cycle.
@@ -74,10 +84,17 @@ fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64)
     Ok(crate::rundir::write_atomic(&path, text.as_bytes())?)
 }
 
-/// Runs (or, with `resume`, continues) the plan in `out`; returns the summaries in plan order.
-pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress: impl FnMut(&Progress)) -> Result<Vec<Summary>, SweepError> {
+/// Runs (or, with `resume`, continues) the plan in `out`. When `stop` becomes true, the sweep
+/// ends at the next cycle boundary with every learner checkpointed there.
+pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &AtomicBool, mut progress: impl FnMut(&Progress)) -> Result<Finish, SweepError> {
     let mut evaluator = Evaluator::new(backend)?;
+    // A resume takes the lock before it reads anything, so that a live holder is named.
+    let early = if resume && out.is_dir() { Some(lock::acquire(out)?) } else { None };
     let top = open_sweep(plan, out, resume)?;
+    let _lock = match early {
+        Some(l) => l,
+        None => lock::acquire(out)?,
+    };
 
     // Every learner: fresh, or from its latest checkpoint.
     let mut engines: Vec<Engine> = Vec::new();
@@ -117,6 +134,16 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
         let steps: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
         progress(&Progress { learner_cycles_done: done, learner_cycles: total, agent_steps: steps - steps_before, seconds: start.elapsed().as_secs_f64() });
+        if stop.load(Ordering::SeqCst) && !engines.iter().all(Engine::finished) {
+            for slot in &slots {
+                let run = &engines[slot.engine].runs[slot.index];
+                if !run.finished(&engines[slot.engine].exp) {
+                    slot.dir.write_checkpoint(run, &slot.rows)?;
+                }
+            }
+            log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64())?;
+            return Ok(Finish::Stopped { learner_cycles_done: done, learner_cycles: total });
+        }
     }
     let seconds = start.elapsed().as_secs_f64();
 
@@ -142,5 +169,5 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, mut progress
     summary::write_csv(&top.file("summary.csv"), plan, &summaries)?;
     let cycles_after: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
     log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds)?;
-    Ok(summaries)
+    Ok(Finish::Done(summaries))
 }
