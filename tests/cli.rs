@@ -155,7 +155,16 @@ fn world_checks_and_draws_the_default_world() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in [&["--help"][..], &["simulate", "--help"], &["world", "--help"], &["train", "--help"], &["eval", "--help"], &["report", "--help"]] {
+    for sub in [
+        &["--help"][..],
+        &["simulate", "--help"],
+        &["world", "--help"],
+        &["train", "--help"],
+        &["sweep", "--help"],
+        &["eval", "--help"],
+        &["report", "--help"],
+        &["status", "--help"],
+    ] {
         let out = cqlarm(sub);
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
@@ -291,8 +300,12 @@ fn report_draws_figures_for_a_folder_of_runs() {
     let csv = std::fs::read_to_string(dir.join("runs/seed1/metrics.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+    // (When the three tasks do not have three distinct modules the learner's own numbering
+    // is kept: slot k is module k+1.)
+    let of: Vec<u64> = ["T1", "T2", "T3"].iter().map(|t| s1["module_of"][t].as_u64().unwrap()).collect();
+    let distinct = of[0] != of[1] && of[1] != of[2] && of[0] != of[2];
     for (slot, task) in ["T1", "T2", "T3"].iter().enumerate() {
-        let m = s1["module_of"][task].as_u64().unwrap();
+        let m = if distinct { of[slot] } else { slot as u64 + 1 };
         let col = header.iter().position(|h| *h == format!("s_T1_000_m{m}")).unwrap();
         assert_eq!(gating[[0, 2, 0, slot]], last[col], "row T1/000, the slot of {task}'s module {m}");
     }
@@ -308,4 +321,82 @@ fn backend_gpu_without_the_feature_is_one_line() {
     assert!(tiny_train(&out, &[]).status.success());
     let e = one_line_failure(&cqlarm(&["eval", out.to_str().unwrap(), "--backend", "gpu"]));
     assert!(e.contains("built without the gpu feature"), "{e}");
+}
+
+/// Property: the options not covered above do what they say, and the exit codes keep their
+/// contract — 2 for a malformed command line, 1 for bad input: `simulate --case -` reads
+/// standard input; `world --world FILE` and `train --world FILE` use that file (its
+/// tolerance shows in the output and the manifest); `eval --starts N` evaluates on N
+/// held-out starts; `sweep --first-seed S` names the learners S, S+1, ….
+#[test]
+fn remaining_options_and_the_exit_code_contract() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let dir = scratch("options");
+    // Exit codes.
+    assert_eq!(cqlarm(&["train", "--no-such-flag"]).status.code(), Some(2));
+    assert_eq!(cqlarm(&["sweep", "--seeds", "x"]).status.code(), Some(2));
+    assert_eq!(cqlarm(&["simulate", "--case", dir.join("missing.json").to_str().unwrap()]).status.code(), Some(1));
+    assert_eq!(cqlarm(&["train", "--set", "learner.sigma=-1", "--quiet"]).status.code(), Some(1));
+    // simulate --case - reads standard input, to the same lines as the file.
+    let case = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/reach.json")).unwrap().replace("\"world.toml\"", "true");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(["simulate", "--case", "-"]).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    child.stdin.take().unwrap().write_all(case.as_bytes()).unwrap();
+    let piped = child.wait_with_output().unwrap();
+    assert!(piped.status.success());
+    let file = write_case(&dir, "reach.json", &case);
+    assert_eq!(piped.stdout, cqlarm(&["simulate", "--case", &file]).stdout);
+    // A world file: a larger tolerance.
+    let world = dir.join("wide.toml");
+    std::fs::write(&world, "tolerance = 0.08\ndestinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]]\n[[circles]]\ncenter = [-0.35, 0.75]\nradius = 0.12\n")
+        .unwrap();
+    let o = cqlarm(&["world", "--world", world.to_str().unwrap()]);
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("wide.toml"));
+    let run = dir.join("run");
+    assert!(tiny_train(&run, &["--world", world.to_str().unwrap()]).status.success());
+    let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(
+        (manifest["experiment"]["world"]["tolerance"].as_f64(), manifest["experiment"]["world"]["circles"].as_array().map(Vec::len)),
+        (Some(0.08), Some(1))
+    );
+    // eval --starts: rates on 7 starts are multiples of 1/7.
+    let e = cqlarm(&["eval", run.to_str().unwrap(), "--starts", "7"]);
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+    assert_eq!(s["held_out_starts"], 7);
+    for v in s["greedy_success"].as_object().unwrap().values() {
+        let k = v.as_f64().unwrap() * 7.0;
+        assert!((k - k.round()).abs() < 1e-9, "{v} is not k/7");
+    }
+    assert!(one_line_failure(&cqlarm(&["eval", run.to_str().unwrap(), "--starts", "0"])).contains("--starts"));
+    // sweep --first-seed.
+    let sweep = dir.join("sweep");
+    let o = cqlarm(&[
+        "sweep",
+        "--seeds",
+        "2",
+        "--first-seed",
+        "41",
+        "--scale",
+        "quick",
+        "--trials-per-cycle",
+        "30",
+        "--cycles-elemental",
+        "1",
+        "--cycles-composite",
+        "1",
+        "--eval-starts",
+        "5",
+        "--quiet",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        sweep.join("baseline/seed-41/summary.json").is_file()
+            && sweep.join("baseline/seed-42/summary.json").is_file()
+            && !sweep.join("baseline/seed-0").exists()
+    );
+    let e = one_line_failure(&cqlarm(&["sweep", "--seeds", "2", "--first-seed", "18446744073709551615", "--quiet", "--out", dir.join("s2").to_str().unwrap()]));
+    assert!(e.contains("first-seed"), "{e}");
 }

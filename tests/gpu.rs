@@ -15,7 +15,7 @@ fn open(table: &QTable) -> Option<GpuQ> {
     match GpuQ::new(&Encoder::new(w.theta1_range, w.theta2_range).lanes(), table) {
         Ok(g) => Some(g),
         Err(e) if std::env::var("CQLARM_REQUIRE_GPU").as_deref() != Ok("1") => {
-            eprintln!("no GPU test: {e}");
+            eprintln!("SKIPPED: no GPU adapter ({e}); set CQLARM_REQUIRE_GPU=1 to fail instead (CI does)");
             None
         }
         Err(e) => panic!("CQLARM_REQUIRE_GPU=1 but {e}"),
@@ -71,9 +71,16 @@ fn gpu_q_values_agree_with_the_cpu_for_3_and_6_modules() {
             c
         };
         table.learn(modules - 1, 1, &cells, 7, 1.0, 3.0);
-        let all = 0..table.as_slice().len();
-        gpu.update(&table, all);
-        assert_agree(&gpu.q_values(&xs[..500]).unwrap(), &cpu_q_values(&encoder, &table, &xs[..500]), "after an update");
+        // Before the upload the GPU still holds the old weights: the two disagree.
+        let stale = gpu.q_values(&xs[..1]).unwrap();
+        assert_ne!(stale, cpu_q_values(&encoder, &table, &xs[..1]), "the learning step changed the first state's Q-values");
+        // Upload only the K = 4 cells the step touched, each as its own one-cell range
+        // (layout [module][joint][tiling][cell]): the GPU then agrees everywhere.
+        for (k, &c) in cells.iter().enumerate() {
+            let i = (((modules - 1) * 2 + 1) * 4 + k) * cqlarm::cmac::CELLS + c as usize;
+            gpu.update(&table, i..i + 1);
+        }
+        assert_agree(&gpu.q_values(&xs[..500]).unwrap(), &cpu_q_values(&encoder, &table, &xs[..500]), "after a partial upload");
     }
 }
 

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use cqlarm::engine::eval::{decomposition, greedy_success};
+use cqlarm::engine::eval::{decomposition, greedy_success, random_success};
 use cqlarm::engine::{Engine, Run};
 use cqlarm::experiment::{presets, Experiment, Scale};
 use cqlarm::rundir::RunDir;
@@ -29,31 +29,48 @@ fn train(exp: &Experiment, seeds: &[u64]) -> (Engine, Vec<Vec<cqlarm::engine::Cy
     (engine, rows)
 }
 
-/// Property: at the quick scale (1,000 trials × (60 + 20) cycles), every one of 8 fixed
-/// seeds reaches greedy success ≥ 0.7 on each elemental task (the random policy's is about
-/// 0.015), and at least 7 of the 8 decompose all three composites. Seeds 100–107 were not
-/// used to calibrate the defaults.
+/// Property (the statistical test): at the quick scale (1,000 trials × (60 + 20) cycles),
+/// on 8 fixed seeds (100–107, not used to calibrate the defaults, seeds 1000–1007 were):
+/// - every seed reaches greedy success ≥ 0.7 on each elemental task, and ≥ 7 of the 8 reach
+///   ≥ 0.5 on every composite and decompose all three;
+/// - on every seed the mean greedy success over the six tasks beats the random policy's on
+///   the same held-out starts by ≥ 0.5, and across seeds an exact two-sided Mann–Whitney test
+///   of learnt against random gives p < 0.001 (8 against 8: the smallest attainable is 1.6e-4);
+/// - an untrained learner (its initial weights) scores like the random policy: both below
+///   0.1 averaged over the tasks, within 0.05 of each other, on every seed.
 #[test]
 fn quick_schedule_learns_and_decomposes_on_seven_of_eight_seeds() {
     let exp = Experiment::baseline(Scale::Quick);
     let seeds: Vec<u64> = (100..108).collect();
-    let results: Vec<(u64, Vec<f64>, bool)> = seeds
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let results: Vec<(u64, Vec<f64>, bool, f64, f64)> = seeds
         .par_iter()
         .map(|&seed| {
+            let untrained = mean(&greedy_success(&exp, &Run::new(&exp, seed).learner).unwrap());
+            let random = mean(&random_success(&exp, seed).unwrap());
             let (engine, _) = train(&exp, &[seed]);
             let learner = &engine.runs[0].learner;
             let success = greedy_success(&exp, learner).unwrap();
             let decomposed = decomposition(&exp, learner).decomposed.iter().all(|&d| d);
-            (seed, success, decomposed)
+            (seed, success, decomposed, random, untrained)
         })
         .collect();
-    for (seed, success, _) in &results {
+    let n = exp.elemental.len();
+    for (seed, success, _, random, untrained) in &results {
         for (task, s) in exp.elemental.iter().zip(success) {
             assert!(*s >= 0.7, "seed {seed}: greedy success on {} is {s}", task.name);
         }
+        assert!(mean(success) >= random + 0.5, "seed {seed}: {} against the random policy's {random}", mean(success));
+        assert!(*random < 0.1 && *untrained < 0.1 && (random - untrained).abs() < 0.05, "seed {seed}: random {random}, untrained {untrained}");
     }
+    let composites_learnt = results.iter().filter(|r| r.1[n..].iter().all(|&s| s >= 0.5)).count();
+    assert!(composites_learnt >= 7, "greedy success ≥ 0.5 on every composite on {composites_learnt} of 8: {results:?}");
     let decomposed = results.iter().filter(|r| r.2).count();
-    assert!(decomposed >= 7, "decomposed on {decomposed} of 8 seeds: {results:?}");
+    assert!(decomposed >= 7, "decomposed on {decomposed} of 8: {results:?}");
+    let learnt: Vec<f64> = results.iter().map(|r| mean(&r.1)).collect();
+    let random: Vec<f64> = results.iter().map(|r| r.3).collect();
+    let test = cqlarm::stats::mann_whitney(&learnt, &random);
+    assert!(test.p < 0.001, "Mann–Whitney p = {} ({test:?})", test.p);
 }
 
 #[test]

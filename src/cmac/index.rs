@@ -200,6 +200,12 @@ impl LaneEncoder {
     pub fn cells_batch(&self, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
         encode_dispatch(crate::simd::Isa::detect(), self, x, out);
     }
+
+    /// [`LaneEncoder::cells_batch`] compiled for instruction set `isa` (for tests: every
+    /// instruction set gives the same cells).
+    pub fn cells_batch_isa(&self, isa: crate::simd::Isa, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
+        encode_dispatch(isa, self, x, out);
+    }
 }
 
 crate::multiversion!(fn encode_dispatch(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all);

@@ -80,27 +80,23 @@ impl Scale {
         }
     }
 
-    /// α_g at this scale. The gating's time constant is counted in trials, so the shorter
-    /// schedule needs a larger rate: 0.002 decomposes within ~10 of the paper's cycles and
-    /// lets the gating diverge with the success curve as in the paper's Figures 4–5; at the
-    /// quick scale (25× fewer phase-2 trials) it is too slow and 0.02 is used
-    /// (experiments/calibration, experiments/paper).
-    pub fn gating_rate(self) -> f32 {
-        match self {
-            Scale::Paper => 0.002,
-            Scale::Quick => 0.02,
-        }
-    }
-
-    /// α_Q at this scale, with σ = 0.2: α_Q/σ² = 0.3 at the paper's (greedy success 0.99 on
-    /// every task against 0.92–0.99 with 0.7, and it is stable under sensor noise, where 0.7
-    /// diverges), 0.7 at the quick scale, which needs the larger step to learn in 60,000
-    /// trials (experiments/calibration, experiments/noise).
-    pub fn alpha_q(self) -> f32 {
-        match self {
-            Scale::Paper => 0.012,
-            Scale::Quick => 0.028,
-        }
+    /// The learner's parameters at this scale: one set shared by every preset (SPEC §4.2),
+    /// calibrated on seeds 1000–1007, never the reported ones
+    /// (`experiments/calibration/shared/`). σ = 0.3 everywhere; the rates are per scale because
+    /// their time constants are counted in trials and the quick schedule has 25× fewer:
+    ///
+    /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.03, α_b = 0.005;
+    /// - quick: α_Q = 0.063 (α_Q/σ² = 0.7), α_g = 0.05, α_b = 0.02.
+    ///
+    /// A bias rate well below the gating rate is what lets six modules decompose: with
+    /// α_b ≥ α_g the last stage's bias absorbs the reward while that stage's gating is still
+    /// undecided, and the gating then turns away from the right module.
+    pub fn learner(self) -> LearnerConfig {
+        let (alpha_q, gating_rate, bias_rate) = match self {
+            Scale::Paper => (0.027, 0.03, 0.005),
+            Scale::Quick => (0.063, 0.05, 0.02),
+        };
+        LearnerConfig { alpha_q, gating_rate, bias_rate, ..LearnerConfig::default() }
     }
 
     pub fn schedule(self) -> Schedule {
@@ -213,7 +209,7 @@ pub(crate) fn shown(text: &str) -> String {
 impl Experiment {
     /// The baseline at a scale, with the SPEC's arm and world.
     pub fn baseline(scale: Scale) -> Self {
-        let learner = LearnerConfig { gating_rate: scale.gating_rate(), alpha_q: scale.alpha_q(), ..LearnerConfig::default() };
+        let learner = scale.learner();
         Experiment {
             variant: "baseline".into(),
             preset: "baseline".into(),

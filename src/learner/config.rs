@@ -16,14 +16,15 @@ pub struct LearnerConfig {
     /// instead). Default 3.
     pub modules: usize,
     /// α_Q of Eq. 8: a learning step moves a CMAC output by α_Q/σ² · h_i times its error.
-    /// Calibrated; set per scale (`Scale::alpha_q`).
+    /// Calibrated; set per scale (`Scale::learner`: 0.027 at the paper's).
     pub alpha_q: f32,
-    /// σ, the standard deviation of each module's Gaussian prediction (Eq. 4). Calibrated.
+    /// σ, the standard deviation of each module's Gaussian prediction (Eq. 4). Calibrated: 0.3.
     pub sigma: f32,
-    /// α_g, the gating step size (Eq. 9). Calibrated; set per scale (`Scale::gating_rate`:
-    /// 0.002 at the paper's, 0.02 at the quick one).
+    /// α_g, the gating step size (Eq. 9). Calibrated; set per scale (`Scale::learner`: 0.03 at
+    /// the paper's).
     pub gating_rate: f32,
-    /// α_b, the bias step size (Eq. 10). Calibrated.
+    /// α_b, the bias step size (Eq. 10). Calibrated; set per scale (`Scale::learner`: 0.005 at
+    /// the paper's).
     pub bias_rate: f32,
     /// β at the first trial of phase 1 (Eq. 2). Calibrated.
     pub beta_start: f32,
@@ -85,10 +86,10 @@ impl Default for LearnerConfig {
         Self {
             architecture: Architecture::Cql,
             modules: 3,
-            alpha_q: 0.012,
-            sigma: 0.2,
-            gating_rate: 0.002,
-            bias_rate: 0.1,
+            alpha_q: 0.027,
+            sigma: 0.3,
+            gating_rate: 0.03,
+            bias_rate: 0.005,
             beta_start: 20.0,
             beta_end: 200.0,
             init_weight: 0.01,
