@@ -113,6 +113,8 @@ enum Command {
         backend: Backend,
         #[command(flatten)]
         config: ExperimentArgs,
+        #[command(flatten)]
+        slurm: SlurmArgs,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -170,6 +172,50 @@ enum Command {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
+}
+
+/// `sweep --slurm`: write (and submit) the sweep as a Slurm job array instead of running it.
+#[derive(clap::Args, Clone)]
+struct SlurmArgs {
+    /// Write DIR/sweep.sbatch, a job array whose task k runs shard k of this sweep into
+    /// DIR/shard-k (resuming it after a requeue), instead of running the sweep here.
+    #[arg(long)]
+    slurm: bool,
+    /// Tasks of the array (shards of the sweep). Default: one per learner, at most 16.
+    #[arg(long, requires = "slurm")]
+    array_size: Option<usize>,
+    /// The Slurm partition.
+    #[arg(long, requires = "slurm")]
+    partition: Option<String>,
+    /// The wall-time limit of each task (sbatch's --time, e.g. 02:00:00).
+    #[arg(long, requires = "slurm")]
+    time: Option<String>,
+    /// CPUs per task (its sweep's threads).
+    #[arg(long, requires = "slurm", default_value_t = 2)]
+    cpus_per_task: usize,
+    /// Submit the script with sbatch and print the job id.
+    #[arg(long, requires = "slurm")]
+    submit: bool,
+}
+
+/// The command line's `sweep` arguments that every task of a job array repeats: all but the
+/// output, the shard, resuming, threads, the progress bar and the Slurm options themselves.
+fn sweep_args_for_tasks() -> Vec<String> {
+    const WITH_VALUE: [&str; 7] = ["--out", "--shard", "--threads", "--array-size", "--partition", "--time", "--cpus-per-task"];
+    const FLAGS: [&str; 5] = ["--slurm", "--submit", "--resume", "--quiet", "--dry-run"];
+    let mut out = vec!["sweep".to_string()];
+    let mut args = std::env::args().skip(1).skip_while(|a| a != "sweep").skip(1);
+    while let Some(a) = args.next() {
+        let name = a.split('=').next().unwrap_or("");
+        if WITH_VALUE.contains(&name) {
+            if !a.contains('=') {
+                args.next();
+            }
+        } else if !FLAGS.contains(&a.as_str()) {
+            out.push(a);
+        }
+    }
+    out
 }
 
 /// The experiment a `train` or `sweep` runs: a scale and overrides.
@@ -265,7 +311,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             eprintln!("wrote {}", out.display());
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
-        Command::Sweep { seeds, first_seed, ablations, plan, out, threads, resume, shard, dry_run, checkpoint_every, backend, config, quiet } => {
+        Command::Sweep { seeds, first_seed, ablations, plan, out, threads, resume, shard, dry_run, checkpoint_every, backend, config, slurm, quiet } => {
             let mut variants = match &plan {
                 Some(path) => PlanFile::load(path)?.variants,
                 None => Vec::new(),
@@ -288,6 +334,34 @@ fn run(cli: Cli) -> Result<(), Error> {
             if dry_run {
                 let rate = cqlarm::sweep::plan::probe_rate(&plan)?;
                 return emit(&plan.describe(&out, &request.baseline()?, rate, rayon::current_num_threads()));
+            }
+            if slurm.slurm {
+                if shard.is_some() || resume {
+                    return Err(Error::Usage("--slurm shards the sweep itself: drop --shard and --resume".into()));
+                }
+                let job = cqlarm::sweep::slurm::Job {
+                    tasks: slurm.array_size.unwrap_or_else(|| plan.learners.len().min(16)),
+                    partition: slurm.partition,
+                    time: slurm.time,
+                    cpus_per_task: slurm.cpus_per_task,
+                };
+                let binary = std::env::current_exe().map_err(|e| Error::Usage(format!("cannot find this program's path: {e}")))?;
+                let out = std::path::absolute(&out).map_err(|e| Error::Usage(format!("--out: {e}")))?;
+                let script = cqlarm::sweep::slurm::write(&binary, &sweep_args_for_tasks(), &out, &job)?;
+                let mut lines = vec![format!(
+                    "wrote {} ({} tasks: shard k of {} learners into {}/shard-k)",
+                    script.display(),
+                    job.tasks,
+                    plan.learners.len(),
+                    out.display()
+                )];
+                if slurm.submit {
+                    let id = cqlarm::sweep::slurm::submit(&script)?;
+                    lines.push(format!("submitted: job {id}"));
+                } else {
+                    lines.push(format!("submit it with: sbatch {}", script.display()));
+                }
+                return emit(&lines.join("\n"));
             }
             backend.check()?;
             let stop = stop_on_signals()?;

@@ -288,3 +288,48 @@ fn a_directory_in_use_is_refused_and_a_dead_holders_is_taken_over() {
     let text = String::from_utf8(cqlarm(&["status", out.to_str().unwrap()]).stdout).unwrap();
     assert!(text.contains("finished; learners 2/2 finished; learner-cycles 20/20 (100.0 %)"), "{text}");
 }
+
+/// Property: `--slurm` writes a job-array script that repeats the sweep's options exactly once
+/// and names the shard, and writes no sweep; `--submit` where there is no `sbatch` fails with
+/// one line and exit 1.
+#[test]
+fn slurm_writes_the_job_array_and_submit_needs_sbatch() {
+    let dir = scratch("slurm");
+    let out = dir.join("s");
+    let o = cqlarm(&[
+        "sweep",
+        "--seeds",
+        "6",
+        "--ablation",
+        "noise",
+        "--set",
+        "world.tolerance=0.05",
+        "--scale",
+        "quick",
+        "--out",
+        out.to_str().unwrap(),
+        "--slurm",
+        "--array-size",
+        "3",
+        "--time",
+        "00:30:00",
+    ]);
+    ok(&o);
+    let script = String::from_utf8(read(&out.join("sweep.sbatch"))).unwrap();
+    for line in ["#SBATCH --array=0-2", "#SBATCH --requeue", "#SBATCH --open-mode=append", "#SBATCH --time=00:30:00"] {
+        assert!(script.lines().any(|l| l == line), "{line}:\n{script}");
+    }
+    let exec = script.lines().find(|l| l.starts_with("exec ")).unwrap();
+    assert_eq!(exec.matches("--seeds 6").count(), 1, "{exec}");
+    assert_eq!(exec.matches("world.tolerance=0.05").count(), 1, "{exec}");
+    assert!(exec.contains("--shard \"$SLURM_ARRAY_TASK_ID/3\"") && !exec.contains("--slurm") && !exec.contains("--time"), "{exec}");
+    assert!(!out.join("manifest.json").exists(), "--slurm writes the script, not a sweep");
+    let o = Command::new(env!("CARGO_BIN_EXE_cqlarm"))
+        .args(["sweep", "--seeds", "1", "--scale", "quick", "--out", dir.join("t").to_str().unwrap(), "--slurm", "--submit"])
+        .env("PATH", dir.join("no-bin"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let e = one_line_failure(&o);
+    assert!(e.contains("sbatch is not installed"), "{e}");
+}

@@ -16,6 +16,7 @@
 pub mod lock;
 pub mod plan;
 pub mod run;
+pub mod slurm;
 pub mod status;
 pub mod summary;
 
