@@ -134,7 +134,16 @@ impl ArmParams {
         let non_negative = [("i1", self.i1), ("i2", self.i2), ("k1[0]", self.k1[0]), ("k1[1]", self.k1[1]), ("k2[0]", self.k2[0]), ("k2[1]", self.k2[1])];
         for (field, value) in positive.iter().chain(&non_negative).chain(&[("g", self.g)]) {
             if !value.is_finite() {
-                return Err(ParamError::NotFinite { field, value: *value });
+                return Err(match *field {
+                    // A derived default: name what it was derived from.
+                    "i1" if !(self.m1 * self.l1 * self.l1).is_finite() => {
+                        ParamError::NotFinite { field: "l1 (m1·l1²/12, the default i1, overflows)", value: self.l1 }
+                    }
+                    "i2" if !(self.m2 * self.l2 * self.l2).is_finite() => {
+                        ParamError::NotFinite { field: "l2 (m2·l2²/12, the default i2, overflows)", value: self.l2 }
+                    }
+                    _ => ParamError::NotFinite { field, value: *value },
+                });
             }
         }
         if let Some(&(field, value)) = positive.iter().find(|(_, v)| *v <= 0.0) {
@@ -200,6 +209,12 @@ mod tests {
         assert!(bad(|p| p.m1 = -1.0).contains("arm.m1 must be positive"));
         assert!(bad(|p| p.l2 = 0.0).contains("arm.l2 must be positive"));
         assert!(bad(|p| p.g = f64::NAN).contains("arm.g must be finite"));
+        // An overflowing default inertia is blamed on the length it comes from.
+        assert!(bad(|p| {
+            p.l1 = 1e308;
+            p.i1 = f64::INFINITY;
+        })
+        .contains("arm.l1"));
         assert!(bad(|p| p.k2[1] = -0.5).contains("arm.k2[1]"));
         assert!(bad(|p| p.substep = 0.003).contains("whole number"));
         assert!(bad(|p| p.control_period = 0.001).contains("whole number"));

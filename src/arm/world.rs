@@ -18,6 +18,7 @@ pub const DESTINATIONS: usize = 3;
 #[serde(deny_unknown_fields)]
 pub struct Circle {
     /// Centre (x, y), m.
+    #[serde(deserialize_with = "exact::pair")]
     pub center: [f64; 2],
     /// Radius, m (positive).
     pub radius: f64,
@@ -28,6 +29,7 @@ pub struct Circle {
 #[serde(deny_unknown_fields)]
 pub struct HalfPlane {
     /// Outward normal (normalised on load; must be non-zero).
+    #[serde(deserialize_with = "exact::pair")]
     pub normal: [f64; 2],
     /// Offset along the normal, m.
     pub offset: f64,
@@ -44,12 +46,13 @@ pub struct World {
     #[serde(default = "defaults::tolerance")]
     pub tolerance: f64,
     /// Open range of θ1, rad; leaving it is a collision of link 1. Default (π/4, 7π/4).
-    #[serde(default = "defaults::theta1_range")]
+    #[serde(default = "defaults::theta1_range", deserialize_with = "exact::pair")]
     pub theta1_range: [f64; 2],
     /// Open range of θ2, rad; leaving it is a collision of link 2. Default (−3π/4, 3π/4).
-    #[serde(default = "defaults::theta2_range")]
+    #[serde(default = "defaults::theta2_range", deserialize_with = "exact::pair")]
     pub theta2_range: [f64; 2],
     /// Destinations D1, D2, D3 (x, y), m.
+    #[serde(deserialize_with = "exact::destinations")]
     pub destinations: [[f64; 2]; DESTINATIONS],
     /// Circular obstacles.
     #[serde(default)]
@@ -57,6 +60,36 @@ pub struct World {
     /// Solid half-planes.
     #[serde(default)]
     pub half_planes: Vec<HalfPlane>,
+}
+
+/// Fixed-length arrays read strictly: the TOML reader would otherwise drop extra elements
+/// (a fourth destination, a three-element centre) without a word.
+mod exact {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer};
+
+    fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        let n = v.len();
+        v.try_into().map_err(|_| D::Error::invalid_length(n, &format!("an array of {N} numbers").as_str()))
+    }
+
+    pub fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+        array::<D, 2>(d)
+    }
+
+    pub fn destinations<'de, D: Deserializer<'de>>(d: D) -> Result<[[f64; 2]; super::DESTINATIONS], D::Error> {
+        let v = Vec::<Vec<f64>>::deserialize(d)?;
+        let n = v.len();
+        let pairs: Vec<[f64; 2]> = v
+            .into_iter()
+            .map(|p| {
+                let k = p.len();
+                p.try_into().map_err(|_| D::Error::invalid_length(k, &"a destination of 2 numbers (x, y)"))
+            })
+            .collect::<Result<_, _>>()?;
+        pairs.try_into().map_err(|_| D::Error::invalid_length(n, &format!("{} destinations", super::DESTINATIONS).as_str()))
+    }
 }
 
 mod defaults {
@@ -315,6 +348,11 @@ mod tests {
         assert!(err(&format!("{d}[[half_planes]]\nnormal = [0.0, 0.0]\noffset = -1.0")).contains("normal is zero"));
         assert!(err(&format!("{d}theta2_range = [1.0, -1.0]")).contains("theta2_range"));
         assert!(err(&format!("{d}colour = 3")).contains("unknown field"));
-        assert!(err("destinations = [[0.0, 0.5]]").contains("line 1: invalid length 1, expected an array of length 3"));
+        assert!(err("destinations = [[0.0, 0.5]]").contains("line 1: invalid length 1, expected 3 destinations"), "{}", err("destinations = [[0.0, 0.5]]"));
+        // Extra elements are refused, not dropped.
+        assert!(err(&format!("destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25], [0.1, 0.1]]")).contains("expected 3 destinations"));
+        assert!(err("destinations = [[-0.55, 0.35, 1.0], [0.0, 0.75], [0.6, 0.25]]").contains("a destination of 2 numbers"));
+        assert!(err(&format!("{d}[[circles]]\ncenter = [0.4, 0.5, 0.1]\nradius = 0.1")).contains("an array of 2 numbers"));
+        assert!(err(&format!("{d}theta1_range = [1.0, 2.0, 3.0]")).contains("an array of 2 numbers"));
     }
 }
