@@ -350,7 +350,7 @@ mod tests {
         assert!(err(&format!("{d}colour = 3")).contains("unknown field"));
         assert!(err("destinations = [[0.0, 0.5]]").contains("line 1: invalid length 1, expected 3 destinations"), "{}", err("destinations = [[0.0, 0.5]]"));
         // Extra elements are refused, not dropped.
-        assert!(err(&format!("destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25], [0.1, 0.1]]")).contains("expected 3 destinations"));
+        assert!(err("destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25], [0.1, 0.1]]").contains("expected 3 destinations"));
         assert!(err("destinations = [[-0.55, 0.35, 1.0], [0.0, 0.75], [0.6, 0.25]]").contains("a destination of 2 numbers"));
         assert!(err(&format!("{d}[[circles]]\ncenter = [0.4, 0.5, 0.1]\nradius = 0.1")).contains("an array of 2 numbers"));
         assert!(err(&format!("{d}theta1_range = [1.0, 2.0, 3.0]")).contains("an array of 2 numbers"));
