@@ -102,7 +102,18 @@ fn panel<DB: DrawingBackend>(
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..x_max, (y_min - pad)..(y_max + pad))
         .map_err(e)?;
-    chart.configure_mesh().x_desc("cycle").y_desc(y_label).x_label_formatter(&|x| format!("{x:.0}")).light_line_style(WHITE.mix(0.0)).draw().map_err(e)?;
+    // Tick labels with as many decimals as the range needs: counts as integers, fractions as 0.25.
+    let range = y_max - y_min;
+    let decimals = usize::from(range < 20.0) + usize::from(range < 2.0);
+    chart
+        .configure_mesh()
+        .x_desc("cycle")
+        .y_desc(y_label)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.decimals$}"))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(e)?;
     if let Some(b) = phase_boundary {
         chart.draw_series(std::iter::once(PathElement::new(vec![(b, y_min - pad), (b, y_max + pad)], BLACK.mix(0.4).stroke_width(1)))).map_err(e)?;
     }

@@ -138,12 +138,17 @@ fn load_run(dir: &Path) -> Result<RunData, ReportError> {
 
 /// Runs grouped by experiment (everything but the seed), each named by its variant; two
 /// groups of one variant with different settings are told apart as `baseline`,
-/// `baseline-2`, …. The groups come in the presets' order (the baseline first), then by name.
+/// `baseline-2`, …. The groups come in the presets' order (the baseline first), then by name;
+/// each group's runs in the order of their seeds.
 pub fn by_variant(runs: &[RunData]) -> Vec<(String, Vec<&RunData>)> {
     let mut groups = group(runs);
     let presets = crate::experiment::presets::names();
     let rank = |g: &(String, Vec<&RunData>)| presets.iter().position(|p| *p == g.1[0].manifest.experiment.preset).unwrap_or(presets.len());
     groups.sort_by(|a, b| rank(a).cmp(&rank(b)).then_with(|| a.0.cmp(&b.0)));
+    // Within a group, seeds in numeric order (directories sort seed-10 before seed-2).
+    for (_, runs) in &mut groups {
+        runs.sort_by_key(|r| r.manifest.seed);
+    }
     groups
 }
 

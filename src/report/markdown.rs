@@ -1,6 +1,7 @@
 //! `report.md`: the runs, the statistics across seeds, the claims table and the figures, as
 //! Markdown. Every interval is a 95 % interval; every test is two-sided; the seed is the unit.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -83,7 +84,7 @@ pub fn report_md(
     let _ = writeln!(w, "| variant | preset | finished seeds | partial (cycles done) | diverged | schedule |");
     let _ = writeln!(w, "|---|---|---:|---|---:|---|");
     for (g, p) in evidence {
-        let partial: Vec<String> = g.partial.iter().map(|r| format!("seed {} ({} of {})", r.manifest.seed, r.cycles().0, r.cycles().1)).collect();
+        let partial = partial_runs(&g.partial);
         let s = &g.exp.schedule;
         let _ = writeln!(
             w,
@@ -91,7 +92,7 @@ pub fn report_md(
             g.name,
             g.preset(),
             p.seeds.len(),
-            if partial.is_empty() { "—".into() } else { partial.join(", ") },
+            partial,
             p.diverged.iter().filter(|&&d| d).count(),
             s.trials_per_cycle,
             s.cycles_elemental,
@@ -336,4 +337,53 @@ pub fn report_md(
         "`data/` holds the arrays behind the figures and tables: `tidy.csv` (one row per variant, seed and cycle), `per_seed.csv` (variant, seed, measure, value), and `.npy` files — `<variant>_curves.npy` [seed, cycle, (trials, successes, collisions, timeouts, mean_steps, max_abs_weight)], `<variant>_gating.npy` [seed, cycle, gating row, module slot], `<variant>_greedy.npy` [seed, task], `fig7_*.npy` [module, θ1, θ2], `fig8_*.npy` [task, start, step, state] (NaN-padded)."
     );
     md
+}
+
+/// The partial runs of a group, as seed ranges per progress: "seeds 0–31 (60 of 300)".
+fn partial_runs(runs: &[&RunData]) -> String {
+    let mut by_progress: BTreeMap<(usize, u32), Vec<u64>> = BTreeMap::new();
+    for r in runs {
+        by_progress.entry(r.cycles()).or_default().push(r.manifest.seed);
+    }
+    if by_progress.is_empty() {
+        return "—".into();
+    }
+    let parts: Vec<String> = by_progress
+        .into_iter()
+        .rev()
+        .map(|((done, total), mut seeds)| {
+            seeds.sort_unstable();
+            let noun = if seeds.len() == 1 { "seed" } else { "seeds" };
+            format!("{noun} {} ({done} of {total})", seed_ranges(&seeds))
+        })
+        .collect();
+    parts.join("; ")
+}
+
+/// Sorted seeds as ranges: [0, 1, 2, 5, 7, 8] → "0–2, 5, 7–8".
+fn seed_ranges(seeds: &[u64]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < seeds.len() {
+        let mut j = i;
+        while j + 1 < seeds.len() && seeds[j + 1] == seeds[j] + 1 {
+            j += 1;
+        }
+        out.push(if j == i { seeds[i].to_string() } else { format!("{}–{}", seeds[i], seeds[j]) });
+        i = j + 1;
+    }
+    out.join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::seed_ranges;
+
+    #[test]
+    fn seeds_are_written_as_ranges_in_numeric_order() {
+        assert_eq!(seed_ranges(&[0, 1, 2, 5, 7, 8]), "0–2, 5, 7–8");
+        assert_eq!(seed_ranges(&[3]), "3");
+        assert_eq!(seed_ranges(&[]), "");
+        assert_eq!(seed_ranges(&[9, 10, 11, 100]), "9–11, 100");
+    }
 }
