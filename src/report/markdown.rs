@@ -232,8 +232,8 @@ pub fn report_md(
         }
         for (name, v) in rows {
             let est = estimate(&v, cell_seed(&[&g.name, &name]));
-            let ci = if est.n > 0 { format!("[{}, {}]", f1(est.ci_median.lo), f1(est.ci_median.hi)) } else { "n/a".into() };
             let digits = if name.starts_with("success") || name.starts_with("drop") { f3 } else { f1 };
+            let ci = if est.n > 0 { format!("[{}, {}]", digits(est.ci_median.lo), digits(est.ci_median.hi)) } else { "n/a".into() };
             let _ = writeln!(w, "| {} | {name} | {} of {} | {} | {ci} | {}–{} |", g.name, est.n, est.of, digits(est.median), digits(est.min), digits(est.max));
         }
     }
