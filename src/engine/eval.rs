@@ -365,3 +365,41 @@ pub fn decomposition(exp: &Experiment, learner: &Learner) -> Decomposition {
         .collect();
     Decomposition { module_of: module_of.iter().map(|m| m + 1).collect(), distinct, decomposed }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::Scale;
+
+    /// The floor the learnt policy is measured against is the uniform policy: each joint's
+    /// 11 actions drawn equally often and independently of the other joint's (a policy that
+    /// holds still, or one that favours an action, would make a weaker floor).
+    #[test]
+    fn the_random_policy_draws_every_action_uniformly_and_independently() {
+        let exp = Experiment::preset("baseline", Scale::Quick).unwrap();
+        let mut policy = Random { exp, task: 0, first: 0, rng: stream(7, &[0]), started: vec![], successes: 0 };
+        let mut trials = vec![Some(Trial::new(0, 0)); 8];
+        let mut counts = [[0usize; ACTIONS]; 2];
+        let mut pairs = [[0usize; ACTIONS]; ACTIONS];
+        let draws = 2_750; // × 8 trials = 22,000 per joint: 2,000 per action expected
+        for _ in 0..draws {
+            policy.choose(&mut trials).unwrap();
+            for t in trials.iter().flatten() {
+                counts[0][t.actions[0]] += 1;
+                counts[1][t.actions[1]] += 1;
+                pairs[t.actions[0]][t.actions[1]] += 1;
+            }
+        }
+        // Pearson's χ² against uniform, 10 degrees of freedom: 29.6 is its 0.999 quantile.
+        let expected = (draws * 8) as f64 / ACTIONS as f64;
+        for joint in counts {
+            let chi2: f64 = joint.iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
+            assert!(chi2 < 29.6, "joint's actions not uniform: χ² = {chi2:.1}, counts {joint:?}");
+        }
+        // Independence of the two joints: χ² over the 121 pairs, 100 degrees of freedom
+        // (149.4 is its 0.999 quantile).
+        let expected_pair = (draws * 8) as f64 / (ACTIONS * ACTIONS) as f64;
+        let chi2: f64 = pairs.iter().flatten().map(|&c| (c as f64 - expected_pair).powi(2) / expected_pair).sum();
+        assert!(chi2 < 149.4, "the joints' actions are not independent: χ² = {chi2:.1}");
+    }
+}
