@@ -101,8 +101,7 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
         Some((g, p)) => {
             let scale = g.exp.schedule.cycles_elemental as f64 / 200.0;
             let window = (50.0 * scale, 75.0 * scale);
-            let v: Vec<f64> =
-                p.timing.iter().map(|t| t.divergence.values().map(|c| c.map_or(f64::NAN, |c| c as f64)).fold(f64::NEG_INFINITY, f64::max)).collect();
+            let v: Vec<f64> = p.timing.iter().map(|t| last_of(t.divergence.values().map(|c| c.map(|c| c as f64)))).collect();
             let k = finite(&v).len();
             let m = stats::median(&finite(&v));
             let measured = format!("{}; diverged on {}; window here {:.0}–{:.0}", median_text(&v, "", &["claim1"]), fraction(k, v.len()), window.0, window.1);
@@ -125,12 +124,9 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
                 .iter()
                 .map(|t| {
                     let decomposed = paper3.iter().all(|c| t.decomposed_at.get(*c).copied().flatten().is_some());
-                    let last = t
-                        .stage_divergence
-                        .iter()
-                        .filter(|(k, _)| paper3.iter().any(|c| k.starts_with(&format!("{c}/"))))
-                        .map(|(_, c)| c.map_or(f64::NAN, |c| c as f64 - e))
-                        .fold(f64::NEG_INFINITY, f64::max);
+                    let last = last_of(
+                        t.stage_divergence.iter().filter(|(k, _)| paper3.iter().any(|c| k.starts_with(&format!("{c}/")))).map(|(_, c)| c.map(|c| c as f64 - e)),
+                    );
                     if decomposed {
                         last
                     } else {
@@ -201,8 +197,7 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
         Some((g, p)) => {
             let e = g.exp.schedule.cycles_elemental as f64;
             let limit = 100.0 * g.exp.schedule.cycles_composite as f64 / 100.0;
-            let v: Vec<f64> =
-                p.timing.iter().map(|t| t.decomposed_at.values().map(|c| c.map_or(f64::NAN, |c| c as f64 - e)).fold(f64::NEG_INFINITY, f64::max)).collect();
+            let v: Vec<f64> = p.timing.iter().map(|t| last_of(t.decomposed_at.values().map(|c| c.map(|c| c as f64 - e)))).collect();
             let k = v.iter().filter(|&&x| x <= limit).count();
             let measured = format!("all twelve on {}; the last of them {}", fraction(k, v.len()), median_text(&v, " cycles after phase 2 began", &["claim5"]));
             Claim { paper: paper.into(), measured, verdict: Verdict::of(k as f64 >= 0.9 * v.len() as f64, k * 2 >= v.len()), rule: rule.into() }
@@ -282,4 +277,30 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
         });
     }
     out
+}
+
+/// The cycle of the last of several events, or NaN unless every one happened (NaN when there
+/// are none). `f64::max` would drop a NaN and count a seed whose event never came.
+fn last_of(events: impl Iterator<Item = Option<f64>>) -> f64 {
+    let mut last = f64::NAN;
+    for e in events {
+        match e {
+            Some(c) if last.is_nan() || c > last => last = c,
+            Some(_) => {}
+            None => return f64::NAN,
+        }
+    }
+    last
+}
+
+#[cfg(test)]
+mod tests {
+    use super::last_of;
+
+    #[test]
+    fn the_last_event_is_nan_unless_every_event_happened() {
+        assert_eq!(last_of([Some(3.0), Some(7.0), Some(5.0)].into_iter()), 7.0);
+        assert!(last_of([Some(3.0), None, Some(5.0)].into_iter()).is_nan());
+        assert!(last_of(std::iter::empty()).is_nan());
+    }
 }
