@@ -122,6 +122,43 @@ fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
     assert_eq!(last["learner_cycles_run"], total - checkpointed, "{sessions}");
 }
 
+/// Property (issue 11): a learner whose weights diverge stops alone. In a sweep of a steady
+/// variant and one with an absurd α_Q, every wild learner is marked `diverged` with the cycle
+/// it stopped at (its metrics end there), and every steady learner finishes bit-identical to a
+/// sweep without the wild ones.
+#[test]
+fn a_diverging_learner_stops_alone_and_the_others_are_unchanged() {
+    let dir = scratch("diverge");
+    let steady = "[[variant]]\nname = \"steady\"\npreset = \"baseline\"\n";
+    let wild = "[[variant]]\nname = \"wild\"\npreset = \"baseline\"\nset = { \"learner.alpha_q\" = 1000.0 }\n";
+    let (both_plan, alone_plan) = (dir.join("both.toml"), dir.join("alone.toml"));
+    std::fs::write(&both_plan, format!("{wild}\n{steady}")).unwrap();
+    std::fs::write(&alone_plan, steady).unwrap();
+    let (both, alone) = (dir.join("both"), dir.join("alone"));
+    ok(&sweep(&both, &["--plan", both_plan.to_str().unwrap(), "--seeds", "3"]));
+    ok(&sweep(&alone, &["--plan", alone_plan.to_str().unwrap(), "--seeds", "3"]));
+
+    let summary = String::from_utf8(read(&both.join("summary.csv"))).unwrap();
+    let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let (variant, diverged, diverged_at) = (col("variant"), col("diverged"), col("diverged_at"));
+    let rows: Vec<Vec<&str>> = summary.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6);
+    for (seed, r) in rows.iter().filter(|r| r[variant] == "wild").enumerate() {
+        assert_eq!(r[diverged], "true", "wild learner {seed} did not diverge: {r:?}");
+        let at: usize = r[diverged_at].parse().unwrap_or_else(|_| panic!("no diverged_at: {r:?}"));
+        assert!((1..=5).contains(&at), "diverged_at {at}");
+        let metrics = String::from_utf8(read(&both.join(format!("wild/seed-{seed}/metrics.csv")))).unwrap();
+        assert_eq!(metrics.lines().count() - 1, at, "a diverged learner stops at the cycle it diverged");
+    }
+    for r in rows.iter().filter(|r| r[variant] == "steady") {
+        assert_eq!(r[diverged], "false", "{r:?}");
+    }
+    for seed in 0..3 {
+        same_learner(&both.join(format!("steady/seed-{seed}")), &alone.join(format!("steady/seed-{seed}")));
+    }
+}
+
 #[test]
 fn shards_partition_the_learners() {
     let dir = scratch("shards");
