@@ -73,6 +73,42 @@ fn quick_schedule_learns_and_decomposes_on_seven_of_eight_seeds() {
     assert!(test.p < 0.001, "Mann–Whitney p = {} ({test:?})", test.p);
 }
 
+/// Property (the ablations at a scale that shows them): at the quick scale on 4 fixed seeds
+/// (100–103; the quick grid calibrated on 1000–1003, where both ablations decomposed 4/4):
+/// - `six-modules`: no learner diverges; on every seed the elemental tasks' greedy success
+///   beats the random policy's by ≥ 0.3 (mean over T1–T3); on ≥ 3 of 4 seeds the elemental
+///   tasks lead three distinct modules of the six and C1–C3 are decomposed;
+/// - `twelve-composites`: no learner diverges; on ≥ 3 of 4 seeds all twelve composites are
+///   decomposed, and the mean greedy success over them is ≥ 0.5.
+/// With the parameters that made six modules diverge (α_b 0.1 at this scale) the first part
+/// fails: 0 of 4 decomposed in the quick grid.
+#[test]
+fn six_modules_and_twelve_composites_decompose_at_the_quick_scale() {
+    let seeds: Vec<u64> = (100..104).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    for preset in ["six-modules", "twelve-composites"] {
+        let exp = Experiment::preset(preset, Scale::Quick).unwrap();
+        let n = exp.elemental.len();
+        let (engine, rows) = train(&exp, &seeds);
+        let mut good = 0;
+        for (k, run) in engine.runs.iter().enumerate() {
+            let seed = seeds[k];
+            assert!(rows[k].iter().all(|m| m.max_abs_weight.is_finite() && (m.max_abs_weight as f64) < 100.0), "{preset} seed {seed} diverged");
+            let success = greedy_success(&exp, &run.learner).unwrap();
+            let d = decomposition(&exp, &run.learner);
+            if preset == "six-modules" {
+                let random = mean(&random_success(&exp, seed).unwrap()[..n]);
+                assert!(mean(&success[..n]) >= random + 0.3, "{preset} seed {seed}: T1–T3 {:?} against random {random}", &success[..n]);
+                good += usize::from(d.distinct && d.decomposed.iter().all(|&x| x));
+            } else {
+                good += usize::from(d.decomposed.iter().all(|&x| x) && mean(&success[n..]) >= 0.5);
+            }
+            eprintln!("{preset} seed {seed}: success {success:?}, modules {:?}, decomposed {:?}", d.module_of, d.decomposed);
+        }
+        assert!(good >= 3, "{preset}: the property holds on {good} of 4 seeds");
+    }
+}
+
 #[test]
 fn a_learner_is_bitwise_identical_alone_and_among_others() {
     let exp = tiny("baseline");
