@@ -80,8 +80,9 @@ fn quick_schedule_learns_and_decomposes_on_seven_of_eight_seeds() {
 ///   tasks lead three distinct modules of the six and C1–C3 are decomposed;
 /// - `twelve-composites`: no learner diverges; on ≥ 3 of 4 seeds all twelve composites are
 ///   decomposed, and the mean greedy success over them is ≥ 0.5.
-/// With the parameters that made six modules diverge (α_b 0.1 at this scale) the first part
-/// fails: 0 of 4 decomposed in the quick grid.
+///
+/// With the bias rate that kept six modules from decomposing (α_b 0.1 at this scale) the
+/// first part fails: 0 of 4 here, as in the quick grid.
 #[test]
 fn six_modules_and_twelve_composites_decompose_at_the_quick_scale() {
     let seeds: Vec<u64> = (100..104).collect();
