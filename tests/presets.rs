@@ -2,10 +2,12 @@
 //! trains at the quick scale into a complete run directory, a sweep's learner of each equals
 //! `train`'s, and the monolithic architecture goes through the same greedy evaluation.
 
-use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+use common::{cqlarm, ok, read};
 use cqlarm::engine::eval::greedy_success;
 use cqlarm::engine::Engine;
 use cqlarm::experiment::{presets, Experiment, Scale};
@@ -43,26 +45,11 @@ fn each_preset_changes_only_what_its_name_promises() {
     }
 }
 
-fn cqlarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().expect("the binary runs")
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cqlarm-presets-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("presets", name)
 }
 
 const TINY: [&str; 10] = ["--scale", "quick", "--trials-per-cycle", "90", "--cycles-elemental", "2", "--cycles-composite", "2", "--eval-starts", "30"];
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
 
 /// Property: each of the paper's comparison presets trains into a complete run directory, and
 /// its learner in a sweep (beside the others) is `train`'s byte for byte.

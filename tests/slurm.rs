@@ -6,11 +6,10 @@
 
 mod common;
 
-use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::{cqlarm, ok};
+use common::{cqlarm, ok, read};
 
 fn slurm_available() -> bool {
     std::env::var_os("SLURM_CONF").is_some() && Command::new("sinfo").arg("-h").output().is_ok_and(|o| o.status.success())
@@ -19,10 +18,6 @@ fn slurm_available() -> bool {
 fn squeue(job: &str) -> String {
     let o = Command::new("squeue").args(["-h", "-j", job, "-o", "%i %T"]).output().expect("squeue runs");
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 /// Property: a sweep run as a Slurm job array of 4 tasks — task 1 requeued while it runs,

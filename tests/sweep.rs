@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{cqlarm, ok, one_line_failure};
+use common::{cqlarm, ok, one_line_failure, read};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("sweep", name)
@@ -29,10 +29,6 @@ fn sweep_args<'a>(out: &'a Path, schedule: &[&'a str], extra: &[&'a str]) -> Vec
 
 fn sweep(out: &Path, extra: &[&str]) -> Output {
     cqlarm(&sweep_args(out, &TINY, extra))
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 /// summary.csv without its timing column (the last).

@@ -1,7 +1,7 @@
 //! Helpers shared by the command-line tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Runs the `cqlarm` binary built for these tests.
@@ -29,4 +29,9 @@ pub fn one_line_failure(o: &Output) -> String {
 /// Checks that a command succeeded, showing its stderr otherwise.
 pub fn ok(o: &Output) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The bytes of a file the test expects to exist (a panic naming it otherwise).
+pub fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
