@@ -114,7 +114,7 @@ fn collect(dir: &Path, depth: usize, out: &mut Vec<PathBuf>, sweeps: &mut Vec<(P
         out.push(dir.to_path_buf());
         return;
     }
-    if let Some(m) = std::fs::read_to_string(dir.join("manifest.json")).ok().and_then(|t| serde_json::from_str::<crate::sweep::SweepManifest>(&t).ok()) {
+    if let Some(m) = crate::sweep::SweepManifest::find(dir) {
         sweeps.push((dir.to_path_buf(), m.plan));
     }
     if depth >= 3 {

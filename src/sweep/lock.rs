@@ -29,10 +29,8 @@ pub fn acquire(dir: &Path) -> Result<DirLock, SweepError> {
     match file.try_lock() {
         Ok(()) => {}
         Err(TryLockError::WouldBlock) => {
-            let mut holder = String::new();
-            let _ = file.read_to_string(&mut holder);
-            let holder = holder.trim();
-            return Err(SweepError::Locked(shown_path(dir), if holder.is_empty() { "another process".into() } else { holder.to_string() }));
+            let holder = written_holder(&mut file);
+            return Err(SweepError::Locked(shown_path(dir), if holder.is_empty() { "another process".into() } else { holder }));
         }
         Err(TryLockError::Error(e)) => return Err(fail(e)),
     }
@@ -47,11 +45,14 @@ pub fn acquire(dir: &Path) -> Result<DirLock, SweepError> {
 pub fn holder(dir: &Path) -> Option<String> {
     let mut file = OpenOptions::new().read(true).write(true).open(dir.join(".lock")).ok()?;
     match file.try_lock() {
-        Err(TryLockError::WouldBlock) => {
-            let mut who = String::new();
-            let _ = file.read_to_string(&mut who);
-            Some(who.trim().to_string())
-        }
+        Err(TryLockError::WouldBlock) => Some(written_holder(&mut file)),
         _ => None,
     }
+}
+
+/// What the holder wrote into the lock file ("pid P on HOST"; empty if unreadable).
+fn written_holder(file: &mut File) -> String {
+    let mut who = String::new();
+    let _ = file.read_to_string(&mut who);
+    who.trim().to_string()
 }

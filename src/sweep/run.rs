@@ -25,6 +25,15 @@ pub struct SweepManifest {
     pub plan: Plan,
 }
 
+impl SweepManifest {
+    /// The sweep manifest of `dir`, if it holds one that reads (a run directory's manifest,
+    /// a missing or damaged file: none) — for the readers that look for sweeps among
+    /// directories (`status`, `report`); `--resume` reads its own strictly.
+    pub fn find(dir: &Path) -> Option<SweepManifest> {
+        std::fs::read_to_string(dir.join("manifest.json")).ok().and_then(|t| serde_json::from_str(&t).ok())
+    }
+}
+
 /// How a sweep ended.
 #[derive(Debug)]
 pub enum Finish {

@@ -37,9 +37,7 @@ pub struct DirStatus {
 /// The status of `dir`: a sweep directory, or a folder whose sub-directories are sweeps
 /// (shards); shards of a sharded plan that are absent are listed as missing.
 pub fn status(dir: &Path) -> Result<(Vec<DirStatus>, Vec<String>), SweepError> {
-    let read = |d: &Path| -> Option<Plan> {
-        std::fs::read_to_string(d.join("manifest.json")).ok().and_then(|t| serde_json::from_str::<SweepManifest>(&t).ok()).map(|m| m.plan)
-    };
+    let read = |d: &Path| SweepManifest::find(d).map(|m| m.plan);
     let mut dirs: Vec<(PathBuf, Plan)> = Vec::new();
     if let Some(plan) = read(dir) {
         dirs.push((dir.to_path_buf(), plan));
