@@ -11,10 +11,11 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
+use cqlarm::arm::lanes::chosen;
 use cqlarm::arm::lanes::{ArmBatch, LaneKernel};
 use cqlarm::arm::{reference, sampler, ArmParams, World};
 use cqlarm::rng::{stream, uniform};
-use cqlarm::simd::Isa;
+use cqlarm::simd::Choice;
 
 const ACTIONS: [f64; 5] = [-0.1, -0.05, 0.0, 0.05, 0.1];
 
@@ -50,12 +51,15 @@ fn arm_step(c: &mut Criterion) {
     });
     group.finish();
 
-    let isas = std::env::var("CQLARM_BENCH_ALL_ISAS").is_ok();
-    for isa in Isa::available().into_iter().filter(|&i| isas || i == Isa::detect()) {
-        let kernel = LaneKernel::new(&arm, Some(&world)).with_isa(isa);
+    // The machine's chosen instruction set and lane width; every one it can run with
+    // CQLARM_BENCH_ALL_ISAS=1 (groups lanes_f32_<choice>).
+    let all = std::env::var("CQLARM_BENCH_ALL_ISAS").is_ok();
+    eprintln!("chosen: {}", chosen());
+    for choice in Choice::available().into_iter().filter(|&c| all || c == chosen().choice) {
+        let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice);
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let name = if isas { format!("lanes_f32_{isa:?}/threads_{threads}") } else { format!("lanes_f32/threads_{threads}") };
+            let name = if all { format!("lanes_f32_{choice}/threads_{threads}") } else { format!("lanes_f32/threads_{threads}") };
             let mut group = c.benchmark_group(name);
             for size in [1usize, 64, 1024, 16384] {
                 let cases = event_free(size, &arm, &world);

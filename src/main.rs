@@ -289,6 +289,10 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
+    // A CQLARM_SIMD this CPU cannot run is refused before any work (the library ignores it).
+    if let Some(Err(e)) = cqlarm::simd::Choice::from_env() {
+        return Err(Error::Usage(e));
+    }
     match cli.command {
         Command::Simulate { case, precision } => simulate_cmd(&case, precision),
         Command::World { world, png, svg } => world_cmd(world, png, svg),

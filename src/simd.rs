@@ -12,27 +12,29 @@
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 use std::sync::OnceLock;
 
-/// Lanes per vector.
+/// Lanes per vector where code does not choose: one AVX2 register of f32.
 pub const W: usize = 8;
+/// The wide lane count: one AVX-512 register of f32 (and one 64-byte cache line).
+pub const W16: usize = 16;
 
-/// W f32 lanes.
+/// N f32 lanes (8 unless a type says otherwise).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
-pub struct F32s(pub [f32; W]);
+#[repr(C)]
+pub struct F32s<const N: usize = W>(pub [f32; N]);
 
-/// W lane flags, all bits set for true.
+/// N lane flags, all bits set for true.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(C, align(32))]
-pub struct Mask(pub [u32; W]);
+#[repr(C)]
+pub struct Mask<const N: usize = W>(pub [u32; N]);
 
 macro_rules! lanewise {
     ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for F32s {
-            type Output = F32s;
+        impl<const N: usize> $trait for F32s<N> {
+            type Output = F32s<N>;
             #[inline(always)]
-            fn $method(self, o: F32s) -> F32s {
-                let mut r = [0.0; W];
-                for i in 0..W {
+            fn $method(self, o: F32s<N>) -> F32s<N> {
+                let mut r = [0.0; N];
+                for i in 0..N {
                     r[i] = self.0[i] $op o.0[i];
                 }
                 F32s(r)
@@ -45,10 +47,10 @@ lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
 lanewise!(Div, div, /);
 
-impl Neg for F32s {
-    type Output = F32s;
+impl<const N: usize> Neg for F32s<N> {
+    type Output = F32s<N>;
     #[inline(always)]
-    fn neg(self) -> F32s {
+    fn neg(self) -> F32s<N> {
         F32s::from_bits(self.to_bits().xor(0x8000_0000))
     }
 }
@@ -56,9 +58,9 @@ impl Neg for F32s {
 macro_rules! compare {
     ($name:ident, $op:tt) => {
         #[inline(always)]
-        pub fn $name(self, o: F32s) -> Mask {
-            let mut r = [0u32; W];
-            for i in 0..W {
+        pub fn $name(self, o: F32s<N>) -> Mask<N> {
+            let mut r = [0u32; N];
+            for i in 0..N {
                 r[i] = if self.0[i] $op o.0[i] { u32::MAX } else { 0 };
             }
             Mask(r)
@@ -68,75 +70,75 @@ macro_rules! compare {
 
 /// Integer lanes, for bit manipulation inside [`F32s::sincos`].
 #[derive(Clone, Copy)]
-pub struct U32s(pub [u32; W]);
+pub struct U32s<const N: usize>(pub [u32; N]);
 
-impl U32s {
+impl<const N: usize> U32s<N> {
     #[inline(always)]
-    fn and(self, m: u32) -> U32s {
+    fn and(self, m: u32) -> U32s<N> {
         U32s(self.0.map(|v| v & m))
     }
     #[inline(always)]
-    fn xor(self, m: u32) -> U32s {
+    fn xor(self, m: u32) -> U32s<N> {
         U32s(self.0.map(|v| v ^ m))
     }
     #[inline(always)]
-    fn eq(self, v: u32) -> Mask {
+    fn eq(self, v: u32) -> Mask<N> {
         Mask(self.0.map(|x| if x == v { u32::MAX } else { 0 }))
     }
 }
 
-impl F32s {
+impl<const N: usize> F32s<N> {
     #[inline(always)]
-    pub fn splat(v: f32) -> F32s {
-        F32s([v; W])
+    pub fn splat(v: f32) -> F32s<N> {
+        F32s([v; N])
     }
-    /// The first W values of `s`.
+    /// The first N values of `s`.
     #[inline(always)]
-    pub fn load(s: &[f32]) -> F32s {
-        let mut r = [0.0; W];
-        r.copy_from_slice(&s[..W]);
+    pub fn load(s: &[f32]) -> F32s<N> {
+        let mut r = [0.0; N];
+        r.copy_from_slice(&s[..N]);
         F32s(r)
     }
-    /// Up to W values of `s`, the missing lanes set to `pad`.
+    /// Up to N values of `s`, the missing lanes set to `pad`.
     #[inline(always)]
-    pub fn load_padded(s: &[f32], pad: f32) -> F32s {
-        let mut r = [pad; W];
-        let n = s.len().min(W);
+    pub fn load_padded(s: &[f32], pad: f32) -> F32s<N> {
+        let mut r = [pad; N];
+        let n = s.len().min(N);
         r[..n].copy_from_slice(&s[..n]);
         F32s(r)
     }
-    /// Writes the first `s.len().min(W)` lanes to `s`.
+    /// Writes the first `s.len().min(N)` lanes to `s`.
     #[inline(always)]
     pub fn store(self, s: &mut [f32]) {
-        let n = s.len().min(W);
+        let n = s.len().min(N);
         s[..n].copy_from_slice(&self.0[..n]);
     }
     #[inline(always)]
-    fn to_bits(self) -> U32s {
+    fn to_bits(self) -> U32s<N> {
         U32s(self.0.map(f32::to_bits))
     }
     #[inline(always)]
-    fn from_bits(b: U32s) -> F32s {
+    fn from_bits(b: U32s<N>) -> F32s<N> {
         F32s(b.0.map(f32::from_bits))
     }
     #[inline(always)]
-    pub fn abs(self) -> F32s {
+    pub fn abs(self) -> F32s<N> {
         F32s::from_bits(self.to_bits().and(0x7FFF_FFFF))
     }
     #[inline(always)]
-    pub fn min(self, o: F32s) -> F32s {
+    pub fn min(self, o: F32s<N>) -> F32s<N> {
         F32s::select(self.lt(o), self, o)
     }
     #[inline(always)]
-    pub fn max(self, o: F32s) -> F32s {
+    pub fn max(self, o: F32s<N>) -> F32s<N> {
         F32s::select(self.gt(o), self, o)
     }
     /// Lane-wise `if m { a } else { b }`.
     #[inline(always)]
-    pub fn select(m: Mask, a: F32s, b: F32s) -> F32s {
+    pub fn select(m: Mask<N>, a: F32s<N>, b: F32s<N>) -> F32s<N> {
         let (a, b) = (a.to_bits(), b.to_bits());
-        let mut r = [0u32; W];
-        for i in 0..W {
+        let mut r = [0u32; N];
+        for i in 0..N {
             r[i] = (m.0[i] & a.0[i]) | (!m.0[i] & b.0[i]);
         }
         F32s::from_bits(U32s(r))
@@ -147,7 +149,7 @@ impl F32s {
     compare!(ge, >=);
     /// True where the lane is neither infinite nor NaN.
     #[inline(always)]
-    pub fn is_finite(self) -> Mask {
+    pub fn is_finite(self) -> Mask<N> {
         self.abs().lt(F32s::splat(f32::INFINITY))
     }
 
@@ -157,7 +159,7 @@ impl F32s {
     /// the 1.5·2²³ trick, so no rounding instruction or int conversion is needed) and the
     /// Cephes minimax polynomials on [−π/4, π/4]; quadrant selection is branch-free.
     #[inline(always)]
-    pub fn sincos(self) -> (F32s, F32s) {
+    pub fn sincos(self) -> (F32s<N>, F32s<N>) {
         const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23
         const P1: f32 = 1.570_312_5;
         const P2: f32 = 4.837_513e-4;
@@ -180,14 +182,14 @@ impl F32s {
     }
 }
 
-impl Mask {
+impl<const N: usize> Mask<N> {
     #[inline(always)]
-    pub fn splat(v: bool) -> Mask {
-        Mask([if v { u32::MAX } else { 0 }; W])
+    pub fn splat(v: bool) -> Mask<N> {
+        Mask([if v { u32::MAX } else { 0 }; N])
     }
     /// Lane i is true where bit `bit` of `bits[i]` is set.
     #[inline(always)]
-    pub fn from_bit(bits: [u32; W], bit: u32) -> Mask {
+    pub fn from_bit(bits: [u32; N], bit: u32) -> Mask<N> {
         Mask(bits.map(|b| if (b >> bit) & 1 != 0 { u32::MAX } else { 0 }))
     }
     #[inline(always)]
@@ -200,40 +202,40 @@ impl Mask {
     }
 }
 
-impl BitAnd for Mask {
-    type Output = Mask;
+impl<const N: usize> BitAnd for Mask<N> {
+    type Output = Mask<N>;
     #[inline(always)]
-    fn bitand(self, o: Mask) -> Mask {
-        let mut r = [0u32; W];
-        for i in 0..W {
+    fn bitand(self, o: Mask<N>) -> Mask<N> {
+        let mut r = [0u32; N];
+        for i in 0..N {
             r[i] = self.0[i] & o.0[i];
         }
         Mask(r)
     }
 }
 
-impl BitOr for Mask {
-    type Output = Mask;
+impl<const N: usize> BitOr for Mask<N> {
+    type Output = Mask<N>;
     #[inline(always)]
-    fn bitor(self, o: Mask) -> Mask {
-        let mut r = [0u32; W];
-        for i in 0..W {
+    fn bitor(self, o: Mask<N>) -> Mask<N> {
+        let mut r = [0u32; N];
+        for i in 0..N {
             r[i] = self.0[i] | o.0[i];
         }
         Mask(r)
     }
 }
 
-impl Not for Mask {
-    type Output = Mask;
+impl<const N: usize> Not for Mask<N> {
+    type Output = Mask<N>;
     #[inline(always)]
-    fn not(self) -> Mask {
+    fn not(self) -> Mask<N> {
         Mask(self.0.map(|v| !v))
     }
 }
 
 /// An instruction set the hot loops are compiled for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Isa {
     /// Plain x86-64 (SSE2) or whatever the target's baseline is: the scalar fallback.
     Generic,
@@ -244,17 +246,10 @@ pub enum Isa {
 }
 
 impl Isa {
-    /// The instruction set the hot loops use on this CPU: AVX2 where present, else Generic.
-    ///
-    /// AVX-512 is compiled and tested but not chosen: on the 8-lane kernels it measured
-    /// slower than AVX2 (arm kernel 48 vs 71 M substeps/s on one core of a Xeon with
-    /// AVX-512, `CQLARM_BENCH_ALL_ISAS=1 cargo bench --bench arm_step`).
+    /// The best instruction set this CPU has, by feature flags alone (AVX-512, else AVX2,
+    /// else Generic). What the hot loops use is a [`Choice`], made by measurement.
     pub fn detect() -> Isa {
-        if Isa::available_cached().avx2 {
-            Isa::Avx2
-        } else {
-            Isa::Generic
-        }
+        *Isa::available().last().expect("Generic is always available")
     }
 
     /// Every instruction set this CPU can run, worst first.
@@ -275,21 +270,86 @@ impl Isa {
         }
         isas
     }
+
+    fn name(self) -> &'static str {
+        match self {
+            Isa::Generic => "generic",
+            Isa::Avx2 => "avx2",
+            Isa::Avx512 => "avx512",
+        }
+    }
 }
 
-/// Defines `$name(isa, args…)` that runs the `#[inline(always)]` function `$body` compiled
-/// for the chosen [`Isa`]; an ISA the CPU lacks falls back to `Generic`.
+/// How the hot loops run on this machine: the instruction set they are compiled for and the
+/// lanes of the physics kernel's chunks (and so of a group of arms in the engine). Every
+/// choice gives bit-identical results; only speed differs. Written `avx512x16`, `avx2x8`,
+/// `genericx8`, …
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Choice {
+    pub isa: Isa,
+    /// 8 or 16 ([`LANE_WIDTHS`]).
+    pub lanes: usize,
+}
+
+/// The lane widths the kernels are compiled for.
+pub const LANE_WIDTHS: [usize; 2] = [W, W16];
+
+/// The environment variable that overrides the measured [`Choice`].
+pub const CHOICE_VAR: &str = "CQLARM_SIMD";
+
+impl std::fmt::Display for Choice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.isa.name(), self.lanes)
+    }
+}
+
+impl std::str::FromStr for Choice {
+    type Err = String;
+
+    /// `<isa>x<lanes>`: isa generic, avx2 or avx512; lanes 8 or 16. A choice this CPU cannot
+    /// run is refused, naming those it can.
+    fn from_str(s: &str) -> Result<Choice, String> {
+        let known = || Choice::available().iter().map(Choice::to_string).collect::<Vec<_>>().join(", ");
+        let (isa, lanes) = s.rsplit_once('x').ok_or_else(|| format!("{s:?} is not <isa>x<lanes> (this CPU: {})", known()))?;
+        let isa =
+            [Isa::Generic, Isa::Avx2, Isa::Avx512].into_iter().find(|i| i.name() == isa).ok_or_else(|| format!("{isa:?} is not generic, avx2 or avx512"))?;
+        let lanes: usize = lanes.parse().ok().filter(|l| LANE_WIDTHS.contains(l)).ok_or_else(|| format!("{lanes:?} lanes: the kernels have 8 or 16"))?;
+        let choice = Choice { isa, lanes };
+        if !Isa::available().contains(&isa) {
+            return Err(format!("{choice}: this CPU lacks {} (it can run {})", isa.name(), known()));
+        }
+        Ok(choice)
+    }
+}
+
+impl Choice {
+    /// Every choice this CPU can run: each available instruction set at each lane width.
+    pub fn available() -> Vec<Choice> {
+        Isa::available().into_iter().flat_map(|isa| LANE_WIDTHS.map(|lanes| Choice { isa, lanes })).collect()
+    }
+
+    /// The choice named by `CQLARM_SIMD`, if it is set (an error for a value that is not a
+    /// choice this CPU can run).
+    pub fn from_env() -> Option<Result<Choice, String>> {
+        let v = std::env::var(CHOICE_VAR).ok()?;
+        Some(v.parse().map_err(|e| format!("{CHOICE_VAR}={v}: {e}")))
+    }
+}
+
+/// Defines `$name(isa, args…) -> ret` that runs the `#[inline(always)]` function `$body`
+/// compiled for the chosen [`Isa`] (everything inlined into it is compiled so too); an ISA
+/// the CPU lacks falls back to `Generic`.
 #[macro_export]
 macro_rules! multiversion {
-    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) => $body:path) => {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident$(<$($lt:lifetime),+>)?($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $body:path) => {
         $(#[$meta])*
-        $vis fn $name(isa: $crate::simd::Isa, $($arg: $ty),*) {
+        $vis fn $name$(<$($lt),+>)?(isa: $crate::simd::Isa, $($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2,fma")]
-            fn avx2($($arg: $ty),*) { $body($($arg),*) }
+            fn avx2$(<$($lt),+>)?($($arg: $ty),*) $(-> $ret)? { $body($($arg),*) }
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
-            fn avx512($($arg: $ty),*) { $body($($arg),*) }
+            fn avx512$(<$($lt),+>)?($($arg: $ty),*) $(-> $ret)? { $body($($arg),*) }
             let available = $crate::simd::Isa::available_cached();
             match isa {
                 #[cfg(target_arch = "x86_64")]
@@ -351,11 +411,11 @@ pub fn exp(x: f32) -> f32 {
     p * scale
 }
 
-impl F32s {
+impl<const N: usize> F32s<N> {
     /// [`exp`] of every lane, bit-identical to the scalar function lane by lane.
     #[inline(always)]
     #[allow(clippy::excessive_precision)]
-    pub fn exp(self) -> F32s {
+    pub fn exp(self) -> F32s<N> {
         const MAGIC: f32 = 12_582_912.0;
         let x = self;
         let t = x * F32s::splat(std::f32::consts::LOG2_E) + F32s::splat(MAGIC);
@@ -368,8 +428,8 @@ impl F32s {
             + r
             + c(1.0);
         let bits = t.to_bits();
-        let mut scale = [0.0f32; W];
-        for i in 0..W {
+        let mut scale = [0.0f32; N];
+        for i in 0..N {
             let n = (bits.0[i] as i32 - MAGIC.to_bits() as i32).clamp(-126, 127);
             scale[i] = f32::from_bits(((n + 127) as u32) << 23);
         }
@@ -390,7 +450,7 @@ mod tests {
         let mut specials = vec![f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, -0.0, 88.72, 88.73, -87.33, -87.34, 1e-30, -1e-30];
         specials.extend((0..200_000).map(|k| -100.0 + 200.0 * k as f32 / 200_000.0));
         for chunk in specials.chunks(W) {
-            let x = F32s::load_padded(chunk, 0.5);
+            let x = F32s::<W>::load_padded(chunk, 0.5);
             let y = x.exp();
             for i in 0..chunk.len() {
                 let (a, b) = (y.0[i], exp(chunk[i]));
@@ -419,7 +479,7 @@ mod tests {
         let mut worst = 0.0f64;
         for k in 0..200_000 {
             let x0 = -50.0 + 100.0 * (k as f64) / 200_000.0;
-            let x = F32s(std::array::from_fn(|i| (x0 + i as f64 * 1e-4) as f32));
+            let x = F32s::<W>(std::array::from_fn(|i| (x0 + i as f64 * 1e-4) as f32));
             let (s, c) = x.sincos();
             for i in 0..W {
                 let xe = x.0[i] as f64;

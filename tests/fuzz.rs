@@ -213,7 +213,7 @@ proptest! {
         exp.schedule.trials_per_cycle = 12;
         let mut engine = Engine::new(exp.clone(), &[2]);
         let rows: Vec<_> = engine.run_cycle().unwrap().into_iter().map(|(_, m)| m).collect();
-        let mut bytes = cqlarm::rundir::checkpoint::encode(&engine.runs[0], &rows);
+        let mut bytes = cqlarm::rundir::checkpoint::encode(&engine.runs[0], &rows, &exp);
         let original = bytes.clone();
         for (at, b, kind) in edits {
             let i = ((at * bytes.len() as f64) as usize).min(bytes.len() - 1);

@@ -266,11 +266,12 @@ fn lane_cmac_coding_equals_the_scalar_coding_bit_for_bit() {
     for (x, c) in xs.iter().zip(&batch) {
         assert_eq!(*c, e.cells_one(*x), "{x:?}");
     }
-    // And compiled for every instruction set this CPU has, as the physics is checked.
-    for isa in cqlarm::simd::Isa::available() {
+    // And compiled for every instruction set and lane width this CPU has, as the physics is
+    // checked.
+    for choice in cqlarm::simd::Choice::available() {
         let mut other = vec![[0u32; TILINGS]; xs.len()];
-        e.cells_batch_isa(isa, &xs, &mut other);
-        assert_eq!(other, batch, "{isa:?}");
+        e.cells_batch_with(choice, &xs, &mut other);
+        assert_eq!(other, batch, "{choice}");
     }
 }
 

@@ -6,7 +6,7 @@ use cqlarm::arm::reference::{self, State};
 use cqlarm::arm::world::{Circle, HalfPlane};
 use cqlarm::arm::{sampler, ArmParams, Collision, Event, World};
 use cqlarm::rng::{stream, uniform};
-use cqlarm::simd::Isa;
+use cqlarm::simd::{Choice, Isa};
 
 const ACTIONS: [f64; 11] = [-0.4, -0.2, -0.1, -0.05, -0.025, 0.0, 0.025, 0.05, 0.1, 0.2, 0.4];
 
@@ -254,11 +254,12 @@ fn non_finite_state_is_an_event_never_propagated() {
 }
 
 /// Arm `who`'s per-period (state bits, event, substep) when it sits at lane `lane` of a
-/// batch of `size` random arms, stepped on `threads` threads with instruction set `isa`.
-fn trajectory(who: u64, lane: usize, size: usize, threads: usize, isa: Isa) -> Vec<([u32; 4], u8, u8)> {
+/// batch of `size` random arms, stepped on `threads` threads with instruction set and lane
+/// width `choice`.
+fn trajectory(who: u64, lane: usize, size: usize, threads: usize, choice: Choice) -> Vec<([u32; 4], u8, u8)> {
     let arm = ArmParams::default();
     let world = World::default();
-    let kernel = LaneKernel::new(&arm, Some(&world)).with_isa(isa);
+    let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice);
     // Arm ids: `who` at `lane`, the others get ids that differ from it.
     let ids: Vec<u64> = (0..size).map(|i| if i == lane { who } else { 1_000_000 + i as u64 * 7 + size as u64 }).collect();
     let mut rngs: Vec<_> = ids.iter().map(|&id| stream(5, &[id])).collect();
@@ -286,13 +287,15 @@ fn trajectory(who: u64, lane: usize, size: usize, threads: usize, isa: Isa) -> V
 }
 
 #[test]
-fn arm_trajectory_is_bitwise_identical_across_lanes_batch_sizes_threads_and_isas() {
-    let alone = trajectory(42, 0, 1, 1, Isa::Generic);
+fn arm_trajectory_is_bitwise_identical_across_lanes_batch_sizes_threads_isas_and_lane_widths() {
+    let alone = trajectory(42, 0, 1, 1, Choice { isa: Isa::Generic, lanes: 8 });
     assert!(alone.iter().any(|t| t.1 != 0), "the trajectory should include events");
+    let choices = Choice::available();
+    assert_eq!(choices.len(), 2 * Isa::available().len(), "every instruction set at 8 and 16 lanes");
     for (lane, size) in [(3, 7), (37, 64), (500, 1000), (999, 1000)] {
         for threads in [1, 2] {
-            for isa in Isa::available() {
-                assert_eq!(trajectory(42, lane, size, threads, isa), alone, "lane {lane} of {size}, {threads} threads, {isa:?}");
+            for &choice in &choices {
+                assert_eq!(trajectory(42, lane, size, threads, choice), alone, "lane {lane} of {size}, {threads} threads, {choice}");
             }
         }
     }

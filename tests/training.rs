@@ -145,7 +145,7 @@ fn a_checkpoint_resumes_bit_identically() {
     let dir = std::env::temp_dir().join(format!("cqlarm-ckpt-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let rd = RunDir::create(&dir).unwrap();
-    rd.write_checkpoint(&engine.runs[0], &rows).unwrap();
+    rd.write_checkpoint(&exp, &engine.runs[0], &rows).unwrap();
     let (run, read_rows): (Run, _) = rd.read_checkpoint(&exp).unwrap();
     assert_eq!(read_rows, rows);
     let mut resumed = Engine::with_runs(exp.clone(), vec![run]);
@@ -186,5 +186,35 @@ fn grouping_of_learners_does_not_change_results() {
             engine.run_cycle().unwrap();
         }
         assert_eq!(engine.runs, reference.runs, "groups of {group}");
+    }
+}
+
+/// Property (SPEC §5, issue 10): every instruction set and lane width this CPU can run
+/// (`genericx8` … `avx512x16`) trains bit-identical learners — weights, gating, bias, random
+/// streams and every cycle's metrics — on 5 seeds (one repeated) of the six-module
+/// variant and the noisy one, with 2 threads; the choice changes speed only.
+#[test]
+fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
+    let choices = cqlarm::simd::Choice::available();
+    assert!(choices.len() >= 2, "at least generic at 8 and 16 lanes");
+    for preset in ["six-modules", "noise"] {
+        let exp = tiny(preset);
+        let seeds = [3, 1, 4, 1, 5];
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let run = |choice| {
+            pool.install(|| {
+                let mut engine = Engine::with_choice(exp.clone(), &seeds, choice);
+                let mut rows = Vec::new();
+                while !engine.finished() {
+                    rows.extend(engine.run_cycle().unwrap());
+                }
+                (engine.runs, rows)
+            })
+        };
+        let reference = run(choices[0]);
+        assert!(reference.0.iter().all(|r| r.agent_steps > 0));
+        for &choice in &choices[1..] {
+            assert!(run(choice) == reference, "{preset}: {choice} differs from {}", choices[0]);
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! structure-of-arrays form (SPEC §5), with collision and arrival detection after every
 //! RK4 substep (SPEC §1.4). The scalar f64 twin is `reference.rs`.
 //!
-//! Arms are processed in chunks of [`W`] lanes. Every lane of a chunk runs the same
+//! Arms are processed in chunks of 8 or 16 lanes ([`Choice`]). Every lane of a chunk runs the same
 //! instructions for all T_c/h substeps; a lane whose event has happened is masked (its
 //! state frozen at the event's substep), and a chunk stops early once all its lanes are
 //! done. A lane's result depends only on its own inputs: it is bit-identical whatever its
@@ -13,7 +13,10 @@
 //! end of a substep serve both its collision check and the first RK4 stage of the next.
 
 use crate::multiversion;
-use crate::simd::{F32s, Isa, Mask, W};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use crate::simd::{Choice, F32s, Mask, W, W16};
 
 use super::{code, ArmParams, World};
 
@@ -160,16 +163,21 @@ pub struct LaneKernel {
     l1: f32,
     l2: f32,
     geometry: Option<Geometry>,
-    isa: Isa,
+    choice: Choice,
 }
 
 /// Smallest number of arms worth handing to another thread.
-const MIN_SPLIT: usize = 4 * W;
+const MIN_SPLIT: usize = 4 * W16;
 
 impl LaneKernel {
     /// The kernel for this arm; without a world there are no events but [`code::NON_FINITE`].
-    /// `arm` must be validated ([`ArmParams::validate`]).
+    /// `arm` must be validated ([`ArmParams::validate`]). It runs this machine's [`chosen`]
+    /// instruction set and lane width.
     pub fn new(arm: &ArmParams, world: Option<&World>) -> Self {
+        Self::with_choice_of(arm, world, chosen().choice)
+    }
+
+    fn with_choice_of(arm: &ArmParams, world: Option<&World>, choice: Choice) -> Self {
         let p = arm;
         let geometry = world.map(|w| Geometry {
             theta1_range: w.theta1_range.map(|v| v as f32),
@@ -199,15 +207,21 @@ impl LaneKernel {
             l1: p.l1 as f32,
             l2: p.l2 as f32,
             geometry,
-            isa: Isa::detect(),
+            choice,
         }
     }
 
-    /// The same kernel compiled for another instruction set (for tests and benchmarks);
-    /// one the CPU lacks falls back to [`Isa::Generic`]. Results are bit-identical.
-    pub fn with_isa(mut self, isa: Isa) -> Self {
-        self.isa = isa;
+    /// The same kernel with another instruction set and lane width (for tests and
+    /// benchmarks); an instruction set the CPU lacks falls back to Generic. Results are
+    /// bit-identical.
+    pub fn with_choice(mut self, choice: Choice) -> Self {
+        self.choice = choice;
         self
+    }
+
+    /// The instruction set and lane width this kernel runs.
+    pub fn choice(&self) -> Choice {
+        self.choice
     }
 
     /// RK4 substeps per control period.
@@ -218,7 +232,7 @@ impl LaneKernel {
     /// One control period for every arm of the batch, on the calling thread.
     pub fn step(&self, batch: &mut ArmBatch) {
         let view = batch.view();
-        period_dispatch(self.isa, self, view);
+        period_dispatch(self, view);
     }
 
     /// One control period for every arm of the batch, split over rayon's current pool.
@@ -228,45 +242,65 @@ impl LaneKernel {
 
     fn step_split(&self, view: View<'_>) {
         if view.len() < 2 * MIN_SPLIT {
-            period_dispatch(self.isa, self, view);
+            period_dispatch(self, view);
         } else {
             // Split on a chunk boundary; the split points do not change any lane's result.
-            let mid = (view.len() / 2).div_ceil(W) * W;
+            let mid = (view.len() / 2).div_ceil(W16) * W16;
             let (left, right) = view.split_at(mid);
             rayon::join(|| self.step_split(left), || self.step_split(right));
         }
     }
 }
 
-multiversion!(fn period_dispatch(kernel: &LaneKernel, view: View<'_>) => period_all);
+/// One period of every arm of `view`, in chunks of the kernel's lane width, compiled for its
+/// instruction set.
+fn period_dispatch(kernel: &LaneKernel, view: View<'_>) {
+    match kernel.choice.lanes {
+        W16 => period_x16(kernel.choice.isa, kernel, view),
+        _ => period_x8(kernel.choice.isa, kernel, view),
+    }
+}
+
+multiversion!(fn period_x8(kernel: &LaneKernel, view: View<'_>) => period_all8);
+multiversion!(fn period_x16(kernel: &LaneKernel, view: View<'_>) => period_all16);
 
 #[inline(always)]
-fn period_all(kernel: &LaneKernel, mut view: View<'_>) {
+fn period_all8(kernel: &LaneKernel, view: View<'_>) {
+    period_all::<W>(kernel, view)
+}
+
+#[inline(always)]
+fn period_all16(kernel: &LaneKernel, view: View<'_>) {
+    period_all::<W16>(kernel, view)
+}
+
+#[inline(always)]
+fn period_all<const N: usize>(kernel: &LaneKernel, mut view: View<'_>) {
     let n = view.len();
     let mut start = 0;
     while start < n {
-        let lanes = (n - start).min(W);
-        period_chunk(kernel, &mut view, start, lanes);
+        let lanes = (n - start).min(N);
+        period_chunk::<N>(kernel, &mut view, start, lanes);
         start += lanes;
     }
 }
 
 /// Lane values of one RK4 evaluation point: the state and its trigonometry.
 #[derive(Clone, Copy)]
-struct Point {
-    th1: F32s,
-    thd1: F32s,
-    th2: F32s,
-    thd2: F32s,
-    s1: F32s,
-    c1: F32s,
-    s2: F32s,
-    c2: F32s,
+struct Point<const N: usize> {
+    th1: F32s<N>,
+    thd1: F32s<N>,
+    th2: F32s<N>,
+    thd2: F32s<N>,
+    s1: F32s<N>,
+    c1: F32s<N>,
+    s2: F32s<N>,
+    c2: F32s<N>,
 }
 
-impl Point {
+impl<const N: usize> Point<N> {
     #[inline(always)]
-    fn new(th1: F32s, thd1: F32s, th2: F32s, thd2: F32s) -> Point {
+    fn new(th1: F32s<N>, thd1: F32s<N>, th2: F32s<N>, thd2: F32s<N>) -> Point<N> {
         let (s1, c1) = th1.sincos();
         let (s2, c2) = th2.sincos();
         Point { th1, thd1, th2, thd2, s1, c1, s2, c2 }
@@ -274,13 +308,13 @@ impl Point {
 
     /// z + f·k for a derivative k = (θ̇1, θ̈1, θ̇2, θ̈2).
     #[inline(always)]
-    fn shifted(&self, f: F32s, k: &Deriv) -> Point {
+    fn shifted(&self, f: F32s<N>, k: &Deriv<N>) -> Point<N> {
         Point::new(self.th1 + f * k.0, self.thd1 + f * k.1, self.th2 + f * k.2, self.thd2 + f * k.3)
     }
 
     #[inline(always)]
-    fn select(m: Mask, a: &Point, b: &Point) -> Point {
-        let s = |x: F32s, y: F32s| F32s::select(m, x, y);
+    fn select(m: Mask<N>, a: &Point<N>, b: &Point<N>) -> Point<N> {
+        let s = |x: F32s<N>, y: F32s<N>| F32s::select(m, x, y);
         Point {
             th1: s(a.th1, b.th1),
             thd1: s(a.thd1, b.thd1),
@@ -295,19 +329,27 @@ impl Point {
 
     /// sin and cos of θ1 + θ2.
     #[inline(always)]
-    fn s12_c12(&self) -> (F32s, F32s) {
+    fn s12_c12(&self) -> (F32s<N>, F32s<N>) {
         (self.s1 * self.c2 + self.c1 * self.s2, self.c1 * self.c2 - self.s1 * self.s2)
     }
 }
 
 /// (θ̇1, θ̈1, θ̇2, θ̈2).
 #[derive(Clone, Copy)]
-struct Deriv(F32s, F32s, F32s, F32s);
+struct Deriv<const N: usize>(F32s<N>, F32s<N>, F32s<N>, F32s<N>);
+
+impl<const N: usize> Deriv<N> {
+    /// self + f·k, component by component.
+    #[inline(always)]
+    fn plus(&self, f: F32s<N>, k: &Deriv<N>) -> Deriv<N> {
+        Deriv(self.0 + f * k.0, self.1 + f * k.1, self.2 + f * k.2, self.3 + f * k.3)
+    }
+}
 
 /// dz/dt at a point, with the servo torque recomputed from that point (SPEC §1.2–§1.3).
 #[inline(always)]
-fn derivative(k: &LaneKernel, z: &Point, ref1: F32s, ref2: F32s) -> Deriv {
-    let sp = F32s::splat;
+fn derivative<const N: usize>(k: &LaneKernel, z: &Point<N>, ref1: F32s<N>, ref2: F32s<N>) -> Deriv<N> {
+    let sp = F32s::<N>::splat;
     let (s12, _) = z.s12_c12();
     let m11 = sp(k.a) + sp(2.0 * k.b) * z.c2;
     let m12 = sp(k.d) + sp(k.b) * z.c2;
@@ -327,8 +369,8 @@ fn derivative(k: &LaneKernel, z: &Point, ref1: F32s, ref2: F32s) -> Deriv {
 /// Event codes of a point: collisions (bits per link) before arrivals (first destination
 /// in the mask).
 #[inline(always)]
-fn events(k: &LaneKernel, g: &Geometry, z: &Point, dest: &[Mask; 3]) -> [u32; W] {
-    let sp = F32s::splat;
+fn events<const N: usize>(k: &LaneKernel, g: &Geometry, z: &Point<N>, dest: &[Mask<N>; 3]) -> [u32; N] {
+    let sp = F32s::<N>::splat;
     let (s12, c12) = z.s12_c12();
     let (p1x, p1y) = (sp(k.l1) * z.s1, -(sp(k.l1) * z.c1));
     let (vx, vy) = (sp(k.l2) * s12, -(sp(k.l2) * c12));
@@ -361,8 +403,8 @@ fn events(k: &LaneKernel, g: &Geometry, z: &Point, dest: &[Mask; 3]) -> [u32; W]
         let (dx, dy) = (p2x - sp(d[0]), p2y - sp(d[1]));
         arrived[kk] = dest[kk] & (dx * dx + dy * dy).le(sp(g.tolerance_sq));
     }
-    let mut out = [0u32; W];
-    for i in 0..W {
+    let mut out = [0u32; N];
+    for i in 0..N {
         let collision = (link1.0[i] & code::LINK1 as u32) | (link2.0[i] & code::LINK2 as u32);
         let mut arrival = 0;
         for kk in (0..3).rev() {
@@ -373,51 +415,49 @@ fn events(k: &LaneKernel, g: &Geometry, z: &Point, dest: &[Mask; 3]) -> [u32; W]
     out
 }
 
-/// One control period of lanes `start .. start + lanes` (lanes ≤ W) of the view.
+/// One control period of lanes `start .. start + lanes` (lanes ≤ N) of the view.
 #[inline(always)]
-fn period_chunk(k: &LaneKernel, v: &mut View<'_>, start: usize, lanes: usize) {
+fn period_chunk<const N: usize>(k: &LaneKernel, v: &mut View<'_>, start: usize, lanes: usize) {
     let end = start + lanes;
     // Padding lanes start done, so they never hold the chunk back; their values are unused.
     let mut done = Mask(std::array::from_fn(|i| if i < lanes { 0 } else { u32::MAX }));
-    let load = |s: &[f32]| F32s::load_padded(&s[start..end], 0.0);
+    let load = |s: &[f32]| F32s::<N>::load_padded(&s[start..end], 0.0);
     let mut z = Point::new(load(v.th1), load(v.thd1), load(v.th2), load(v.thd2));
     let ref1 = z.th1 + load(v.cmd1);
     let ref2 = z.th2 + load(v.cmd2);
-    let bits: [u32; W] = std::array::from_fn(|i| if i < lanes { v.arrival_mask[start + i] as u32 } else { 0 });
+    let bits: [u32; N] = std::array::from_fn(|i| if i < lanes { v.arrival_mask[start + i] as u32 } else { 0 });
     let dest = [Mask::from_bit(bits, 0), Mask::from_bit(bits, 1), Mask::from_bit(bits, 2)];
-    let mut event = [0u32; W];
-    let mut substep = [0u32; W];
+    let mut event = [0u32; N];
+    let mut substep = [0u32; N];
     let (hh, h, h6) = (F32s::splat(0.5 * k.h), F32s::splat(k.h), F32s::splat(k.h / 6.0));
     let two = F32s::splat(2.0);
     for s in 1..=k.substeps {
         if !(!done).any() {
             break;
         }
+        // RK4: z + h/6 (k1 + 2 k2 + 2 k3 + k4), the sum kept as it goes (the same additions in
+        // the same order as written out) so that only one stage is live at a time: fewer
+        // registers, no spills at 16 lanes.
         let k1 = derivative(k, &z, ref1, ref2);
-        let z2 = z.shifted(hh, &k1);
-        let k2 = derivative(k, &z2, ref1, ref2);
-        let z3 = z.shifted(hh, &k2);
-        let k3 = derivative(k, &z3, ref1, ref2);
-        let z4 = z.shifted(h, &k3);
-        let k4 = derivative(k, &z4, ref1, ref2);
-        let combine = |x: F32s, a: F32s, b: F32s, c: F32s, d: F32s| x + h6 * (a + two * b + two * c + d);
-        let next = Point::new(
-            combine(z.th1, k1.0, k2.0, k3.0, k4.0),
-            combine(z.thd1, k1.1, k2.1, k3.1, k4.1),
-            combine(z.th2, k1.2, k2.2, k3.2, k4.2),
-            combine(z.thd2, k1.3, k2.3, k3.3, k4.3),
-        );
+        let mut sum = k1;
+        let k2 = derivative(k, &z.shifted(hh, &k1), ref1, ref2);
+        sum = sum.plus(two, &k2);
+        let k3 = derivative(k, &z.shifted(hh, &k2), ref1, ref2);
+        sum = sum.plus(two, &k3);
+        let k4 = derivative(k, &z.shifted(h, &k3), ref1, ref2);
+        sum = Deriv(sum.0 + k4.0, sum.1 + k4.1, sum.2 + k4.2, sum.3 + k4.3);
+        let next = Point::new(z.th1 + h6 * sum.0, z.thd1 + h6 * sum.1, z.th2 + h6 * sum.2, z.thd2 + h6 * sum.3);
         let finite = next.th1.is_finite() & next.thd1.is_finite() & next.th2.is_finite() & next.thd2.is_finite();
         let mut codes = match &k.geometry {
             Some(g) => events(k, g, &next, &dest),
-            None => [0; W],
+            None => [0; N],
         };
-        for i in 0..W {
+        for i in 0..N {
             codes[i] = if finite.lane(i) { codes[i] } else { code::NON_FINITE as u32 };
         }
         // A non-finite lane keeps its last finite state; a lane with an event keeps this one.
         z = Point::select(!done & finite, &next, &z);
-        for i in 0..W {
+        for i in 0..N {
             let newly = !done.lane(i) && codes[i] != 0;
             event[i] = if newly { codes[i] } else { event[i] };
             substep[i] = if newly { s } else { substep[i] };
@@ -432,4 +472,72 @@ fn period_chunk(k: &LaneKernel, v: &mut View<'_>, start: usize, lanes: usize) {
         v.event[start + i] = event[i] as u8;
         v.substep[start + i] = substep[i] as u8;
     }
+}
+
+/// This machine's instruction set and lane width for the hot loops, and how they were chosen.
+#[derive(Clone, Debug)]
+pub struct Chosen {
+    pub choice: Choice,
+    /// `measured`, or the variable that set it (`CQLARM_SIMD`).
+    pub how: &'static str,
+    /// Substeps per second of every candidate in the measurement (empty when set).
+    pub measured: Vec<(Choice, f64)>,
+}
+
+impl std::fmt::Display for Chosen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({}", self.choice, self.how)?;
+        if !self.measured.is_empty() {
+            let all: Vec<String> = self.measured.iter().map(|(c, r)| format!("{c} {:.0}M", r / 1e6)).collect();
+            write!(f, ": {} substeps/s on one core", all.join(", "))?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// The choice every kernel and engine of this process uses: `CQLARM_SIMD` where set to a
+/// choice this CPU can run, else the fastest by [`calibrate`] (made once, ≈ 20 ms). The CLI
+/// refuses an invalid `CQLARM_SIMD` before any work; here it is ignored.
+pub fn chosen() -> &'static Chosen {
+    static CHOSEN: OnceLock<Chosen> = OnceLock::new();
+    CHOSEN.get_or_init(|| match Choice::from_env() {
+        Some(Ok(choice)) => Chosen { choice, how: crate::simd::CHOICE_VAR, measured: Vec::new() },
+        _ => calibrate(),
+    })
+}
+
+/// Times a period of 64 arms (the default arm and world, start states of the first
+/// destination) on one thread with every choice this CPU can run, round-robin, and picks
+/// the fastest by its best of 7 rounds. The physics kernel is the measure: the learner's
+/// code follows the same instruction set, and its cost changes little with the lane width.
+pub fn calibrate() -> Chosen {
+    const ARMS: usize = 64;
+    const PERIODS: usize = 4;
+    let (arm, world) = (ArmParams::default(), World::default());
+    let mut rng = crate::rng::stream(0xCA11B, &[]);
+    let mut template = ArmBatch::new(ARMS);
+    for i in 0..ARMS {
+        let z = super::sampler::start_state(&mut rng, &arm, &world, 0).expect("the default world has free start states");
+        template.set_state(i, z.map(|v| v as f32));
+        template.cmd1[i] = if i % 2 == 0 { 0.05 } else { -0.05 };
+        template.arrival_mask[i] = 0b111;
+    }
+    let candidates = Choice::available();
+    let kernels: Vec<LaneKernel> = candidates.iter().map(|&c| LaneKernel::with_choice_of(&arm, Some(&world), c)).collect();
+    let mut best = vec![Duration::MAX; kernels.len()];
+    let mut batch = template.clone();
+    for _ in 0..7 {
+        for (k, kernel) in kernels.iter().enumerate() {
+            let t = Instant::now();
+            for _ in 0..PERIODS {
+                batch.clone_from(&template);
+                kernel.step(&mut batch);
+            }
+            best[k] = best[k].min(t.elapsed());
+        }
+    }
+    let substeps = (ARMS * PERIODS) as f64 * arm.substeps() as f64;
+    let measured: Vec<(Choice, f64)> = candidates.iter().zip(&best).map(|(&c, t)| (c, substeps / t.as_secs_f64().max(1e-9))).collect();
+    let choice = measured.iter().max_by(|a, b| a.1.total_cmp(&b.1)).expect("Generic is always a candidate").0;
+    Chosen { choice, how: "measured", measured }
 }

@@ -16,7 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{CELLS, QP, QV, VELOCITY_LIMIT};
-use crate::simd::{F32s, W};
+use crate::simd::{Choice, F32s, W, W16};
 
 /// Quantizing functions (tilings) per input, K.
 pub const TILINGS: usize = 4;
@@ -166,26 +166,26 @@ impl LaneEncoder {
         std::array::from_fn(|k| (0..4).fold(0u32, |index, d| index * CELLS_PER_INPUT[d] as u32 + cell_along(u[d], k, CELLS_PER_INPUT[d])))
     }
 
-    /// Cells of each tiling for W inputs given as four lane vectors (θ1, θ̇1, θ2, θ̇2),
+    /// Cells of each tiling for N inputs given as four lane vectors (θ1, θ̇1, θ2, θ̇2),
     /// computed across the lanes (the same operations as `cells_one`, so lane i equals
     /// `cells_one` of lane i's input bit for bit).
     #[inline(always)]
-    pub fn cells(&self, x: [F32s; 4]) -> [[u32; W]; TILINGS] {
-        let vlim = F32s::splat(VELOCITY_LIMIT as f32);
-        let u: [F32s; 4] = std::array::from_fn(|d| {
+    pub fn cells<const N: usize>(&self, x: [F32s<N>; 4]) -> [[u32; N]; TILINGS] {
+        let vlim = F32s::<N>::splat(VELOCITY_LIMIT as f32);
+        let u: [F32s<N>; 4] = std::array::from_fn(|d| {
             let v = if d % 2 == 1 { x[d].max(-vlim).min(vlim) } else { x[d] };
             let u = (v - F32s::splat(self.lo[d])) * F32s::splat(self.inv_width[d]);
             u.max(F32s::splat(-1.0)).min(F32s::splat(CELLS_PER_INPUT[d] as f32 + 1.0))
         });
-        let mut out = [[0u32; W]; TILINGS];
+        let mut out = [[0u32; N]; TILINGS];
         for (k, cells) in out.iter_mut().enumerate() {
-            let shift = F32s::splat(k as f32 / TILINGS as f32);
-            let mut index = [0u32; W];
+            let shift = F32s::<N>::splat(k as f32 / TILINGS as f32);
+            let mut index = [0u32; N];
             for d in 0..4 {
                 // (u + k/K) + 1, in the order `cell_along` adds them.
                 let shifted = (u[d] + shift) + F32s::splat(1.0);
                 let q = CELLS_PER_INPUT[d] as i32;
-                for i in 0..W {
+                for i in 0..N {
                     let c = (shifted.0[i] as i32 - 1).clamp(0, q - 1) as u32;
                     index[i] = index[i] * q as u32 + c;
                 }
@@ -195,26 +195,40 @@ impl LaneEncoder {
         out
     }
 
-    /// Cells of every observation `x` into `out`, W lanes at a time, compiled for the
-    /// chosen instruction set.
+    /// Cells of every observation `x` into `out`, compiled for this machine's chosen
+    /// instruction set and lane width ([`crate::arm::lanes::chosen`]).
     pub fn cells_batch(&self, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
-        encode_dispatch(crate::simd::Isa::detect(), self, x, out);
+        self.cells_batch_with(crate::arm::lanes::chosen().choice, x, out);
     }
 
-    /// [`LaneEncoder::cells_batch`] compiled for instruction set `isa` (for tests: every
-    /// instruction set gives the same cells).
-    pub fn cells_batch_isa(&self, isa: crate::simd::Isa, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
-        encode_dispatch(isa, self, x, out);
+    /// [`LaneEncoder::cells_batch`] with instruction set and lane width `choice` (for tests:
+    /// every choice gives the same cells).
+    pub fn cells_batch_with(&self, choice: Choice, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
+        match choice.lanes {
+            W16 => encode_x16(choice.isa, self, x, out),
+            _ => encode_x8(choice.isa, self, x, out),
+        }
     }
 }
 
-crate::multiversion!(fn encode_dispatch(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all);
+crate::multiversion!(fn encode_x8(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all8);
+crate::multiversion!(fn encode_x16(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all16);
 
 #[inline(always)]
-fn encode_all(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
+fn encode_all8(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
+    encode_all::<W>(encoder, x, out)
+}
+
+#[inline(always)]
+fn encode_all16(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
+    encode_all::<W16>(encoder, x, out)
+}
+
+#[inline(always)]
+fn encode_all<const N: usize>(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
     assert_eq!(x.len(), out.len());
-    for (xs, os) in x.chunks(W).zip(out.chunks_mut(W)) {
-        let lanes: [F32s; 4] = std::array::from_fn(|d| F32s(std::array::from_fn(|i| xs.get(i).map_or(0.0, |v| v[d]))));
+    for (xs, os) in x.chunks(N).zip(out.chunks_mut(N)) {
+        let lanes: [F32s<N>; 4] = std::array::from_fn(|d| F32s(std::array::from_fn(|i| xs.get(i).map_or(0.0, |v| v[d]))));
         let cells = encoder.cells(lanes);
         for (i, o) in os.iter_mut().enumerate() {
             *o = std::array::from_fn(|k| cells[k][i]);

@@ -67,10 +67,9 @@ fn fill(encoder: &LaneEncoder, table: &QTable, states: &[[f32; 4]], cells: &mut 
     for (s, c) in cells.iter().enumerate() {
         for module in 0..m {
             for joint in 0..2 {
-                let (lo, hi) = table.q_lanes(module, joint, c);
+                let q = table.q_lanes(module, joint, c);
                 let o = ((s * m + module) * 2 + joint) * OUT_STRIDE;
-                out[o..o + 8].copy_from_slice(&lo.0);
-                out[o + 8..o + 16].copy_from_slice(&hi.0);
+                out[o..o + OUT_STRIDE].copy_from_slice(&q.0);
             }
         }
     }

@@ -9,7 +9,7 @@ use rand_core::Rng;
 
 use super::{CELLS, TILINGS};
 use crate::rng::uniform;
-use crate::simd::{F32s, W};
+use crate::simd::F32s;
 
 /// Actions per joint (the paper's A has 11 position changes).
 pub const ACTIONS: usize = 11;
@@ -23,6 +23,16 @@ pub const JOINTS: usize = 2;
 #[repr(C, align(64))]
 pub struct Cell(pub [f32; STRIDE]);
 
+/// One cell of `QTable::random`: 11 weights uniform in (−init, init), padding zero.
+#[inline]
+fn random_cell<R: Rng>(init: f64, rng: &mut R) -> Cell {
+    let mut c = [0.0f32; STRIDE];
+    for w in &mut c[..ACTIONS] {
+        *w = (init * (2.0 * uniform(rng) - 1.0)) as f32;
+    }
+    Cell(c)
+}
+
 /// The Q-weights of all modules of one learner.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
@@ -34,16 +44,47 @@ impl QTable {
     /// M modules with every weight drawn uniformly from (−init, init); padding is zero.
     pub fn random<R: Rng>(modules: usize, init: f64, rng: &mut R) -> Self {
         let n = modules * JOINTS * TILINGS * CELLS;
-        let cells = (0..n)
-            .map(|_| {
-                let mut c = [0.0f32; STRIDE];
-                for w in &mut c[..ACTIONS] {
-                    *w = (init * (2.0 * uniform(rng) - 1.0)) as f32;
-                }
-                Cell(c)
-            })
-            .collect();
+        let cells = (0..n).map(|_| random_cell(init, rng)).collect();
         Self { modules, cells }
+    }
+
+    /// The cells that differ from those `random(modules, init, rng)` draws (bit for bit, so
+    /// a NaN or a −0 counts as changed), as a bitmap in layout order (bit i%8 of byte i/8),
+    /// followed by the 11 weights of each changed cell as little-endian bytes: a table that
+    /// has learnt in part of its input space is stored in proportion to that part. The
+    /// initial cells are drawn again one at a time, never held.
+    pub fn changes_from_random<R: Rng>(&self, init: f64, rng: &mut R) -> Vec<u8> {
+        let mut bitmap = vec![0u8; self.cells.len().div_ceil(8)];
+        let mut weights = Vec::new();
+        for (i, c) in self.cells.iter().enumerate() {
+            let initial = random_cell(init, rng);
+            if c.0.iter().zip(&initial.0).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                bitmap[i / 8] |= 1 << (i % 8);
+                for w in &c.0[..ACTIONS] {
+                    weights.extend_from_slice(&w.to_le_bytes());
+                }
+            }
+        }
+        bitmap.extend(weights);
+        bitmap
+    }
+
+    /// The table of `changes_from_random`: `random(modules, init, rng)` with the changed
+    /// cells written over it; `None` if the bytes do not fit `modules`.
+    pub fn from_changes<R: Rng>(modules: usize, init: f64, rng: &mut R, bytes: &[u8]) -> Option<Self> {
+        let mut table = Self::random(modules, init, rng);
+        let n = table.cells.len();
+        let (bitmap, weights) = bytes.split_at_checked(n.div_ceil(8))?;
+        let changed: Vec<usize> = (0..n).filter(|&i| bitmap[i / 8] >> (i % 8) & 1 == 1).collect();
+        if weights.len() != changed.len() * ACTIONS * 4 {
+            return None;
+        }
+        for (&i, chunk) in changed.iter().zip(weights.chunks_exact(ACTIONS * 4)) {
+            for (w, b) in table.cells[i].0.iter_mut().zip(chunk.chunks_exact(4)) {
+                *w = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            }
+        }
+        Some(table)
     }
 
     /// M modules, every weight zero (for tests).
@@ -62,27 +103,24 @@ impl QTable {
 
     /// All 11 Q-values q_{module, joint}(x, ·) of the input whose active cells are `cells`:
     /// each the sum of its K active weights. The 16 floats of each active cell are added as
-    /// two 8-lane vectors; the result equals [`QTable::q_all_scalar`] bit for bit (the same
-    /// additions in the same order).
-    #[inline]
+    /// one 16-lane vector (one AVX-512 register, two AVX2 ones); the result equals
+    /// [`QTable::q_all_scalar`] bit for bit (the same additions in the same order).
+    #[inline(always)]
     pub fn q_all(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> [f32; ACTIONS] {
-        let (lo, hi) = self.q_lanes(module, joint, cells);
+        let q = self.q_lanes(module, joint, cells);
         let mut out = [0.0; ACTIONS];
-        out[..W].copy_from_slice(&lo.0);
-        out[W..].copy_from_slice(&hi.0[..ACTIONS - W]);
+        out.copy_from_slice(&q.0[..ACTIONS]);
         out
     }
 
-    /// The 16 sums of `q_all` (11 Q-values and 5 padding zeros) as two lane vectors.
+    /// The 16 sums of `q_all` (11 Q-values and 5 padding zeros) as one lane vector.
     #[inline(always)]
-    pub fn q_lanes(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> (F32s, F32s) {
-        let (mut lo, mut hi) = (F32s::splat(0.0), F32s::splat(0.0));
+    pub fn q_lanes(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> F32s<STRIDE> {
+        let mut sum = F32s::splat(0.0);
         for (k, &c) in cells.iter().enumerate() {
-            let w = &self.cells[self.at(module, joint, k, c)].0;
-            lo = lo + F32s::load(&w[..W]);
-            hi = hi + F32s::load(&w[W..]);
+            sum = sum + F32s(self.cells[self.at(module, joint, k, c)].0);
         }
-        (lo, hi)
+        sum
     }
 
     /// `q_all` one action and one weight at a time: the scalar reference of the SIMD path.
@@ -112,7 +150,7 @@ impl QTable {
     }
 
     /// One Q-value q_{module, joint}(x, action).
-    #[inline]
+    #[inline(always)]
     pub fn q(&self, module: usize, joint: usize, cells: &[u32; TILINGS], action: usize) -> f32 {
         let mut sum = 0.0f32;
         for (k, &c) in cells.iter().enumerate() {
@@ -123,7 +161,7 @@ impl QTable {
 
     /// A learning step of size α on one CMAC output: α/K × `error` is added to each of its
     /// K active weights, so the output moves by α × `error`.
-    #[inline]
+    #[inline(always)]
     pub fn learn(&mut self, module: usize, joint: usize, cells: &[u32; TILINGS], action: usize, alpha: f32, error: f32) {
         let step = alpha / TILINGS as f32 * error;
         for (k, &c) in cells.iter().enumerate() {
@@ -135,14 +173,12 @@ impl QTable {
     /// The largest |weight| (∞ if any weight is not finite): a cheap watch on divergence,
     /// since no true Q-value exceeds a few units.
     pub fn max_abs(&self) -> f32 {
-        let mut m = F32s::splat(0.0);
+        let mut m = F32s::<STRIDE>::splat(0.0);
         let mut finite = true;
         for c in &self.cells {
-            for half in [F32s::load(&c.0[..W]), F32s::load(&c.0[W..])] {
-                let a = half.abs();
-                finite &= !(!a.lt(F32s::splat(f32::INFINITY))).any();
-                m = m.max(a);
-            }
+            let a = F32s(c.0).abs();
+            finite &= !(!a.lt(F32s::splat(f32::INFINITY))).any();
+            m = m.max(a);
         }
         if finite {
             m.0.iter().copied().fold(0.0, f32::max)
@@ -165,6 +201,19 @@ impl QTable {
             }
         }
         out
+    }
+
+    /// The CRC-32 of `to_bytes()`, computed without building it.
+    pub fn crc32(&self) -> u32 {
+        let mut h = crc32fast::Hasher::new();
+        let mut bytes = [0u8; ACTIONS * 4];
+        for c in &self.cells {
+            for (b, w) in bytes.chunks_exact_mut(4).zip(&c.0[..ACTIONS]) {
+                b.copy_from_slice(&w.to_le_bytes());
+            }
+            h.update(&bytes);
+        }
+        h.finalize()
     }
 
     /// The table of `to_bytes`; `None` if the length does not fit `modules`.

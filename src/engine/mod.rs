@@ -48,6 +48,12 @@ pub enum EngineError {
     Mismatch(String),
 }
 
+/// The stream that draws learner `seed`'s initial Q weights (a checkpoint stores only the
+/// weights that have changed since).
+pub fn weight_stream(seed: u64) -> Xoshiro256PlusPlus {
+    stream(seed, &[WEIGHTS])
+}
+
 /// One learner's training: its learner, its arms' streams and its place in the schedule.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
@@ -72,7 +78,7 @@ pub struct Run {
 impl Run {
     /// A learner at the start of training: random Q weights from its seed's weight stream.
     pub fn new(exp: &Experiment, seed: u64) -> Self {
-        let learner = Learner::new(exp.learner.clone(), &exp.tasks(), &mut stream(seed, &[WEIGHTS]));
+        let learner = Learner::new(exp.learner.clone(), &exp.tasks(), &mut weight_stream(seed));
         Self {
             seed,
             learner,
@@ -227,9 +233,6 @@ pub fn observe<R: Rng>(z: [f32; 4], noise: f32, rng: &mut R) -> [f32; 4] {
     })
 }
 
-/// Lanes a group of learners fills: one SIMD chunk of the physics kernel.
-const GROUP_LANES: usize = crate::simd::W;
-
 /// A group's lanes and the scratch of its periods, allocated once.
 struct Group {
     batch: ArmBatch,
@@ -257,8 +260,10 @@ impl Group {
 
 /// Learners × arms stepped in lockstep.
 ///
-/// The learners are split into groups of about [`GROUP_LANES`] arms; a group runs a whole
-/// cycle in its own batch, period by period, and groups run in parallel on rayon's pool.
+/// The learners are split into groups of about one physics chunk of arms (8 or 16 lanes,
+/// the kernel's [`Choice`](crate::simd::Choice)); a group runs a whole cycle in its own
+/// batch, period by period, its learning compiled for the chosen instruction set, and groups
+/// run in parallel on rayon's pool.
 /// Groups never share state, so a learner's results do not depend on the grouping, the
 /// thread count or its neighbours.
 pub struct Engine {
@@ -281,10 +286,21 @@ impl Engine {
 
     /// An engine over learners already part-way through training (from checkpoints).
     pub fn with_runs(exp: Experiment, runs: Vec<Run>) -> Self {
-        let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
+        Self::with_runs_and_choice(exp, runs, crate::arm::lanes::chosen().choice)
+    }
+
+    /// An engine whose hot loops run instruction set and lane width `choice` (for tests and
+    /// benchmarks: every choice gives bit-identical learners).
+    pub fn with_choice(exp: Experiment, seeds: &[u64], choice: crate::simd::Choice) -> Self {
+        let runs = seeds.iter().map(|&s| Run::new(&exp, s)).collect();
+        Self::with_runs_and_choice(exp, runs, choice)
+    }
+
+    fn with_runs_and_choice(exp: Experiment, runs: Vec<Run>, choice: crate::simd::Choice) -> Self {
+        let kernel = LaneKernel::new(&exp.arm, Some(&exp.world)).with_choice(choice);
         let encoder = encoder_of(&exp);
         // A group fills one SIMD chunk, unless that would leave threads idle.
-        let per_chunk = GROUP_LANES.div_ceil(exp.schedule.arms).max(1);
+        let per_chunk = choice.lanes.div_ceil(exp.schedule.arms).max(1);
         let group = per_chunk.min(runs.len().div_ceil(rayon::current_num_threads()).max(1));
         let mut engine = Self { rules: TrialRules::new(&exp), kernel, encoder, runs, group, groups: Vec::new(), exp };
         engine.set_group(group);
@@ -319,8 +335,7 @@ impl Engine {
                 observations: &mut group.observations,
                 next_cells: &mut group.next_cells,
             };
-            while rollout::period(rules, kernel, &mut group.batch, &mut group.lanes, &mut policy)? {}
-            Ok(())
+            group_periods(kernel.choice().isa, rules, kernel, &mut group.batch, &mut group.lanes, &mut policy, usize::MAX)
         })?;
         Ok(self.runs.iter_mut().enumerate().filter(|(r, _)| !done[*r]).map(|(r, run)| (r, run.end_cycle(exp))).collect())
     }
@@ -350,13 +365,40 @@ impl Engine {
                 observations: &mut group.observations,
                 next_cells: &mut group.next_cells,
             };
-            for _ in 0..periods {
-                rollout::period(rules, kernel, &mut group.batch, &mut group.lanes, &mut policy)?;
-            }
-            Ok(())
+            group_periods(kernel.choice().isa, rules, kernel, &mut group.batch, &mut group.lanes, &mut policy, periods)
         })?;
         Ok(self.runs.iter().map(|r| r.agent_steps).sum::<u64>() - before)
     }
+}
+
+crate::multiversion!(
+    /// Up to `periods` control periods of a group (fewer when its learners' trials run out:
+    /// a period with no trial changes nothing), compiled with everything it inlines — the
+    /// policy, the learner's rule, the Q gathers and softmaxes — for instruction set `isa`.
+    fn group_periods(
+        rules: &TrialRules,
+        kernel: &LaneKernel,
+        batch: &mut ArmBatch,
+        lanes: &mut Lanes,
+        policy: &mut Training<'_>,
+        periods: usize,
+    ) -> Result<(), EngineError> => group_periods_body
+);
+
+#[inline(always)]
+fn group_periods_body(
+    rules: &TrialRules,
+    kernel: &LaneKernel,
+    batch: &mut ArmBatch,
+    lanes: &mut Lanes,
+    policy: &mut Training<'_>,
+    periods: usize,
+) -> Result<(), EngineError> {
+    let mut done = 0;
+    while done < periods && rollout::period(rules, kernel, batch, lanes, policy)? {
+        done += 1;
+    }
+    Ok(())
 }
 
 /// The CMAC coder of an experiment (its joint ranges and resolution), in f32 lanes.
@@ -381,6 +423,7 @@ struct Training<'a> {
 impl Policy for Training<'_> {
     type Error = EngineError;
 
+    #[inline(always)]
     fn start(&mut self, lane: usize, batch: &mut ArmBatch) -> Result<Option<Trial>, EngineError> {
         let exp = self.exp;
         let arms = exp.schedule.arms;
@@ -399,6 +442,7 @@ impl Policy for Training<'_> {
         Ok(Some(Trial::new(task, module)))
     }
 
+    #[inline(always)]
     fn choose(&mut self, trials: &mut [Option<Trial>]) -> Result<(), EngineError> {
         let arms = self.exp.schedule.arms;
         for (lane, trial) in trials.iter_mut().enumerate() {
@@ -410,6 +454,7 @@ impl Policy for Training<'_> {
         Ok(())
     }
 
+    #[inline(always)]
     fn after(&mut self, trials: &mut [Option<Trial>], steps: &[Option<Step>], batch: &ArmBatch) -> Result<(), EngineError> {
         let exp = self.exp;
         let arms = exp.schedule.arms;
@@ -445,6 +490,7 @@ impl Training<'_> {
     /// Hints the CPU to fetch the weight lines lane `lane`'s update will read — every module
     /// at x, the likely next module at y — so that the misses of one arm overlap the update
     /// of the previous one.
+    #[inline(always)]
     fn prefetch(&self, lane: usize, t: &Trial, step: &Step) {
         let run = &self.runs[lane / self.exp.schedule.arms];
         let q = &run.learner.q;
@@ -468,6 +514,7 @@ impl Training<'_> {
     }
 
     /// The next module drawn, the learner's update (SPEC §4 steps 4–6), the cycle's counts.
+    #[inline(always)]
     fn learn(&mut self, lane: usize, t: &mut Trial, step: &Step) {
         let exp = self.exp;
         let arms = exp.schedule.arms;
@@ -477,7 +524,7 @@ impl Training<'_> {
         let y = self.next_cells[lane];
         run.agent_steps += 1;
         run.counts.steps += 1;
-        let next_module = (!outcome.terminated).then(|| run.learner.draw_module(t.task, outcome.augm, &mut run.arm_rngs[lane % arms]));
+        let next_module = if outcome.terminated { None } else { Some(run.learner.draw_module(t.task, outcome.augm, &mut run.arm_rngs[lane % arms])) };
         run.learner.update(
             &Transition {
                 task: t.task,

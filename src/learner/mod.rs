@@ -15,7 +15,7 @@ pub use config::{Architecture, ConfigError, LearnerConfig, Rules, MAX_MODULES, M
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
 use crate::rng::uniform;
-use crate::simd::{F32s, W};
+use crate::simd::{F32s, W16};
 use crate::tasks::{Task, AUGM_STATES};
 
 /// A Q weight beyond this magnitude is divergence: no return in these tasks exceeds a few
@@ -138,12 +138,14 @@ impl Learner {
         self.config.architecture == Architecture::Monolithic
     }
 
+    #[inline(always)]
     fn row(&self, task: usize, augm: u8) -> usize {
         debug_assert!(task < self.tasks && (augm as usize) < AUGM_STATES);
         task * AUGM_STATES + augm as usize
     }
 
     /// `monolithic`: the module of row (task, augm).
+    #[inline(always)]
     fn row_module(&self, task: usize, augm: u8) -> usize {
         let m = self.rows[self.row(task, augm)];
         debug_assert!(m != u16::MAX, "a row the task passes through");
@@ -151,6 +153,7 @@ impl Learner {
     }
 
     /// The gating outputs s[task][augm][·] (empty for `monolithic`).
+    #[inline(always)]
     pub fn gating_outputs(&self, task: usize, augm: u8) -> &[f32] {
         if self.monolithic() {
             return &[];
@@ -167,11 +170,13 @@ impl Learner {
     }
 
     /// g = softmax(s[task][augm]), the prior of the stochastic switch.
+    #[inline(always)]
     pub fn prior(&self, task: usize, augm: u8) -> [f32; MAX_MODULES] {
         softmax(self.gating_outputs(task, augm), 1.0)
     }
 
     /// b(task, augm) (0 for `monolithic`).
+    #[inline(always)]
     pub fn bias(&self, task: usize, augm: u8) -> [f32; JOINTS] {
         if self.monolithic() {
             return [0.0; JOINTS];
@@ -180,6 +185,7 @@ impl Learner {
     }
 
     /// sel drawn from g(task, augm); `monolithic`: the row's own module (no draw).
+    #[inline(always)]
     pub fn draw_module<R: Rng>(&self, task: usize, augm: u8, rng: &mut R) -> usize {
         if self.monolithic() {
             return self.row_module(task, augm);
@@ -189,6 +195,7 @@ impl Learner {
 
     /// The module with the largest gating output (the first on a tie); `monolithic`: the
     /// row's own module.
+    #[inline(always)]
     pub fn greedy_module(&self, task: usize, augm: u8) -> usize {
         if self.monolithic() {
             return self.row_module(task, augm);
@@ -197,20 +204,31 @@ impl Learner {
     }
 
     /// a_j drawn from P(a) ∝ exp(β q_{module, j}(x, a)) for each joint (Eq. 2).
+    #[inline(always)]
     pub fn draw_actions<R: Rng>(&self, module: usize, x: &Cells, beta: f32, rng: &mut R) -> [usize; JOINTS] {
-        std::array::from_fn(|j| {
+        // Plain loops, not `array::from_fn`: a closure handed to a std function is compiled
+        // apart from the engine's instruction-set dispatch (measured: 17 % of a period).
+        let mut a = [0; JOINTS];
+        for (j, a) in a.iter_mut().enumerate() {
             let q = self.q.q_all(module, j, x);
-            draw(&softmax::<ACTIONS>(&q, beta), rng)
-        })
+            *a = draw(&softmax::<ACTIONS>(&q, beta), rng);
+        }
+        a
     }
 
     /// argmax_a q_{module, j}(x, a) for each joint.
+    #[inline(always)]
     pub fn greedy_actions(&self, module: usize, x: &Cells) -> [usize; JOINTS] {
-        std::array::from_fn(|j| argmax(&self.q.q_all(module, j, x)))
+        let mut a = [0; JOINTS];
+        for (j, a) in a.iter_mut().enumerate() {
+            *a = argmax(&self.q.q_all(module, j, x));
+        }
+        a
     }
 
     /// The learning rule of one control step (SPEC §4 steps 4–6), under the paper's rules on
     /// which parts learn when.
+    #[inline(always)]
     pub fn update(&mut self, t: &Transition<'_>, phase: Phase) -> Update {
         if self.monolithic() {
             return self.update_monolithic(t);
@@ -231,7 +249,10 @@ impl Learner {
         }
         // K(t) = b(τ, u); Q̂(t) = q_sel(x, a) + K(t); q_des = D − K(t).
         let k = if t.composite { self.bias(t.task, t.augm) } else { [0.0; JOINTS] };
-        let q_des: [f32; JOINTS] = std::array::from_fn(|j| target[j] - k[j]);
+        let mut q_des = [0.0f32; JOINTS];
+        for j in 0..JOINTS {
+            q_des[j] = target[j] - k[j];
+        }
 
         // Step 5: each module's prediction q_i = [q_{i,1}(x, a_1), q_{i,2}(x, a_2)], its
         // Gaussian likelihood (Eq. 4) and the posterior h_i = g_i p_i / Σ g_j p_j (Eq. 5),
@@ -240,8 +261,11 @@ impl Learner {
         let mut log_h = [f32::NEG_INFINITY; MAX_MODULES];
         let s = self.gating_outputs(t.task, t.augm);
         for i in 0..m {
-            q_i[i] = std::array::from_fn(|j| self.q.q(i, j, t.x, t.actions[j]));
-            let dist2: f32 = (0..JOINTS).map(|j| (q_des[j] - q_i[i][j]).powi(2)).sum();
+            let mut dist2 = 0.0f32;
+            for j in 0..JOINTS {
+                q_i[i][j] = self.q.q(i, j, t.x, t.actions[j]);
+                dist2 += (q_des[j] - q_i[i][j]).powi(2);
+            }
             log_h[i] = s[i] - dist2 / (2.0 * sigma2);
         }
         let prior = softmax(s, 1.0);
@@ -294,6 +318,7 @@ impl Learner {
     /// Singh's one-for-one architecture: one-step Q-learning of the row's own module over the
     /// augmented state, D = R + max_l q_{(τ,u')}(y, l) (R when terminal), at every step, with
     /// the step α_Q/σ² that CQ-L gives a module of posterior 1.
+    #[inline(always)]
     fn update_monolithic(&mut self, t: &Transition<'_>) -> Update {
         let rate = self.config.alpha_q / (self.config.sigma * self.config.sigma);
         let mut target = [t.reward; JOINTS];
@@ -316,14 +341,15 @@ impl Learner {
 }
 
 /// softmax(β v) in the first v.len() entries of an N-array (the rest are 0). The
-/// exponentials are taken W at a time ([`F32s::exp`], bit-identical to the scalar `exp`);
-/// the sum runs in index order.
+/// exponentials are taken 16 at a time ([`F32s::exp`], bit-identical to the scalar `exp`),
+/// one vector for the 11 actions; the sum runs in index order.
+#[inline(always)]
 pub fn softmax<const N: usize>(v: &[f32], beta: f32) -> [f32; N] {
     debug_assert!(v.len() <= N);
     let mut out = [0.0f32; N];
     let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    for (o, chunk) in out.chunks_mut(W).zip(v.chunks(W)) {
-        let z = F32s::load_padded(chunk, max);
+    for (o, chunk) in out.chunks_mut(W16).zip(v.chunks(W16)) {
+        let z = F32s::<W16>::load_padded(chunk, max);
         let e = (F32s::splat(beta) * (z - F32s::splat(max))).exp();
         o[..chunk.len()].copy_from_slice(&e.0[..chunk.len()]);
     }
@@ -338,6 +364,7 @@ pub fn softmax<const N: usize>(v: &[f32], beta: f32) -> [f32; N] {
 }
 
 /// An index drawn with probabilities `p` (summing to 1).
+#[inline(always)]
 pub fn draw<R: Rng>(p: &[f32], rng: &mut R) -> usize {
     let u = uniform(rng) as f32;
     let mut acc = 0.0;
@@ -352,6 +379,7 @@ pub fn draw<R: Rng>(p: &[f32], rng: &mut R) -> usize {
 }
 
 /// The first index of the largest value.
+#[inline(always)]
 pub fn argmax(v: &[f32]) -> usize {
     let mut best = 0;
     for (i, &x) in v.iter().enumerate() {

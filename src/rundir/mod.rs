@@ -59,6 +59,10 @@ impl Architecture {
 pub struct Manifest {
     pub cqlarm_version: String,
     pub git_commit: String,
+    /// The instruction set and lane width of the hot loops in the process that created the
+    /// run (`avx512x16`, …; [`crate::arm::lanes::chosen`]): speed only, never results.
+    #[serde(default)]
+    pub simd: String,
     pub seed: u64,
     pub architecture: Architecture,
     pub experiment: Experiment,
@@ -66,7 +70,14 @@ pub struct Manifest {
 
 impl Manifest {
     pub fn new(exp: &Experiment, seed: u64) -> Self {
-        Self { cqlarm_version: VERSION.into(), git_commit: GIT_COMMIT.into(), seed, architecture: Architecture::of(exp), experiment: exp.clone() }
+        Self {
+            cqlarm_version: VERSION.into(),
+            git_commit: GIT_COMMIT.into(),
+            simd: crate::arm::lanes::chosen().choice.to_string(),
+            seed,
+            architecture: Architecture::of(exp),
+            experiment: exp.clone(),
+        }
     }
 
     /// A manifest from its JSON text, older layouts included (a variant once called
@@ -153,7 +164,7 @@ impl RunDir {
     pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32) -> Result<(), OutputError> {
         self.write_metrics(exp, rows)?;
         if run.cycles_done.is_multiple_of(every.max(1)) || run.finished(exp) {
-            self.write_checkpoint(run, rows)?;
+            self.write_checkpoint(exp, run, rows)?;
         }
         Ok(())
     }

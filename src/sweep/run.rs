@@ -22,6 +22,10 @@ use crate::summary::{Summary, Work};
 pub struct SweepManifest {
     pub cqlarm_version: String,
     pub git_commit: String,
+    /// The hot loops' instruction set and lane width in the process that created the sweep
+    /// (each process's own is in `sessions.jsonl`).
+    #[serde(default)]
+    pub simd: String,
     pub plan: Plan,
 }
 
@@ -75,7 +79,15 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
             return Err(SweepError::Exists(shown));
         }
         std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: shown.clone(), message: e.to_string() })?;
-        top.write_json("manifest.json", &SweepManifest { cqlarm_version: VERSION.into(), git_commit: GIT_COMMIT.into(), plan: plan.clone() })?;
+        top.write_json(
+            "manifest.json",
+            &SweepManifest {
+                cqlarm_version: VERSION.into(),
+                git_commit: GIT_COMMIT.into(),
+                simd: crate::arm::lanes::chosen().choice.to_string(),
+                plan: plan.clone(),
+            },
+        )?;
     }
     Ok(top)
 }
@@ -83,11 +95,10 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
 /// Appends this process's line to `sessions.jsonl`: whether it resumed, the learner-cycles
 /// that were done before it and those it ran — so a resumed sweep shows that it ran only the
 /// missing cycles.
-fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64) -> Result<(), SweepError> {
+fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64, io_seconds: f64) -> Result<(), SweepError> {
     let path = top.file("sessions.jsonl");
     let mut text = std::fs::read_to_string(&path).unwrap_or_default();
-    let line =
-        serde_json::json!({"pid": std::process::id(), "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds});
+    let line = serde_json::json!({"pid": std::process::id(), "simd": crate::arm::lanes::chosen().choice.to_string(), "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds, "io_seconds": io_seconds});
     text.push_str(&line.to_string());
     text.push('\n');
     Ok(crate::rundir::write_atomic(&path, text.as_bytes())?)
@@ -132,14 +143,18 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     let total = plan.learner_cycles();
     let steps_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
     let cycles_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
+    // Time spent writing metrics and checkpoints, between cycles.
+    let mut io = std::time::Duration::ZERO;
     while !engines.iter().all(Engine::finished) {
         let metrics: Vec<Vec<(usize, CycleMetrics)>> = engines.par_iter_mut().map(|e| e.run_cycle()).collect::<Result<_, _>>()?;
+        let io_start = Instant::now();
         for slot in &mut slots {
             let engine = &engines[slot.engine];
             let Some((_, m)) = metrics[slot.engine].iter().find(|(r, _)| *r == slot.index) else { continue };
             slot.rows.push(m.clone());
             slot.dir.record_cycle(&engine.exp, &engine.runs[slot.index], &slot.rows, plan.checkpoint_every)?;
         }
+        io += io_start.elapsed();
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
         let steps: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
         progress(&Progress { learner_cycles_done: done, learner_cycles: total, agent_steps: steps - steps_before, seconds: start.elapsed().as_secs_f64() });
@@ -147,10 +162,10 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
             for slot in &slots {
                 let run = &engines[slot.engine].runs[slot.index];
                 if !run.finished(&engines[slot.engine].exp) {
-                    slot.dir.write_checkpoint(run, &slot.rows)?;
+                    slot.dir.write_checkpoint(&engines[slot.engine].exp, run, &slot.rows)?;
                 }
             }
-            log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64())?;
+            log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64())?;
             return Ok(Finish::Stopped { learner_cycles_done: done, learner_cycles: total });
         }
     }
@@ -177,6 +192,6 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     };
     summary::write_csv(&top.file("summary.csv"), plan, &summaries)?;
     let cycles_after: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-    log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds)?;
+    log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds, io.as_secs_f64())?;
     Ok(Finish::Done(summaries))
 }
