@@ -24,7 +24,7 @@ echo "choices: $CHOICES"
 bench() {
   local label="$1" dir="$2"; shift 2
   local line
-  line=$(cd "$dir" && env "$@" cargo bench --bench learner_step -- "$FILTER" 2>&1 | grep -A2 "$FILTER" | grep thrpt | tail -1)
+  line=$(cd "$dir" && env "$@" cargo bench --bench learner_step -- "$FILTER" 2>&1 | grep -A2 -E '^engine_threads_2/32( |$)' | grep thrpt | tail -1)
   echo "$label $(echo "$line" | sed -E 's/.*\[[^ ]+ [^ ]+ ([^ ]+) ([KMG]?)elem\/s.*/\1 \2/' | awk '{m=($2=="K")?1e3:($2=="M")?1e6:($2=="G")?1e9:1; printf "%.0f", $1*m}')"
 }
 RESULTS=$(mktemp)

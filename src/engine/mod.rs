@@ -447,6 +447,9 @@ impl Policy for Training<'_> {
         let arms = self.exp.schedule.arms;
         for (lane, trial) in trials.iter_mut().enumerate() {
             if let Some(t) = trial {
+                // The update after the physics reads every module at x: its misses are
+                // started now and overlap the physics of the whole group.
+                self.prefetch_x(lane, t);
                 let run = &mut self.runs[lane / arms];
                 t.actions = run.learner.draw_actions(t.module, &self.cells[lane], self.beta[lane], &mut run.arm_rngs[lane % arms]);
             }
@@ -467,49 +470,48 @@ impl Policy for Training<'_> {
             };
         }
         self.encoder.cells_batch(self.observations, self.next_cells);
-        // Learn, one arm after another, each arm's weights prefetched while the previous arm
-        // updates (software pipelining; the order of every arm's draws is unchanged).
-        let next_active = |trials: &[Option<Trial>], from: usize| (from..trials.len()).find(|&l| trials[l].is_some());
-        let mut next = next_active(trials, 0);
-        if let Some(l) = next {
-            self.prefetch(l, trials[l].as_ref().expect("active"), steps[l].as_ref().expect("a step"));
-        }
-        while let Some(lane) = next {
-            next = next_active(trials, lane + 1);
-            if let Some(l) = next {
-                self.prefetch(l, trials[l].as_ref().expect("active"), steps[l].as_ref().expect("a step"));
+        // The target's weights at y (of the likely next module) for every arm first, so that
+        // their misses overlap each other and the updates before them.
+        for (lane, (trial, step)) in trials.iter().zip(steps).enumerate() {
+            if let (Some(t), Some(step)) = (trial, step) {
+                self.prefetch_y(lane, t, step);
             }
-            let step = steps[lane].expect("a step for every trial");
-            self.learn(lane, trials[lane].as_mut().expect("active"), &step);
+        }
+        // Learn, one arm after another (the order of every arm's draws is unchanged).
+        for (lane, (trial, step)) in trials.iter_mut().zip(steps).enumerate() {
+            if let (Some(t), Some(step)) = (trial.as_mut(), step) {
+                self.learn(lane, t, step);
+            }
         }
         Ok(())
     }
 }
 
 impl Training<'_> {
-    /// Hints the CPU to fetch the weight lines lane `lane`'s update will read — every module
-    /// at x, the likely next module at y — so that the misses of one arm overlap the update
-    /// of the previous one.
+    /// Hints the CPU to fetch the weight lines lane `lane`'s update will read at x: every
+    /// module's (the posterior weighs them all), or the row's own for `monolithic`.
     #[inline(always)]
-    fn prefetch(&self, lane: usize, t: &Trial, step: &Step) {
+    fn prefetch_x(&self, lane: usize, t: &Trial) {
         let run = &self.runs[lane / self.exp.schedule.arms];
         let q = &run.learner.q;
-        if run.learner.monolithic() {
+        let modules = if run.learner.monolithic() { t.module..t.module + 1 } else { 0..self.exp.learner.modules };
+        for i in modules {
             for j in 0..2 {
-                q.prefetch(t.module, j, &self.cells[lane]);
-            }
-        } else {
-            for i in 0..self.exp.learner.modules {
-                for j in 0..2 {
-                    q.prefetch(i, j, &self.cells[lane]);
-                }
+                q.prefetch(i, j, &self.cells[lane]);
             }
         }
-        if !step.outcome.terminated {
-            let likely = run.learner.greedy_module(t.task, step.outcome.augm);
-            for j in 0..2 {
-                q.prefetch(likely, j, &self.next_cells[lane]);
-            }
+    }
+
+    /// The same for the target at y: the likely next module's lines (the greedy one).
+    #[inline(always)]
+    fn prefetch_y(&self, lane: usize, t: &Trial, step: &Step) {
+        if step.outcome.terminated {
+            return;
+        }
+        let run = &self.runs[lane / self.exp.schedule.arms];
+        let likely = run.learner.greedy_module(t.task, step.outcome.augm);
+        for j in 0..2 {
+            run.learner.q.prefetch(likely, j, &self.next_cells[lane]);
         }
     }
 

@@ -61,6 +61,8 @@ struct Slot {
     index: usize,
     dir: RunDir,
     rows: Vec<CycleMetrics>,
+    /// Rows of `metrics.csv` this process has written.
+    on_disk: usize,
 }
 
 /// The sweep directory's manifest, checked against `plan` (resume) or written (a new sweep).
@@ -131,7 +133,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
                 dir.write_json("manifest.json", &Manifest::new(exp, l.seed))?;
                 (Run::new(exp, l.seed), Vec::new())
             };
-            slots.push(Slot { engine: engines.len(), index: runs.len(), dir, rows });
+            slots.push(Slot { engine: engines.len(), index: runs.len(), dir, rows, on_disk: 0 });
             runs.push(run);
         }
         if !runs.is_empty() {
@@ -152,7 +154,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
             let engine = &engines[slot.engine];
             let Some((_, m)) = metrics[slot.engine].iter().find(|(r, _)| *r == slot.index) else { continue };
             slot.rows.push(m.clone());
-            slot.dir.record_cycle(&engine.exp, &engine.runs[slot.index], &slot.rows, plan.checkpoint_every)?;
+            slot.dir.record_cycle(&engine.exp, &engine.runs[slot.index], &slot.rows, plan.checkpoint_every, &mut slot.on_disk)?;
         }
         io += io_start.elapsed();
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
