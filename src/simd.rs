@@ -1,13 +1,14 @@
 //! A small lane abstraction for the f32 hot loops, and runtime selection of the
 //! instruction set.
 //!
-//! [`F32s`] holds [`W`] f32 lanes and reads like scalar arithmetic; every operation is a
-//! fixed-length loop that LLVM turns into vector instructions. The same source is compiled
-//! several times (plain x86-64, AVX2, AVX-512) and [`Isa::detect`] picks one at run time
-//! (stable Rust has no `std::simd`). No operation is fused (Rust never contracts
-//! `a * b + c` into an FMA) and every lane function used here is exactly rounded IEEE
-//! arithmetic, so every instruction set gives bit-identical results — tested in
-//! `tests/physics.rs`.
+//! [`F32s<N>`] holds N f32 lanes (8 unless said otherwise) and reads like scalar arithmetic;
+//! every operation is a fixed-length loop that LLVM turns into vector instructions. The same
+//! source is compiled several times (plain x86-64, AVX2, AVX-512; 8 and 16 lanes) and a
+//! [`Choice`] of instruction set and lane width, measured at start-up
+//! (`arm::lanes::chosen`), picks one at run time (stable Rust has no `std::simd`). No
+//! operation is fused (Rust never contracts `a * b + c` into an FMA) and every lane function
+//! used here is exactly rounded IEEE arithmetic, so every choice gives bit-identical results
+//! — tested in `tests/physics.rs`, `tests/learner.rs` and `tests/training.rs`.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 use std::sync::OnceLock;
@@ -246,12 +247,6 @@ pub enum Isa {
 }
 
 impl Isa {
-    /// The best instruction set this CPU has, by feature flags alone (AVX-512, else AVX2,
-    /// else Generic). What the hot loops use is a [`Choice`], made by measurement.
-    pub fn detect() -> Isa {
-        *Isa::available().last().expect("Generic is always available")
-    }
-
     /// Every instruction set this CPU can run, worst first.
     pub fn available() -> Vec<Isa> {
         let mut isas = vec![Isa::Generic];

@@ -43,13 +43,12 @@ pub fn train(exp: &Experiment, seed: u64, out: &Path, mut progress: impl FnMut(&
     let start = Instant::now();
     let mut engine = Engine::new(exp.clone(), &[seed]);
     let mut rows = Vec::new();
-    let mut on_disk = 0;
     while !engine.finished() {
         for (_, m) in engine.run_cycle()? {
             rows.push(m);
         }
         let run = &engine.runs[0];
-        dir.record_cycle(exp, run, &rows, CHECKPOINT_EVERY, &mut on_disk)?;
+        dir.record_cycle(exp, run, &rows, CHECKPOINT_EVERY)?;
         progress(&Progress {
             metrics: rows.last().expect("a cycle ran"),
             cycles_total: exp.schedule.cycles(),

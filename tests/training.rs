@@ -219,37 +219,32 @@ fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
     }
 }
 
-/// Property: `metrics.csv` grows by one appended row per cycle and is byte for byte the
-/// whole rendering of the rows (`render_csv`); a process that starts from a checkpoint's
-/// rows (its count of rows on disk 0) writes the file whole, so a partial row that a killed
-/// process appended after its checkpoint is gone.
+/// Property: `metrics.csv` is written with each checkpoint (every 2 cycles here, and at the
+/// end), whole, and equals the rendering of the checkpoint's rows byte for byte; between
+/// checkpoints it keeps the last checkpoint's rows, so the two always agree.
 #[test]
-fn metrics_rows_are_appended_and_a_restart_rewrites_the_file_whole() {
+fn metrics_are_written_with_each_checkpoint_and_agree_with_it() {
     use cqlarm::engine::metrics::render_csv;
-    let exp = tiny("baseline");
+    let mut exp = tiny("baseline");
+    exp.schedule.cycles_elemental = 4;
     let mut engine = Engine::new(exp.clone(), &[6]);
     let dir = std::env::temp_dir().join(format!("cqlarm-metrics-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let rd = RunDir::create(&dir).unwrap();
-    let (mut rows, mut on_disk) = (Vec::new(), 0);
-    let mut sizes = Vec::new();
+    let mut rows = Vec::new();
     while !engine.finished() {
         rows.extend(engine.run_cycle().unwrap().into_iter().map(|(_, m)| m));
-        rd.record_cycle(&exp, &engine.runs[0], &rows, 2, &mut on_disk).unwrap();
-        let text = std::fs::read_to_string(rd.file("metrics.csv")).unwrap();
-        assert_eq!(text, render_csv(&exp, &rows), "after cycle {}", rows.len());
-        sizes.push(text.len());
+        rd.record_cycle(&exp, &engine.runs[0], &rows, 2).unwrap();
+        let saved = if rows.len() == 5 { 5 } else { rows.len() / 2 * 2 };
+        let text = std::fs::read_to_string(rd.file("metrics.csv")).unwrap_or_default();
+        if saved == 0 {
+            assert!(text.is_empty(), "nothing before the first checkpoint");
+            continue;
+        }
+        assert_eq!(text, render_csv(&exp, &rows[..saved]), "after cycle {}", rows.len());
+        let (_, ckpt_rows): (Run, _) = rd.read_checkpoint(&exp).unwrap();
+        assert_eq!(ckpt_rows, rows[..saved]);
     }
-    assert_eq!(on_disk, 3);
-    assert!(sizes.windows(2).all(|w| w[1] > w[0]));
-    // A killed process left half a row; the restart from the cycle-2 checkpoint's rows
-    // writes the file whole.
-    let mut f = std::fs::OpenOptions::new().append(true).open(rd.file("metrics.csv")).unwrap();
-    std::io::Write::write_all(&mut f, b"4,2,150,1").unwrap();
-    let (run, ckpt_rows): (Run, _) = rd.read_checkpoint(&exp).unwrap();
-    assert_eq!(ckpt_rows.len(), 3, "the checkpoint at the run's end");
-    let mut restarted = 0;
-    rd.record_cycle(&exp, &run, &ckpt_rows, 2, &mut restarted).unwrap();
-    assert_eq!(std::fs::read_to_string(rd.file("metrics.csv")).unwrap(), render_csv(&exp, &ckpt_rows));
+    assert_eq!(rows.len(), 5);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -153,46 +153,27 @@ impl RunDir {
         write_atomic(&self.file("metrics.csv"), crate::engine::metrics::render_csv(exp, rows).as_bytes())
     }
 
-    /// Appends one row to `metrics.csv` (the same bytes a whole rewrite would end with),
-    /// flushed to disk when `sync`.
-    fn append_metrics(&self, exp: &Experiment, row: &CycleMetrics, sync: bool) -> Result<(), OutputError> {
-        use std::io::Write;
-        let path = self.file("metrics.csv");
-        let failed = |e: std::io::Error| OutputError::Write { path: shown_path(&path), message: e.to_string() };
-        let text = crate::engine::metrics::render_csv(exp, std::slice::from_ref(row));
-        let line = &text[text.find('\n').map_or(text.len(), |i| i + 1)..];
-        let mut file = std::fs::OpenOptions::new().append(true).open(&path).map_err(failed)?;
-        file.write_all(line.as_bytes()).map_err(failed)?;
-        if sync {
-            file.sync_data().map_err(failed)?;
-        }
-        Ok(())
-    }
-
     /// `metrics.csv` as columns.
     pub fn read_metrics(&self) -> Result<MetricsTable, OutputError> {
         let text = self.read_text("metrics.csv")?;
         crate::engine::metrics::parse_csv(&text).map_err(|message| OutputError::Invalid { path: shown_path(&self.file("metrics.csv")), message })
     }
 
-    /// After a cycle (what `train` and `sweep` both do): the cycle's row appended to
-    /// `metrics.csv`, and the checkpoint every `every` cycles and at the run's end, with
-    /// `metrics.csv` flushed to disk before it. `on_disk` is the number of rows this process
-    /// has written to the file (0 at first): unless it is the rows before this cycle, the
-    /// file is written whole, atomically — so a resumed run starts from its checkpoint's
-    /// rows, dropping any a killed process appended after its last checkpoint. (Rewriting the
-    /// file whole every cycle wrote O(cycles²) bytes: 0.47 GB for a 32-seed paper sweep.)
-    pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32, on_disk: &mut usize) -> Result<(), OutputError> {
-        let checkpoint = run.cycles_done.is_multiple_of(every.max(1)) || run.finished(exp);
-        match rows.split_last() {
-            Some((last, before)) if *on_disk > 0 && *on_disk == before.len() => self.append_metrics(exp, last, checkpoint)?,
-            _ => self.write_metrics(exp, rows)?,
-        }
-        *on_disk = rows.len();
-        if checkpoint {
-            self.write_checkpoint(exp, run, rows)?;
+    /// After a cycle (what `train` and `sweep` both do): every `every` cycles and at the
+    /// run's end, [`RunDir::save`]. (`metrics.csv` was once rewritten after every cycle:
+    /// O(cycles²) bytes, 0.47 GB for a 32-seed paper sweep; now it follows the checkpoints.)
+    pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32) -> Result<(), OutputError> {
+        if run.cycles_done.is_multiple_of(every.max(1)) || run.finished(exp) {
+            self.save(exp, run, rows)?;
         }
         Ok(())
+    }
+
+    /// `metrics.csv` and the checkpoint, each written whole and atomically, metrics first:
+    /// the two always hold the same cycles once the checkpoint is written.
+    pub fn save(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics]) -> Result<(), OutputError> {
+        self.write_metrics(exp, rows)?;
+        self.write_checkpoint(exp, run, rows)
     }
 
     /// Removes temporary files a killed writer left here; returns how many.

@@ -61,8 +61,6 @@ struct Slot {
     index: usize,
     dir: RunDir,
     rows: Vec<CycleMetrics>,
-    /// Rows of `metrics.csv` this process has written.
-    on_disk: usize,
 }
 
 /// The sweep directory's manifest, checked against `plan` (resume) or written (a new sweep).
@@ -133,7 +131,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
                 dir.write_json("manifest.json", &Manifest::new(exp, l.seed))?;
                 (Run::new(exp, l.seed), Vec::new())
             };
-            slots.push(Slot { engine: engines.len(), index: runs.len(), dir, rows, on_disk: 0 });
+            slots.push(Slot { engine: engines.len(), index: runs.len(), dir, rows });
             runs.push(run);
         }
         if !runs.is_empty() {
@@ -154,7 +152,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
             let engine = &engines[slot.engine];
             let Some((_, m)) = metrics[slot.engine].iter().find(|(r, _)| *r == slot.index) else { continue };
             slot.rows.push(m.clone());
-            slot.dir.record_cycle(&engine.exp, &engine.runs[slot.index], &slot.rows, plan.checkpoint_every, &mut slot.on_disk)?;
+            slot.dir.record_cycle(&engine.exp, &engine.runs[slot.index], &slot.rows, plan.checkpoint_every)?;
         }
         io += io_start.elapsed();
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
@@ -164,7 +162,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
             for slot in &slots {
                 let run = &engines[slot.engine].runs[slot.index];
                 if !run.finished(&engines[slot.engine].exp) {
-                    slot.dir.write_checkpoint(&engines[slot.engine].exp, run, &slot.rows)?;
+                    slot.dir.save(&engines[slot.engine].exp, run, &slot.rows)?;
                 }
             }
             log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64())?;
