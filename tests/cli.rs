@@ -400,3 +400,34 @@ fn remaining_options_and_the_exit_code_contract() {
     let e = one_line_failure(&cqlarm(&["sweep", "--seeds", "2", "--first-seed", "18446744073709551615", "--quiet", "--out", dir.join("s2").to_str().unwrap()]));
     assert!(e.contains("first-seed"), "{e}");
 }
+
+/// Property: `CQLARM_SIMD` picks the instruction set and lane width — `sweep --dry-run`
+/// prints the one set and says it came from the variable, and writes nothing — while a value
+/// that is not a choice, or one this CPU cannot run, is refused with one line naming the
+/// variable before any work. Without it, the dry run prints the measured choice and every
+/// candidate's speed.
+#[test]
+fn cqlarm_simd_sets_the_choice_and_a_bad_value_is_refused_in_one_line() {
+    let out = scratch("simd");
+    let run = |value: Option<&str>| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_cqlarm"));
+        c.args(["sweep", "--seeds", "1", "--dry-run", "--out", out.join("sweep").to_str().unwrap()]);
+        match value {
+            Some(v) => c.env("CQLARM_SIMD", v),
+            None => c.env_remove("CQLARM_SIMD"),
+        };
+        c.output().unwrap()
+    };
+    let set = run(Some("genericx16"));
+    assert!(set.status.success(), "{}", String::from_utf8_lossy(&set.stderr));
+    let text = String::from_utf8(set.stdout).unwrap();
+    assert!(text.lines().any(|l| l == "simd: genericx16 (CQLARM_SIMD)"), "{text}");
+    assert!(!out.join("sweep").exists(), "a dry run writes nothing");
+    let measured = String::from_utf8(run(None).stdout).unwrap();
+    let line = measured.lines().find(|l| l.starts_with("simd: ")).expect("a simd line");
+    assert!(line.contains("(measured: genericx8 ") && line.contains("genericx16 "), "{line}");
+    for (bad, says) in [("avx9x8", "is not generic, avx2 or avx512"), ("avx2x12", "8 or 16"), ("fast", "is not <isa>x<lanes>")] {
+        let e = one_line_failure(&run(Some(bad)));
+        assert!(e.contains(&format!("CQLARM_SIMD={bad}")) && e.contains(says), "{bad}: {e}");
+    }
+}
