@@ -33,6 +33,31 @@ fn random_cell<R: Rng>(init: f64, rng: &mut R) -> Cell {
     Cell(c)
 }
 
+/// Bytes of one cell as stored: its 11 weights, little-endian.
+const CELL_BYTES: usize = ACTIONS * 4;
+
+impl Cell {
+    /// The stored bytes of the cell (padding left out).
+    #[inline]
+    fn bytes(&self) -> [u8; CELL_BYTES] {
+        let mut out = [0u8; CELL_BYTES];
+        for (b, w) in out.chunks_exact_mut(4).zip(&self.0[..ACTIONS]) {
+            b.copy_from_slice(&w.to_le_bytes());
+        }
+        out
+    }
+
+    /// The cell of `bytes` (padding zero); `bytes` holds exactly `CELL_BYTES`.
+    #[inline]
+    fn from_bytes(bytes: &[u8]) -> Cell {
+        let mut c = [0.0f32; STRIDE];
+        for (w, b) in c.iter_mut().zip(bytes.chunks_exact(4)) {
+            *w = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+        Cell(c)
+    }
+}
+
 /// The Q-weights of all modules of one learner.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
@@ -60,9 +85,7 @@ impl QTable {
             let initial = random_cell(init, rng);
             if c.0.iter().zip(&initial.0).any(|(a, b)| a.to_bits() != b.to_bits()) {
                 bitmap[i / 8] |= 1 << (i % 8);
-                for w in &c.0[..ACTIONS] {
-                    weights.extend_from_slice(&w.to_le_bytes());
-                }
+                weights.extend_from_slice(&c.bytes());
             }
         }
         bitmap.extend(weights);
@@ -76,13 +99,11 @@ impl QTable {
         let n = table.cells.len();
         let (bitmap, weights) = bytes.split_at_checked(n.div_ceil(8))?;
         let changed: Vec<usize> = (0..n).filter(|&i| bitmap[i / 8] >> (i % 8) & 1 == 1).collect();
-        if weights.len() != changed.len() * ACTIONS * 4 {
+        if weights.len() != changed.len() * CELL_BYTES {
             return None;
         }
-        for (&i, chunk) in changed.iter().zip(weights.chunks_exact(ACTIONS * 4)) {
-            for (w, b) in table.cells[i].0.iter_mut().zip(chunk.chunks_exact(4)) {
-                *w = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-            }
+        for (&i, chunk) in changed.iter().zip(weights.chunks_exact(CELL_BYTES)) {
+            table.cells[i] = Cell::from_bytes(chunk);
         }
         Some(table)
     }
@@ -194,11 +215,9 @@ impl QTable {
 
     /// The 11 real weights of every cell in layout order, as little-endian bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.cells.len() * ACTIONS * 4);
+        let mut out = Vec::with_capacity(self.cells.len() * CELL_BYTES);
         for c in &self.cells {
-            for w in &c.0[..ACTIONS] {
-                out.extend_from_slice(&w.to_le_bytes());
-            }
+            out.extend_from_slice(&c.bytes());
         }
         out
     }
@@ -206,12 +225,8 @@ impl QTable {
     /// The CRC-32 of `to_bytes()`, computed without building it.
     pub fn crc32(&self) -> u32 {
         let mut h = crc32fast::Hasher::new();
-        let mut bytes = [0u8; ACTIONS * 4];
         for c in &self.cells {
-            for (b, w) in bytes.chunks_exact_mut(4).zip(&c.0[..ACTIONS]) {
-                b.copy_from_slice(&w.to_le_bytes());
-            }
-            h.update(&bytes);
+            h.update(&c.bytes());
         }
         h.finalize()
     }
@@ -219,19 +234,10 @@ impl QTable {
     /// The table of `to_bytes`; `None` if the length does not fit `modules`.
     pub fn from_bytes(modules: usize, bytes: &[u8]) -> Option<Self> {
         let n = modules * JOINTS * TILINGS * CELLS;
-        if bytes.len() != n * ACTIONS * 4 {
+        if bytes.len() != n * CELL_BYTES {
             return None;
         }
-        let cells = bytes
-            .chunks_exact(ACTIONS * 4)
-            .map(|chunk| {
-                let mut c = [0.0f32; STRIDE];
-                for (w, b) in c.iter_mut().zip(chunk.chunks_exact(4)) {
-                    *w = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-                }
-                Cell(c)
-            })
-            .collect();
+        let cells = bytes.chunks_exact(CELL_BYTES).map(Cell::from_bytes).collect();
         Some(Self { modules, cells })
     }
 }

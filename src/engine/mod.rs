@@ -280,8 +280,7 @@ pub struct Engine {
 impl Engine {
     /// An engine for the learners of `seeds`, all of experiment `exp` (validated).
     pub fn new(exp: Experiment, seeds: &[u64]) -> Self {
-        let runs = seeds.iter().map(|&s| Run::new(&exp, s)).collect();
-        Self::with_runs(exp, runs)
+        Self::with_choice(exp, seeds, crate::arm::lanes::chosen().choice)
     }
 
     /// An engine over learners already part-way through training (from checkpoints).
