@@ -103,9 +103,14 @@ impl<const N: usize> F32s<N> {
     /// Up to N values of `s`, the missing lanes set to `pad`.
     #[inline(always)]
     pub fn load_padded(s: &[f32], pad: f32) -> F32s<N> {
+        // Lane by lane, not `copy_from_slice`: a copy of a length known only at run time is a
+        // call to `memcpy`.
         let mut r = [pad; N];
-        let n = s.len().min(N);
-        r[..n].copy_from_slice(&s[..n]);
+        for (i, r) in r.iter_mut().enumerate() {
+            if i < s.len() {
+                *r = s[i];
+            }
+        }
         F32s(r)
     }
     /// Writes the first `s.len().min(N)` lanes to `s`.
@@ -133,6 +138,21 @@ impl<const N: usize> F32s<N> {
     #[inline(always)]
     pub fn max(self, o: F32s<N>) -> F32s<N> {
         F32s::select(self.gt(o), self, o)
+    }
+    /// The largest lane as `f32::max` folds them (NaN lanes ignored, −∞ if all are NaN),
+    /// taken as a tree of halves: the maximum of finite values is exact, so the order of the
+    /// comparisons changes nothing (except which zero of a +0/−0 tie is returned).
+    #[inline(always)]
+    pub fn max_lane(self) -> f32 {
+        let mut a = self.0;
+        let mut half = N / 2;
+        while half > 0 {
+            for i in 0..half {
+                a[i] = a[i].max(a[i + half]);
+            }
+            half /= 2;
+        }
+        a[0].max(f32::NEG_INFINITY)
     }
     /// Lane-wise `if m { a } else { b }`.
     #[inline(always)]
@@ -187,6 +207,17 @@ impl<const N: usize> Mask<N> {
     #[inline(always)]
     pub fn splat(v: bool) -> Mask<N> {
         Mask([if v { u32::MAX } else { 0 }; N])
+    }
+    /// The first `n` lanes true, the rest false.
+    #[inline(always)]
+    pub fn first(n: usize) -> Mask<N> {
+        let mut m = [0; N];
+        for (i, m) in m.iter_mut().enumerate() {
+            if i < n {
+                *m = u32::MAX;
+            }
+        }
+        Mask(m)
     }
     /// Lane i is true where bit `bit` of `bits[i]` is set.
     #[inline(always)]
@@ -439,6 +470,33 @@ impl<const N: usize> F32s<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn max_lane_is_the_folded_maximum() {
+        // Random lanes, some NaN or infinite: the tree gives the fold's value (no ±0 ties).
+        let mut rng = crate::rng::stream(5, &[1]);
+        for case in 0..10_000 {
+            let mut v = [0.0f32; 16];
+            for (i, x) in v.iter_mut().enumerate() {
+                let u = crate::rng::uniform(&mut rng);
+                *x = match (case + i) % 13 {
+                    0 => f32::NAN,
+                    1 if case % 3 == 0 => f32::INFINITY,
+                    2 if case % 3 == 1 => f32::NEG_INFINITY,
+                    _ => (100.0 * u - 50.0) as f32 + 0.5,
+                };
+            }
+            if case % 11 == 0 {
+                v = [f32::NAN; 16];
+            }
+            let want = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            assert_eq!(F32s(v).max_lane().to_bits(), want.to_bits(), "{v:?}");
+            let mut w = [0.0f32; 8];
+            w.copy_from_slice(&v[..8]);
+            let want = w.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            assert_eq!(F32s(w).max_lane().to_bits(), want.to_bits(), "{w:?}");
+        }
+    }
 
     #[test]
     fn lane_exp_equals_scalar_exp_bit_for_bit() {

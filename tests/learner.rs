@@ -283,3 +283,77 @@ fn max_abs_weight_watches_for_divergence() {
     q.learn(0, 0, &Y, 0, 1.0, f32::NAN);
     assert_eq!(q.max_abs(), f32::INFINITY);
 }
+
+/// The scalar reference of `learner::softmax`: the maximum folded, `simd::exp` one value at
+/// a time, the sum in index order, each value divided by it.
+fn softmax_scalar(v: &[f32], beta: f32) -> Vec<f32> {
+    let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let e: Vec<f32> = v.iter().map(|&z| cqlarm::simd::exp(beta * (z - max))).collect();
+    let mut sum = 0.0f32;
+    for &x in &e {
+        sum += x;
+    }
+    e.iter().map(|&x| x / sum).collect()
+}
+
+/// The scalar reference of `learner::draw`: the first index whose partial sum exceeds u,
+/// found with a branch per index; else the last index with mass.
+fn draw_scalar(p: &[f32], u: f32) -> usize {
+    let mut acc = 0.0f32;
+    for (i, &pi) in p.iter().enumerate() {
+        acc += pi;
+        if u < acc {
+            return i;
+        }
+    }
+    p.iter().rposition(|&pi| pi > 0.0).unwrap_or(0)
+}
+
+#[test]
+fn softmax_and_draw_equal_their_scalar_references_bit_for_bit() {
+    // Random Q-like values over every length the learner uses (the modules' ≤ 8, the 11
+    // actions, and past 16), β from 0.01 to 1,000 (exponentials that underflow to 0 among
+    // them), some entries −∞ or tied; each draw from the same stream as the reference's.
+    let mut rng = stream(11, &[3]);
+    for case in 0..20_000 {
+        let n = 1 + case % 20;
+        let beta = 10f32.powf(-2.0 + 5.0 * uniform(&mut rng) as f32);
+        let mut v: Vec<f32> = (0..n).map(|_| (4.0 * uniform(&mut rng) - 2.0) as f32).collect();
+        if case % 7 == 0 {
+            v[case % n] = f32::NEG_INFINITY;
+        }
+        if case % 5 == 0 && n > 1 {
+            v[n - 1] = v[0];
+        }
+        let want = softmax_scalar(&v, beta);
+        let got = cqlarm::learner::softmax::<20>(&v, beta);
+        for i in 0..20 {
+            let w = if i < n { want[i] } else { 0.0 };
+            assert_eq!(got[i].to_bits(), w.to_bits(), "softmax({v:?}, {beta})[{i}] = {} vs {w}", got[i]);
+        }
+        let mut a = rng.clone();
+        let u = uniform(&mut rng) as f32;
+        assert_eq!(cqlarm::learner::draw(&got[..n], &mut a), draw_scalar(&want, u), "draw from {want:?} at u = {u}");
+    }
+    // u above the last partial sum (rounding): the last index with mass; and all mass 0.
+    let mut one = OneStream(u64::MAX);
+    assert_eq!(cqlarm::learner::draw(&[0.5, 0.25, 0.0], &mut one), 1);
+    assert_eq!(cqlarm::learner::draw(&[0.0, 0.0], &mut one), 0);
+}
+
+/// A stream that always gives the same word (`u64::MAX`: u just below 1).
+struct OneStream(u64);
+
+impl rand_core::TryRng for OneStream {
+    type Error = std::convert::Infallible;
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        Ok(self.0 as u32)
+    }
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        Ok(self.0)
+    }
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        dst.fill(0xff);
+        Ok(())
+    }
+}

@@ -9,7 +9,7 @@ use rand_core::Rng;
 
 use super::{CELLS, TILINGS};
 use crate::rng::uniform;
-use crate::simd::F32s;
+use crate::simd::{F32s, Mask};
 
 /// Actions per joint (the paper's A has 11 position changes).
 pub const ACTIONS: usize = 11;
@@ -142,6 +142,12 @@ impl QTable {
             sum = sum + F32s(self.cells[self.at(module, joint, k, c)].0);
         }
         sum
+    }
+
+    /// max_a q_{module, joint}(x, a): the largest of `q_all` as `f32::max` folds it.
+    #[inline(always)]
+    pub fn max_q(&self, module: usize, joint: usize, cells: &[u32; TILINGS]) -> f32 {
+        F32s::select(Mask::first(ACTIONS), self.q_lanes(module, joint, cells), F32s::splat(f32::NEG_INFINITY)).max_lane()
     }
 
     /// `q_all` one action and one weight at a time: the scalar reference of the SIMD path.

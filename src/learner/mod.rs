@@ -15,7 +15,7 @@ pub use config::{Architecture, ConfigError, LearnerConfig, Rules, MAX_MODULES, M
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
 use crate::rng::uniform;
-use crate::simd::{F32s, W16};
+use crate::simd::{F32s, W, W16};
 use crate::tasks::{Task, AUGM_STATES};
 
 /// A Q weight beyond this magnitude is divergence: no return in these tasks exceeds a few
@@ -208,10 +208,20 @@ impl Learner {
     pub fn draw_actions<R: Rng>(&self, module: usize, x: &Cells, beta: f32, rng: &mut R) -> [usize; JOINTS] {
         // Plain loops, not `array::from_fn`: a closure handed to a std function is compiled
         // apart from the engine's instruction-set dispatch (measured: 17 % of a period).
-        let mut a = [0; JOINTS];
-        for (j, a) in a.iter_mut().enumerate() {
+        // Both joints' distributions side by side (their chains overlap), then the draws in
+        // joint order.
+        let mut z = [[F32s::splat(0.0); 2]; JOINTS];
+        for (j, z) in z.iter_mut().enumerate() {
             let q = self.q.q_all(module, j, x);
-            *a = draw(&softmax::<ACTIONS>(&q, beta), rng);
+            *z = [F32s::load_padded(&q[..W], f32::NEG_INFINITY), F32s::load_padded(&q[W..], f32::NEG_INFINITY)];
+        }
+        let p = softmax_rows(z, beta);
+        let mut a = [0; JOINTS];
+        for (a, [lo, hi]) in a.iter_mut().zip(p) {
+            let mut pj = [0.0f32; 2 * W];
+            pj[..W].copy_from_slice(&lo.0);
+            pj[W..].copy_from_slice(&hi.0);
+            *a = draw(&pj[..ACTIONS], rng);
         }
         a
     }
@@ -243,8 +253,7 @@ impl Learner {
             let next = t.next_module.expect("a non-terminal step draws sel(t+1)");
             let b_next = if t.composite { self.bias(t.task, t.next_augm) } else { [0.0; JOINTS] };
             for j in 0..JOINTS {
-                let q_next = self.q.q_all(next, j, t.y);
-                target[j] += q_next.iter().copied().fold(f32::NEG_INFINITY, f32::max) + b_next[j];
+                target[j] += self.q.max_q(next, j, t.y) + b_next[j];
             }
         }
         // K(t) = b(τ, u); Q̂(t) = q_sel(x, a) + K(t); q_des = D − K(t).
@@ -268,8 +277,7 @@ impl Learner {
             }
             log_h[i] = s[i] - dist2 / (2.0 * sigma2);
         }
-        let prior = softmax(s, 1.0);
-        let posterior = softmax(&log_h[..m], 1.0);
+        let [prior, posterior] = softmax_two(s, &log_h[..m]);
 
         // Step 6: which parts learn (the paper's §3.2 and §6.3, each a switch of `Rules`). In
         // a composite task the Q-modules learn only in steps that keep augm and the bias only
@@ -325,7 +333,7 @@ impl Learner {
         if !t.terminated {
             let next = t.next_module.expect("a non-terminal step draws sel(t+1)");
             for (j, d) in target.iter_mut().enumerate() {
-                *d += self.q.q_all(next, j, t.y).iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                *d += self.q.max_q(next, j, t.y);
             }
         }
         for (j, d) in target.iter().enumerate() {
@@ -340,39 +348,103 @@ impl Learner {
     }
 }
 
-/// softmax(β v) in the first v.len() entries of an N-array (the rest are 0). The
-/// exponentials are taken 16 at a time ([`F32s::exp`], bit-identical to the scalar `exp`),
-/// one vector for the 11 actions; the sum runs in index order.
+/// softmax(β v) in the first v.len() entries of an N-array (the rest are 0), β > 0: the
+/// exponentials ([`F32s::exp`], bit-identical to the scalar `exp`) in vectors of 8 lanes,
+/// the sum in index order, each entry divided by it.
 #[inline(always)]
 pub fn softmax<const N: usize>(v: &[f32], beta: f32) -> [f32; N] {
-    debug_assert!(v.len() <= N);
+    debug_assert!(v.len() <= N && beta > 0.0);
     let mut out = [0.0f32; N];
-    let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    for (o, chunk) in out.chunks_mut(W16).zip(v.chunks(W16)) {
-        let z = F32s::<W16>::load_padded(chunk, max);
-        let e = (F32s::splat(beta) * (z - F32s::splat(max))).exp();
-        o[..chunk.len()].copy_from_slice(&e.0[..chunk.len()]);
-    }
-    let mut sum = 0.0;
-    for o in &out[..v.len()] {
-        sum += *o;
-    }
-    for o in &mut out[..v.len()] {
-        *o /= sum;
+    let n = v.len();
+    if n <= W {
+        let [[p]] = softmax_rows([[F32s::load_padded(v, f32::NEG_INFINITY)]], beta);
+        out[..n].copy_from_slice(&p.0[..n]);
+    } else if n <= 2 * W {
+        let (lo, hi) = v.split_at(W);
+        let [[p, q]] = softmax_rows([[F32s::load_padded(lo, f32::NEG_INFINITY), F32s::load_padded(hi, f32::NEG_INFINITY)]], beta);
+        out[..W].copy_from_slice(&p.0);
+        out[W..n].copy_from_slice(&q.0[..n - W]);
+    } else {
+        let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        for (o, chunk) in out.chunks_mut(W16).zip(v.chunks(W16)) {
+            let z = F32s::<W16>::load_padded(chunk, max);
+            let e = (F32s::splat(beta) * (z - F32s::splat(max))).exp();
+            o[..chunk.len()].copy_from_slice(&e.0[..chunk.len()]);
+        }
+        let mut sum = 0.0;
+        for o in &out[..n] {
+            sum += *o;
+        }
+        for o in &mut out[..n] {
+            *o /= sum;
+        }
     }
     out
 }
 
-/// An index drawn with probabilities `p` (summing to 1).
+/// softmax(a) and softmax(b) (β = 1) of at most `MAX_MODULES` values each, side by side.
+#[inline(always)]
+fn softmax_two(a: &[f32], b: &[f32]) -> [[f32; MAX_MODULES]; 2] {
+    const { assert!(MAX_MODULES == W) };
+    debug_assert!(a.len() <= W && b.len() <= W);
+    let [[pa], [pb]] = softmax_rows([[F32s::load_padded(a, f32::NEG_INFINITY)], [F32s::load_padded(b, f32::NEG_INFINITY)]], 1.0);
+    let (mut out_a, mut out_b) = ([0.0; MAX_MODULES], [0.0; MAX_MODULES]);
+    out_a[..a.len()].copy_from_slice(&pa.0[..a.len()]);
+    out_b[..b.len()].copy_from_slice(&pb.0[..b.len()]);
+    [out_a, out_b]
+}
+
+/// softmax(β z) of each row of `z` over its lanes in order, its unused lanes −∞ (β > 0):
+/// lane i is exp(β (z_i − max)) / Σ, the sum in index order, the same bits as a scalar loop
+/// over the used lanes (an unused lane's exponential is +0, and adding +0 changes no bit). These chains of dependent operations are what a control step waits on, so
+/// the maximum is a tree, not a fold, the division one vector operation, and the rows go
+/// through each stage together so that their chains overlap. The blocks are of 8 lanes, one
+/// AVX register, and the −∞ lanes are carried through to the sum: given lanes it can see
+/// unused, or a vector of 16, LLVM takes the exponentials one lane at a time.
+#[inline(always)]
+fn softmax_rows<const R: usize, const B: usize>(z: [[F32s<W>; B]; R], beta: f32) -> [[F32s<W>; B]; R] {
+    let mut max = [f32::NEG_INFINITY; R];
+    for (m, row) in max.iter_mut().zip(&z) {
+        for b in row {
+            *m = m.max(b.max_lane());
+        }
+    }
+    let mut e = z;
+    for (row, &m) in e.iter_mut().zip(&max) {
+        for b in row {
+            *b = (F32s::splat(beta) * (*b - F32s::splat(m))).exp();
+        }
+    }
+    let mut sum = [0.0f32; R];
+    for (s, row) in sum.iter_mut().zip(&e) {
+        for b in row {
+            for &x in &b.0 {
+                *s += x;
+            }
+        }
+    }
+    for (row, &s) in e.iter_mut().zip(&sum) {
+        for b in row {
+            *b = *b / F32s::splat(s);
+        }
+    }
+    e
+}
+
+/// An index drawn with probabilities `p` (summing to 1): the first i with u < p_0 + … + p_i
+/// for u uniform in [0, 1), kept with a conditional move rather than found with a branch
+/// per index, whose mispredictions stall the steps after it.
 #[inline(always)]
 pub fn draw<R: Rng>(p: &[f32], rng: &mut R) -> usize {
     let u = uniform(rng) as f32;
     let mut acc = 0.0;
+    let mut first = usize::MAX;
     for (i, &pi) in p.iter().enumerate() {
         acc += pi;
-        if u < acc {
-            return i;
-        }
+        first = first.min(if u < acc { i } else { usize::MAX });
+    }
+    if first < p.len() {
+        return first;
     }
     // Rounding left u above the last partial sum: the last index with mass.
     p.iter().rposition(|&pi| pi > 0.0).unwrap_or(0)
