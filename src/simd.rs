@@ -474,11 +474,18 @@ mod tests {
     #[test]
     fn max_lane_is_the_folded_maximum() {
         // Random lanes, some NaN or infinite: the tree gives the fold's value (no ±0 ties).
-        let mut rng = crate::rng::stream(5, &[1]);
+        // A xorshift stream (this module sits below `rng`).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
         for case in 0..10_000 {
             let mut v = [0.0f32; 16];
             for (i, x) in v.iter_mut().enumerate() {
-                let u = crate::rng::uniform(&mut rng);
+                let u = uniform();
                 *x = match (case + i) % 13 {
                     0 => f32::NAN,
                     1 if case % 3 == 0 => f32::INFINITY,
