@@ -395,9 +395,10 @@ fn softmax_two(a: &[f32], b: &[f32]) -> [[f32; MAX_MODULES]; 2] {
 }
 
 /// softmax(β z) of each row of `z` over its lanes in order, its unused lanes −∞ (β > 0):
-/// lane i is exp(β (z_i − max)) / Σ, the sum in index order, the same bits as a scalar loop
-/// over the used lanes (an unused lane's exponential is +0, and adding +0 changes no bit). These chains of dependent operations are what a control step waits on, so
-/// the maximum is a tree, not a fold, the division one vector operation, and the rows go
+/// lane i is exp(β (z_i − max)) / Σ, the sum in index order — the same bits as a scalar
+/// loop over the used lanes (an unused lane's exponential is +0, and adding +0 changes no
+/// bit). These chains of dependent operations are what a control step waits on, so the
+/// maximum is a tree, not a fold, the division one vector operation, and the rows go
 /// through each stage together so that their chains overlap. The blocks are of 8 lanes, one
 /// AVX register, and the −∞ lanes are carried through to the sum: given lanes it can see
 /// unused, or a vector of 16, LLVM takes the exponentials one lane at a time.
