@@ -443,7 +443,13 @@ impl<const N: usize> F32s<N> {
     #[allow(clippy::excessive_precision)]
     pub fn exp(self) -> F32s<N> {
         const MAGIC: f32 = 12_582_912.0;
-        let x = self;
+        // A lane below −87.33 is 0 (the select at the end), and is computed on −87.33
+        // instead, which keeps every intermediate normal: otherwise 2ⁿ's clamp at 2⁻¹²⁶ makes
+        // `p * scale` subnormal, and a product with a subnormal result takes a microcode
+        // assist of ≈ 150 cycles on Intel cores (FTZ is off; experiments/speed/subnormal.rs).
+        // At β = 200 a trained learner's worse actions are such lanes. The lanes kept see x
+        // itself: no bit changes.
+        let x = self.max(F32s::splat(-87.33));
         let t = x * F32s::splat(std::f32::consts::LOG2_E) + F32s::splat(MAGIC);
         let n = t - F32s::splat(MAGIC);
         let r = (x - n * F32s::splat(0.693_359_4)) - n * F32s::splat(-2.121_944_4e-4);
@@ -460,6 +466,7 @@ impl<const N: usize> F32s<N> {
             scale[i] = f32::from_bits(((n + 127) as u32) << 23);
         }
         let y = p * F32s(scale);
+        let x = self;
         let y = F32s::select(x.gt(F32s::splat(88.72)), F32s::splat(f32::INFINITY), y);
         let y = F32s::select(x.lt(F32s::splat(-87.33)), F32s::splat(0.0), y);
         // NaN: x ≠ x.
@@ -507,7 +514,8 @@ mod tests {
 
     #[test]
     fn lane_exp_equals_scalar_exp_bit_for_bit() {
-        let mut specials = vec![f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, -0.0, 88.72, 88.73, -87.33, -87.34, 1e-30, -1e-30];
+        let mut specials = vec![f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, -0.0, 88.72, 88.73, -87.33, -87.34, 1e-30, -1e-30, -1e3, f32::MIN];
+        specials.extend([(-87.33f32).next_down(), (-87.33f32).next_up(), (88.72f32).next_up()]);
         specials.extend((0..200_000).map(|k| -100.0 + 200.0 * k as f32 / 200_000.0));
         for chunk in specials.chunks(W) {
             let x = F32s::<W>::load_padded(chunk, 0.5);
