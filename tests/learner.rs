@@ -2,8 +2,8 @@
 //! tables: the posterior (Eq. 5), the Q, gating and bias updates (Eqs. 8–10) and the paper's
 //! rules on when each applies.
 
-use cqlarm::cmac::{Encoder, QTable, TILINGS};
-use cqlarm::learner::{Cells, Learner, LearnerConfig, Phase, Transition};
+use cqlarm::cmac::{Encoder, QTable, CELLS, TILINGS};
+use cqlarm::learner::{Cells, Learner, LearnerConfig, Phase, Rules, Transition};
 use cqlarm::rng::{stream, uniform};
 use cqlarm::tasks::{elemental, Task};
 
@@ -182,6 +182,43 @@ fn phase_two_freezes_q_and_gates_gating_and_bias_on_arrivals() {
 }
 
 #[test]
+fn a_step_whose_parts_all_stay_changes_nothing() {
+    // Every combination of the paper's four rules, task kind, arrival, terminal step and
+    // phase: the update's flags are `learning`'s, and when no part learns the update leaves
+    // the learner as it was — the engine skips such steps' updates, which must be exact.
+    let base = learner([[0.1, 0.2], [0.5, 0.4], [-0.2, 0.0]], [0.3, 0.6, 0.45], [0.3, 0.0, -0.3]);
+    let mut skipped = 0;
+    for bits in 0..16u32 {
+        let mut base = base.clone();
+        base.config.rules = Rules {
+            q_skips_arrivals: bits & 1 != 0,
+            bias_only_at_arrivals: bits & 2 != 0,
+            phase2_freezes_q: bits & 4 != 0,
+            phase2_arrivals_only: bits & 8 != 0,
+        };
+        for (task, composite) in [(0, false), (3, true)] {
+            for changed in [false, true] {
+                for terminated in [false, true] {
+                    for phase in [Phase::One, Phase::Two] {
+                        let want = base.learning(composite, changed, phase);
+                        let mut l = base.clone();
+                        let u = l.update(&step(task, composite, 0b000, changed as u8, terminated), phase);
+                        assert_eq!((u.updated_q, u.updated_gating, u.updated_bias), (want.q, want.gating, want.bias));
+                        if !want.any() {
+                            assert_eq!(l, base, "rules {bits:04b}, task {task}, changed {changed}, {phase:?}");
+                            skipped += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The paper's rules skip phase 2's steps between arrivals (of both task kinds).
+    assert!(!base.learning(true, false, Phase::Two).any() && !base.learning(false, false, Phase::Two).any());
+    assert!(skipped >= 4, "{skipped} combinations learn nothing");
+}
+
+#[test]
 fn cmac_step_touches_exactly_k_weights_and_moves_the_output_by_alpha_times_error() {
     let mut rng = stream(4, &[]);
     let mut q = QTable::random(1, 0.01, &mut rng);
@@ -309,36 +346,84 @@ fn draw_scalar(p: &[f32], u: f32) -> usize {
     p.iter().rposition(|&pi| pi > 0.0).unwrap_or(0)
 }
 
+/// Random Q-like values in [−2, 2), some −∞ (`case` % 7 = 0) or with the last tied to the
+/// first (`case` % 5 = 0).
+fn random_row(n: usize, case: usize, rng: &mut impl rand_core::Rng) -> Vec<f32> {
+    let mut v: Vec<f32> = (0..n).map(|_| (4.0 * uniform(rng) - 2.0) as f32).collect();
+    if case.is_multiple_of(7) {
+        v[case % n] = f32::NEG_INFINITY;
+    }
+    if case.is_multiple_of(5) && n > 1 {
+        v[n - 1] = v[0];
+    }
+    v
+}
+
+/// `got` holds softmax_scalar(v, β) in its first v.len() entries, bit for bit, and 0 after.
+fn assert_softmax<const N: usize>(got: &[f32; N], v: &[f32], beta: f32) {
+    let want = softmax_scalar(v, beta);
+    for (i, g) in got.iter().enumerate() {
+        let w = want.get(i).copied().unwrap_or(0.0);
+        assert_eq!(g.to_bits(), w.to_bits(), "softmax({v:?}, {beta})[{i}] = {g} vs {w}");
+    }
+}
+
 #[test]
 fn softmax_and_draw_equal_their_scalar_references_bit_for_bit() {
-    // Random Q-like values over every length the learner uses (the modules' ≤ 8, the 11
-    // actions, and past 16), β from 0.01 to 1,000 (exponentials that underflow to 0 among
-    // them), some entries −∞ or tied; each draw from the same stream as the reference's.
+    // Every length a row may have (1–16: the modules' ≤ 8, the 11 actions), β from 0.01 to
+    // 1,000 (exponentials that underflow to 0 among them); each draw from the same stream as
+    // the reference's.
     let mut rng = stream(11, &[3]);
     for case in 0..20_000 {
-        let n = 1 + case % 20;
+        let n = 1 + case % 16;
         let beta = 10f32.powf(-2.0 + 5.0 * uniform(&mut rng) as f32);
-        let mut v: Vec<f32> = (0..n).map(|_| (4.0 * uniform(&mut rng) - 2.0) as f32).collect();
-        if case % 7 == 0 {
-            v[case % n] = f32::NEG_INFINITY;
-        }
-        if case % 5 == 0 && n > 1 {
-            v[n - 1] = v[0];
-        }
+        let v = random_row(n, case, &mut rng);
+        let got = cqlarm::learner::softmax::<16>(&v, beta);
+        assert_softmax(&got, &v, beta);
         let want = softmax_scalar(&v, beta);
-        let got = cqlarm::learner::softmax::<20>(&v, beta);
-        for i in 0..20 {
-            let w = if i < n { want[i] } else { 0.0 };
-            assert_eq!(got[i].to_bits(), w.to_bits(), "softmax({v:?}, {beta})[{i}] = {} vs {w}", got[i]);
-        }
         let mut a = rng.clone();
         let u = uniform(&mut rng) as f32;
         assert_eq!(cqlarm::learner::draw(&got[..n], &mut a), draw_scalar(&want, u), "draw from {want:?} at u = {u}");
+    }
+    // Two rows side by side, in the shapes the learner uses: the prior and the posterior (≤ 8
+    // modules, the second row may be shorter) and both joints' actions (11 each).
+    for case in 0..5_000 {
+        let (a, b) = (random_row(1 + case % 8, case, &mut rng), random_row(1 + (case / 8) % 8, case / 3, &mut rng));
+        let [pa, pb] = cqlarm::learner::softmax_each::<2, 8>([&a, &b], 1.0);
+        assert_softmax(&pa, &a, 1.0);
+        assert_softmax(&pb, &b, 1.0);
+        let beta = 10f32.powf(-2.0 + 5.0 * uniform(&mut rng) as f32);
+        let (a, b) = (random_row(11, case, &mut rng), random_row(11, case / 3, &mut rng));
+        let [pa, pb] = cqlarm::learner::softmax_each::<2, 11>([&a, &b], beta);
+        assert_softmax(&pa, &a, beta);
+        assert_softmax(&pb, &b, beta);
     }
     // u above the last partial sum (rounding): the last index with mass; and all mass 0.
     let mut one = OneStream(u64::MAX);
     assert_eq!(cqlarm::learner::draw(&[0.5, 0.25, 0.0], &mut one), 1);
     assert_eq!(cqlarm::learner::draw(&[0.0, 0.0], &mut one), 0);
+}
+
+#[test]
+fn draw_actions_equals_the_scalar_boltzmann_draw() {
+    // Eq. 2 the plain way — each joint's Q-values by the scalar CMAC sum, the scalar softmax,
+    // the scalar draw, joint 1 first — on a random table at random cells, from one stream.
+    let mut rng = stream(12, &[4]);
+    let l = Learner::with_table(config(), &tasks(), QTable::random(3, 0.5, &mut rng));
+    for case in 0..2_000 {
+        let mut x = [0u32; TILINGS];
+        for c in &mut x {
+            *c = (uniform(&mut rng) * CELLS as f64) as u32;
+        }
+        let (module, beta) = (case % 3, 10f32.powf(-1.0 + 3.0 * uniform(&mut rng) as f32));
+        let mut reference = rng.clone();
+        let got = l.draw_actions(module, &x, beta, &mut rng);
+        for (j, &a) in got.iter().enumerate() {
+            let p = softmax_scalar(&l.q.q_all_scalar(module, j, &x), beta);
+            let u = uniform(&mut reference) as f32;
+            assert_eq!(a, draw_scalar(&p, u), "case {case}, joint {j}: {p:?} at u = {u}");
+        }
+    }
 }
 
 /// A stream that always gives the same word (`u64::MAX`: u just below 1).

@@ -447,8 +447,12 @@ impl Policy for Training<'_> {
         for (lane, trial) in trials.iter_mut().enumerate() {
             if let Some(t) = trial {
                 // The update after the physics reads every module at x: its misses are
-                // started now and overlap the physics of the whole group.
-                self.prefetch_x(lane, t);
+                // started now and overlap the physics of the whole group. (Unless only an
+                // arrival can make the step learn: phase 2 under the paper's rules.)
+                let run = &self.runs[lane / arms];
+                if run.learner.learning(self.tasks[t.task].is_composite(), false, self.exp.schedule.phase(run.cycles_done)).any() {
+                    self.prefetch_x(lane, t);
+                }
                 let run = &mut self.runs[lane / arms];
                 t.actions = run.learner.draw_actions(t.module, &self.cells[lane], self.beta[lane], &mut run.arm_rngs[lane % arms]);
             }
@@ -526,22 +530,27 @@ impl Training<'_> {
         run.agent_steps += 1;
         run.counts.steps += 1;
         let next_module = if outcome.terminated { None } else { Some(run.learner.draw_module(t.task, outcome.augm, &mut run.arm_rngs[lane % arms])) };
-        run.learner.update(
-            &Transition {
-                task: t.task,
-                composite: self.tasks[t.task].is_composite(),
-                augm: t.augm,
-                next_augm: outcome.augm,
-                module: t.module,
-                actions: t.actions,
-                x: &self.cells[lane],
-                reward: step.reward,
-                terminated: outcome.terminated,
-                y: &y,
-                next_module,
-            },
-            phase,
-        );
+        // A step from which no part learns (phase 2 between arrivals, under the paper's
+        // rules) skips the update: it would change nothing.
+        let composite = self.tasks[t.task].is_composite();
+        if run.learner.learning(composite, outcome.augm != t.augm, phase).any() {
+            run.learner.update(
+                &Transition {
+                    task: t.task,
+                    composite,
+                    augm: t.augm,
+                    next_augm: outcome.augm,
+                    module: t.module,
+                    actions: t.actions,
+                    x: &self.cells[lane],
+                    reward: step.reward,
+                    terminated: outcome.terminated,
+                    y: &y,
+                    next_module,
+                },
+                phase,
+            );
+        }
         if outcome.ends_trial() {
             let c = &mut run.counts;
             c.trials += 1;

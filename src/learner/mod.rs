@@ -15,7 +15,7 @@ pub use config::{Architecture, ConfigError, LearnerConfig, Rules, MAX_MODULES, M
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
 use crate::rng::uniform;
-use crate::simd::{F32s, W, W16};
+use crate::simd::{F32s, W};
 use crate::tasks::{Task, AUGM_STATES};
 
 /// A Q weight beyond this magnitude is divergence: no return in these tasks exceeds a few
@@ -75,6 +75,21 @@ pub struct Update {
     pub updated_q: bool,
     pub updated_gating: bool,
     pub updated_bias: bool,
+}
+
+/// The parts of the architecture that learn from a step ([`Learner::learning`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Learning {
+    pub q: bool,
+    pub gating: bool,
+    pub bias: bool,
+}
+
+impl Learning {
+    /// Whether any part learns: when none does, [`Learner::update`] would change nothing.
+    pub fn any(self) -> bool {
+        self.q || self.gating || self.bias
+    }
 }
 
 /// A CQ-L learner: Q-modules, gating and bias (or, `monolithic`, a Q-module per row).
@@ -206,22 +221,18 @@ impl Learner {
     /// a_j drawn from P(a) ∝ exp(β q_{module, j}(x, a)) for each joint (Eq. 2).
     #[inline(always)]
     pub fn draw_actions<R: Rng>(&self, module: usize, x: &Cells, beta: f32, rng: &mut R) -> [usize; JOINTS] {
-        // Plain loops, not `array::from_fn`: a closure handed to a std function is compiled
-        // apart from the engine's instruction-set dispatch (measured: 17 % of a period).
         // Both joints' distributions side by side (their chains overlap), then the draws in
         // joint order.
-        let mut z = [[F32s::splat(0.0); 2]; JOINTS];
-        for (j, z) in z.iter_mut().enumerate() {
-            let q = self.q.q_all(module, j, x);
-            *z = [F32s::load_padded(&q[..W], f32::NEG_INFINITY), F32s::load_padded(&q[W..], f32::NEG_INFINITY)];
+        let mut q = [[0.0; ACTIONS]; JOINTS];
+        let mut rows: [&[f32]; JOINTS] = [&[]; JOINTS];
+        for (j, (q, row)) in q.iter_mut().zip(&mut rows).enumerate() {
+            *q = self.q.q_all(module, j, x);
+            *row = q;
         }
-        let p = softmax_rows(z, beta);
+        let p = softmax_each::<JOINTS, ACTIONS>(rows, beta);
         let mut a = [0; JOINTS];
-        for (a, [lo, hi]) in a.iter_mut().zip(p) {
-            let mut pj = [0.0f32; 2 * W];
-            pj[..W].copy_from_slice(&lo.0);
-            pj[W..].copy_from_slice(&hi.0);
-            *a = draw(&pj[..ACTIONS], rng);
+        for (a, p) in a.iter_mut().zip(&p) {
+            *a = draw(p, rng);
         }
         a
     }
@@ -234,6 +245,30 @@ impl Learner {
             *a = argmax(&self.q.q_all(module, j, x));
         }
         a
+    }
+
+    /// Which parts learn from a step of a composite or elemental task that changes augm or
+    /// keeps it (SPEC §4 step 6: the paper's §3.2 and §6.3, each a switch of `Rules`). In a
+    /// composite task the Q-modules learn only in steps that keep augm and the bias only in
+    /// steps that change it; an elemental task's arrival is an ordinary terminal Q update.
+    /// Phase 2 freezes Q and lets gating and bias learn only when augm changes, so that under
+    /// the paper's rules a phase-2 step between arrivals learns nothing. `monolithic`: Q
+    /// learns at every step.
+    #[inline(always)]
+    pub fn learning(&self, composite: bool, changed: bool, phase: Phase) -> Learning {
+        if self.monolithic() {
+            return Learning { q: true, gating: false, bias: false };
+        }
+        let rules = &self.config.rules;
+        let q = !(rules.q_skips_arrivals && composite && changed);
+        let bias = composite && (changed || !rules.bias_only_at_arrivals);
+        match phase {
+            Phase::One => Learning { q, gating: true, bias },
+            Phase::Two => {
+                let gate = changed || !rules.phase2_arrivals_only;
+                Learning { q: q && !rules.phase2_freezes_q, gating: gate, bias: bias && gate }
+            }
+        }
     }
 
     /// The learning rule of one control step (SPEC §4 steps 4–6), under the paper's rules on
@@ -277,22 +312,10 @@ impl Learner {
             }
             log_h[i] = s[i] - dist2 / (2.0 * sigma2);
         }
-        let [prior, posterior] = softmax_two(s, &log_h[..m]);
+        let [prior, posterior] = softmax_each::<2, MAX_MODULES>([s, &log_h[..m]], 1.0);
 
-        // Step 6: which parts learn (the paper's §3.2 and §6.3, each a switch of `Rules`). In
-        // a composite task the Q-modules learn only in steps that keep augm and the bias only
-        // in steps that change it; an elemental task's arrival is an ordinary terminal Q
-        // update. Phase 2 freezes Q and lets gating and bias learn only when augm changes.
-        let rules = &self.config.rules;
-        let q = !(rules.q_skips_arrivals && t.composite && changed);
-        let bias = t.composite && (changed || !rules.bias_only_at_arrivals);
-        let (updated_q, updated_gating, updated_bias) = match phase {
-            Phase::One => (q, true, bias),
-            Phase::Two => {
-                let gate = changed || !rules.phase2_arrivals_only;
-                (q && !rules.phase2_freezes_q, gate, bias && gate)
-            }
-        };
+        // Step 6: which parts learn.
+        let Learning { q: updated_q, gating: updated_gating, bias: updated_bias } = self.learning(t.composite, changed, phase);
 
         if updated_q {
             // Eqs. 6 and 8: q_{i,j}(x, a_j) += α_Q (1/σ²) h_i (q_des,j − q_{i,j}(x, a_j)).
@@ -348,50 +371,54 @@ impl Learner {
     }
 }
 
-/// softmax(β v) in the first v.len() entries of an N-array (the rest are 0), β > 0: the
-/// exponentials ([`F32s::exp`], bit-identical to the scalar `exp`) in vectors of 8 lanes,
-/// the sum in index order, each entry divided by it.
+/// softmax(β v) in the first v.len() entries of an N-array (the rest are 0), β > 0, at
+/// most 16 values: one row of [`softmax_each`].
 #[inline(always)]
 pub fn softmax<const N: usize>(v: &[f32], beta: f32) -> [f32; N] {
-    debug_assert!(v.len() <= N && beta > 0.0);
-    let mut out = [0.0f32; N];
-    let n = v.len();
-    if n <= W {
-        let [[p]] = softmax_rows([[F32s::load_padded(v, f32::NEG_INFINITY)]], beta);
-        out[..n].copy_from_slice(&p.0[..n]);
-    } else if n <= 2 * W {
-        let (lo, hi) = v.split_at(W);
-        let [[p, q]] = softmax_rows([[F32s::load_padded(lo, f32::NEG_INFINITY), F32s::load_padded(hi, f32::NEG_INFINITY)]], beta);
-        out[..W].copy_from_slice(&p.0);
-        out[W..n].copy_from_slice(&q.0[..n - W]);
+    let [p] = softmax_each::<1, N>([v], beta);
+    p
+}
+
+/// softmax(β v) of each of R rows of at most N ≤ 16 values, side by side, each in the first
+/// v.len() entries of an N-array (the rest are 0), β > 0: the exponentials
+/// ([`F32s::exp`], bit-identical to the scalar `exp`) in vectors of 8 lanes (one when
+/// N ≤ 8, two otherwise), the sum in index order, each entry divided by it. The learner's
+/// three uses: the prior (one row of ≤ 8 modules), the prior and the posterior of an
+/// update (two rows), both joints' action distributions (two rows of 11).
+#[inline(always)]
+pub fn softmax_each<const R: usize, const N: usize>(v: [&[f32]; R], beta: f32) -> [[f32; N]; R] {
+    const { assert!(N <= 2 * W) };
+    let mut out = [[0.0f32; N]; R];
+    // Plain loops, not `array::map`: a closure handed to a std function is compiled apart
+    // from the engine's instruction-set dispatch.
+    if N <= W {
+        let mut z = [[F32s::splat(0.0)]; R];
+        for (z, v) in z.iter_mut().zip(&v) {
+            debug_assert!(v.len() <= N);
+            *z = [F32s::load_padded(v, f32::NEG_INFINITY)];
+        }
+        let p = softmax_rows(z, beta);
+        for ((o, v), [p]) in out.iter_mut().zip(&v).zip(p) {
+            for (i, o) in o.iter_mut().enumerate() {
+                *o = if i < v.len() { p.0[i] } else { 0.0 };
+            }
+        }
     } else {
-        let max = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        for (o, chunk) in out.chunks_mut(W16).zip(v.chunks(W16)) {
-            let z = F32s::<W16>::load_padded(chunk, max);
-            let e = (F32s::splat(beta) * (z - F32s::splat(max))).exp();
-            o[..chunk.len()].copy_from_slice(&e.0[..chunk.len()]);
+        let mut z = [[F32s::splat(0.0); 2]; R];
+        for (z, v) in z.iter_mut().zip(&v) {
+            debug_assert!(v.len() <= N);
+            let (lo, hi) = v.split_at(v.len().min(W));
+            *z = [F32s::load_padded(lo, f32::NEG_INFINITY), F32s::load_padded(hi, f32::NEG_INFINITY)];
         }
-        let mut sum = 0.0;
-        for o in &out[..n] {
-            sum += *o;
-        }
-        for o in &mut out[..n] {
-            *o /= sum;
+        let p = softmax_rows(z, beta);
+        for ((o, v), [lo, hi]) in out.iter_mut().zip(&v).zip(p) {
+            for (i, o) in o.iter_mut().enumerate() {
+                let p = if i < W { lo.0[i] } else { hi.0[i - W] };
+                *o = if i < v.len() { p } else { 0.0 };
+            }
         }
     }
     out
-}
-
-/// softmax(a) and softmax(b) (β = 1) of at most `MAX_MODULES` values each, side by side.
-#[inline(always)]
-fn softmax_two(a: &[f32], b: &[f32]) -> [[f32; MAX_MODULES]; 2] {
-    const { assert!(MAX_MODULES == W) };
-    debug_assert!(a.len() <= W && b.len() <= W);
-    let [[pa], [pb]] = softmax_rows([[F32s::load_padded(a, f32::NEG_INFINITY)], [F32s::load_padded(b, f32::NEG_INFINITY)]], 1.0);
-    let (mut out_a, mut out_b) = ([0.0; MAX_MODULES], [0.0; MAX_MODULES]);
-    out_a[..a.len()].copy_from_slice(&pa.0[..a.len()]);
-    out_b[..b.len()].copy_from_slice(&pb.0[..b.len()]);
-    [out_a, out_b]
 }
 
 /// softmax(β z) of each row of `z` over its lanes in order, its unused lanes −∞ (β > 0):
