@@ -388,34 +388,31 @@ pub fn softmax<const N: usize>(v: &[f32], beta: f32) -> [f32; N] {
 #[inline(always)]
 pub fn softmax_each<const R: usize, const N: usize>(v: [&[f32]; R], beta: f32) -> [[f32; N]; R] {
     const { assert!(N <= 2 * W) };
-    let mut out = [[0.0f32; N]; R];
-    // Plain loops, not `array::map`: a closure handed to a std function is compiled apart
-    // from the engine's instruction-set dispatch.
     if N <= W {
-        let mut z = [[F32s::splat(0.0)]; R];
-        for (z, v) in z.iter_mut().zip(&v) {
-            debug_assert!(v.len() <= N);
-            *z = [F32s::load_padded(v, f32::NEG_INFINITY)];
-        }
-        let p = softmax_rows(z, beta);
-        for ((o, v), [p]) in out.iter_mut().zip(&v).zip(p) {
-            for (i, o) in o.iter_mut().enumerate() {
-                *o = if i < v.len() { p.0[i] } else { 0.0 };
-            }
-        }
+        softmax_blocks::<R, 1, N>(v, beta)
     } else {
-        let mut z = [[F32s::splat(0.0); 2]; R];
-        for (z, v) in z.iter_mut().zip(&v) {
-            debug_assert!(v.len() <= N);
-            let (lo, hi) = v.split_at(v.len().min(W));
-            *z = [F32s::load_padded(lo, f32::NEG_INFINITY), F32s::load_padded(hi, f32::NEG_INFINITY)];
+        softmax_blocks::<R, 2, N>(v, beta)
+    }
+}
+
+/// [`softmax_each`] over B blocks of 8 lanes a row (B W ≥ N): each row loaded block by block
+/// with −∞ padding, [`softmax_rows`], and the used entries read back (the rest 0). Plain
+/// loops, not `array::map`: a closure handed to a std function is compiled apart from the
+/// engine's instruction-set dispatch.
+#[inline(always)]
+fn softmax_blocks<const R: usize, const B: usize, const N: usize>(v: [&[f32]; R], beta: f32) -> [[f32; N]; R] {
+    let mut z = [[F32s::splat(0.0); B]; R];
+    for (z, v) in z.iter_mut().zip(&v) {
+        debug_assert!(v.len() <= N);
+        for (b, z) in z.iter_mut().enumerate() {
+            *z = F32s::load_padded(v.get(b * W..).unwrap_or(&[]), f32::NEG_INFINITY);
         }
-        let p = softmax_rows(z, beta);
-        for ((o, v), [lo, hi]) in out.iter_mut().zip(&v).zip(p) {
-            for (i, o) in o.iter_mut().enumerate() {
-                let p = if i < W { lo.0[i] } else { hi.0[i - W] };
-                *o = if i < v.len() { p } else { 0.0 };
-            }
+    }
+    let p = softmax_rows(z, beta);
+    let mut out = [[0.0f32; N]; R];
+    for ((o, v), p) in out.iter_mut().zip(&v).zip(&p) {
+        for (i, o) in o.iter_mut().enumerate() {
+            *o = if i < v.len() { p[i / W].0[i % W] } else { 0.0 };
         }
     }
     out
