@@ -2,6 +2,8 @@
 //! §7), and the greedy evaluation of a saved one.
 
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Mutex;
 use std::time::Instant;
 
 use crate::engine::eval::{Backend, BackendError, Evaluator};
@@ -37,25 +39,26 @@ pub struct Progress<'a> {
 }
 
 /// Trains one learner into a new run directory `out`; `progress` is called after every cycle.
-pub fn train(exp: &Experiment, seed: u64, out: &Path, mut progress: impl FnMut(&Progress)) -> Result<Summary, TrainError> {
+pub fn train(exp: &Experiment, seed: u64, out: &Path, progress: impl FnMut(&Progress) + Send) -> Result<Summary, TrainError> {
     let dir = RunDir::create(out)?;
     dir.write_json("manifest.json", &Manifest::new(exp, seed))?;
     let start = Instant::now();
     let mut engine = Engine::new(exp.clone(), &[seed]);
-    let mut rows = Vec::new();
-    while !engine.finished() {
-        for (_, m) in engine.run_cycle()? {
-            rows.push(m);
-        }
-        let run = &engine.runs[0];
-        dir.record_cycle(exp, run, &rows, CHECKPOINT_EVERY)?;
-        progress(&Progress {
-            metrics: rows.last().expect("a cycle ran"),
+    let rows = Mutex::new(Vec::new());
+    let progress = Mutex::new(progress);
+    crate::engine::train(std::slice::from_mut(&mut engine), None, &AtomicBool::new(false), |b| -> Result<(), TrainError> {
+        let mut rows = rows.lock().expect("one worker");
+        rows.push(b.metrics);
+        dir.record_cycle(exp, b.run, &rows, CHECKPOINT_EVERY, b.last)?;
+        (progress.lock().expect("one worker"))(&Progress {
+            metrics: rows.last().expect("just pushed"),
             cycles_total: exp.schedule.cycles(),
-            agent_steps: run.agent_steps,
+            agent_steps: b.run.agent_steps,
             seconds: start.elapsed().as_secs_f64(),
         });
-    }
+        Ok(())
+    })?;
+    let rows = rows.into_inner().expect("one worker");
     let seconds = start.elapsed().as_secs_f64();
     let run = &engine.runs[0];
     let work = Work { seed, cycles: run.cycles_done, agent_steps: run.agent_steps, seconds };

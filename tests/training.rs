@@ -234,7 +234,7 @@ fn metrics_are_written_with_each_checkpoint_and_agree_with_it() {
     let mut rows = Vec::new();
     while !engine.finished() {
         rows.extend(engine.run_cycle().unwrap().into_iter().map(|(_, m)| m));
-        rd.record_cycle(&exp, &engine.runs[0], &rows, 2).unwrap();
+        rd.record_cycle(&exp, &engine.runs[0], &rows, 2, false).unwrap();
         let saved = if rows.len() == 5 { 5 } else { rows.len() / 2 * 2 };
         let text = std::fs::read_to_string(rd.file("metrics.csv")).unwrap_or_default();
         if saved == 0 {
@@ -247,4 +247,83 @@ fn metrics_are_written_with_each_checkpoint_and_agree_with_it() {
     }
     assert_eq!(rows.len(), 5);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every learner's boundaries as `engine::train` hands them over: per (engine, learner),
+/// its cycles' metrics and whether each was its last in the call.
+type Boundaries = std::collections::BTreeMap<(usize, usize), Vec<(cqlarm::engine::CycleMetrics, bool)>>;
+
+fn train_without_barrier(engines: &mut [Engine], stop_after: Option<usize>) -> Boundaries {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let stop = AtomicBool::new(false);
+    let seen = AtomicUsize::new(0);
+    let out = std::sync::Mutex::new(Boundaries::new());
+    cqlarm::engine::train(engines, None, &stop, |b| {
+        assert_eq!(b.run.cycles_done, b.metrics.cycle, "a boundary is at the end of the cycle its metrics count");
+        out.lock().unwrap().entry((b.engine, b.index)).or_default().push((b.metrics, b.last));
+        if stop_after.is_some_and(|n| seen.fetch_add(1, Ordering::SeqCst) + 1 >= n) {
+            stop.store(true, Ordering::SeqCst);
+        }
+        Ok::<(), cqlarm::engine::EngineError>(())
+    })
+    .unwrap();
+    out.into_inner().unwrap()
+}
+
+/// Property (SPEC §5): training without a barrier — two engines (the noisy variant and one
+/// with 2 arms a learner) whose learners run from cycle to cycle without waiting for each
+/// other, groups of 2 learners, 2 threads — gives every learner bit for bit what training
+/// one cycle at a time gives (weights, gating, bias, streams, every cycle's metrics in
+/// order), and marks only its final boundary as its last.
+#[test]
+fn learners_that_do_not_wait_for_each_other_train_as_cycle_by_cycle() {
+    let mut arms = tiny("baseline");
+    arms.schedule.arms = 2;
+    let exps = [tiny("noise"), arms];
+    let seeds = [3, 1, 4, 1, 5];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let mut engines: Vec<Engine> = exps.iter().map(|e| Engine::new(e.clone(), &seeds)).collect();
+    engines.iter_mut().for_each(|e| e.set_group(2));
+    let seen = pool.install(|| train_without_barrier(&mut engines, None));
+    for (e, exp) in exps.iter().enumerate() {
+        let (reference, rows) = train(exp, &seeds);
+        assert_eq!(engines[e].runs, reference.runs, "engine {e}");
+        for (r, rows) in rows.iter().enumerate() {
+            let got: Vec<_> = seen[&(e, r)].iter().map(|(m, _)| m.clone()).collect();
+            assert_eq!(&got, rows, "engine {e}, learner {r}: metrics");
+            let lasts: Vec<bool> = seen[&(e, r)].iter().map(|(_, l)| *l).collect();
+            assert_eq!(lasts.iter().filter(|&&l| l).count(), 1, "engine {e}, learner {r}: {lasts:?}");
+            assert!(lasts[lasts.len() - 1]);
+        }
+    }
+}
+
+/// Property: a stop asked for part-way (after 4 boundaries of 5 learners × 3 cycles) leaves
+/// every learner at a boundary of its own, its last one marked `last` (where a sweep
+/// checkpoints it), and not every learner finished; training them on from there (their
+/// states through a checkpoint's `RunState` and weights) ends bit-identical to training
+/// without the stop.
+#[test]
+fn a_stop_leaves_each_learner_at_its_own_boundary_and_training_goes_on_from_there() {
+    let exp = tiny("six-modules");
+    let seeds = [7, 8, 9, 10, 11];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let (reference, rows) = train(&exp, &seeds);
+    let mut engine = Engine::new(exp.clone(), &seeds);
+    engine.set_group(2);
+    let first = pool.install(|| train_without_barrier(std::slice::from_mut(&mut engine), Some(4)));
+    assert!(!engine.finished(), "the stop came too late to leave anything to do");
+    for (r, run) in engine.runs.iter().enumerate() {
+        let seen = first.get(&(0, r)).map_or(&[][..], |v| &v[..]);
+        assert_eq!(run.cycles_done as usize, seen.len(), "learner {r} is at the boundary it reported last");
+        assert!(seen.last().is_none_or(|(_, last)| *last), "learner {r}: its last boundary is marked");
+    }
+    let runs: Vec<Run> = engine.runs.iter().map(|r| Run::restore(&exp, r.state(), r.learner.q.clone()).unwrap()).collect();
+    let mut resumed = Engine::with_runs(exp.clone(), runs);
+    let second = pool.install(|| train_without_barrier(std::slice::from_mut(&mut resumed), None));
+    assert_eq!(resumed.runs, reference.runs);
+    for (r, rows) in rows.iter().enumerate() {
+        let got: Vec<_> = first.get(&(0, r)).into_iter().chain(second.get(&(0, r))).flatten().map(|(m, _)| m.clone()).collect();
+        assert_eq!(&got, rows, "learner {r}: metrics before and after the stop");
+    }
 }

@@ -11,7 +11,8 @@
 #   OLD_BIN=/path/to/ea6542c/cqlarm NEW_BIN=target/release/cqlarm bash experiments/speed/sweeps.sh
 #
 # ORDER names the runs in turn ("old head" by default, ROUNDS times); "head old old head"
-# is an ABBA design, which cancels a drift of the host that is linear in time.
+# is an ABBA design, which cancels a drift of the host that is linear in time. "prev" runs
+# PREV_BIN, a third binary of the same parameters as the head (an earlier head).
 # CYCLES=" " runs the paper's full schedule.
 set -euo pipefail
 OLD_BIN="${OLD_BIN:?the ea6542c binary}"
@@ -31,12 +32,13 @@ one() {
   echo "$label seconds=$secs cpu_seconds=$(awk -v u="$user" -v s="$sys" 'BEGIN {print u + s}') bytes_written=$((outs * 512)) agent_steps=$steps"
 }
 mkdir -p "$OUT"
-declare -A n=([old]=0 [head]=0)
+declare -A n=([old]=0 [head]=0 [prev]=0)
 for who in $ORDER; do
   n[$who]=$((n[$who] + 1))
   case "$who" in
     old) one "ea6542c-${n[old]}" "$OLD_BIN" --set learner.sigma=0.3 --set learner.gating_rate=0.03 --set learner.bias_rate=0.005 --set learner.q_rate=0.3 ;;
     head) one "head-${n[head]}" "$NEW_BIN" ;;
-    *) echo "ORDER names old or head, not '$who'" >&2; exit 2 ;;
+    prev) one "prev-${n[prev]}" "${PREV_BIN:?PREV_BIN: the earlier head's binary}" ;;
+    *) echo "ORDER names old, head or prev, not '$who'" >&2; exit 2 ;;
   esac
 done

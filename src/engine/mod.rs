@@ -8,14 +8,16 @@
 //! `rng::stream(seed, [TASK_ORDER])` for the order of tasks, `rng::stream(seed, [ARM, a])`
 //! for arm a's start states, sensor noise, module and action draws.
 //!
-//! Cycles are a barrier: every learner finishes its cycle's trials (an arm whose learner has
-//! no trial left idles) before the next cycle starts, so cycle boundaries are the points
-//! where state is complete and checkpoints are exact.
+//! A learner's cycle ends when its trials are over (an arm whose learner has no trial left
+//! idles until its other arms are done): its boundary is the point where its state is
+//! complete and a checkpoint is exact. Learners do not wait for each other's boundaries
+//! ([`scheduler`]).
 
 pub mod eval;
 pub mod floats;
 pub mod metrics;
 pub mod rollout;
+pub mod scheduler;
 
 use rand_core::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -33,6 +35,7 @@ use crate::tasks::Task;
 
 pub use metrics::{bias_columns, gating_columns, CycleMetrics, MetricsTable};
 use rollout::{Lanes, Policy, Step, Trial, TrialRules};
+pub use scheduler::{train, Boundary};
 
 /// Stream ids under a learner's seed.
 const TASK_ORDER: u64 = 1;
@@ -154,6 +157,17 @@ impl Run {
     pub fn finished(&self, exp: &Experiment) -> bool {
         self.cycles_done >= exp.schedule.cycles() || self.stopped_at.is_some()
     }
+
+    /// Whether a cycle has begun and not yet ended.
+    fn in_cycle(&self) -> bool {
+        !self.queue.is_empty()
+    }
+
+    /// Whether every trial of the current cycle has started (the cycle ends when the last
+    /// one does).
+    fn cycle_over(&self) -> bool {
+        self.started >= self.queue.len()
+    }
 }
 
 /// Everything of a [`Run`] at a cycle boundary except its Q weights (checkpoints).
@@ -243,10 +257,13 @@ struct Group {
     /// Per lane: the next observation y and its cells.
     observations: Vec<[f32; 4]>,
     next_cells: Vec<Cells>,
+    /// Per learner: its arms with a trial in progress.
+    active: Vec<u32>,
 }
 
 impl Group {
-    fn new(lanes: usize) -> Self {
+    fn new(learners: usize, arms: usize) -> Self {
+        let lanes = learners * arms;
         Group {
             batch: ArmBatch::new(lanes),
             lanes: Lanes::new(lanes),
@@ -254,6 +271,7 @@ impl Group {
             beta: vec![0.0; lanes],
             observations: vec![[0.0; 4]; lanes],
             next_cells: vec![[0; crate::cmac::TILINGS]; lanes],
+            active: vec![0; learners],
         }
     }
 }
@@ -311,32 +329,20 @@ impl Engine {
     pub fn set_group(&mut self, learners: usize) {
         self.group = learners.max(1);
         let arms = self.exp.schedule.arms;
-        self.groups = self.runs.chunks(self.group).map(|g| Group::new(g.len() * arms)).collect();
+        self.groups = self.runs.chunks(self.group).map(|g| Group::new(g.len(), arms)).collect();
     }
 
-    /// Runs one cycle of every learner that has cycles left; returns their metrics.
+    /// Runs one cycle of every learner that has cycles left; returns their metrics, in the
+    /// order of `runs`.
     pub fn run_cycle(&mut self) -> Result<Vec<(usize, CycleMetrics)>, EngineError> {
-        use rayon::prelude::*;
-        let (exp, rules, kernel, encoder) = (&self.exp, &self.rules, &self.kernel, &self.encoder);
-        let done: Vec<bool> = self.runs.iter().map(|r| r.finished(exp)).collect();
-        self.runs.par_chunks_mut(self.group).zip(self.groups.par_iter_mut()).try_for_each(|(runs, group)| -> Result<(), EngineError> {
-            for run in runs.iter_mut().filter(|r| !r.finished(exp)) {
-                run.begin_cycle(exp);
-            }
-            // A finished learner has no trials queued: its arms stay parked.
-            let mut policy = Training {
-                exp,
-                tasks: &rules.tasks,
-                encoder,
-                runs,
-                cells: &mut group.cells,
-                beta: &mut group.beta,
-                observations: &mut group.observations,
-                next_cells: &mut group.next_cells,
-            };
-            group_periods(kernel.choice().isa, rules, kernel, &mut group.batch, &mut group.lanes, &mut policy, usize::MAX)
+        let ended = std::sync::Mutex::new(Vec::new());
+        train(std::slice::from_mut(self), Some(1), &std::sync::atomic::AtomicBool::new(false), |b| {
+            ended.lock().expect("no worker panics holding it").push((b.index, b.metrics));
+            Ok::<(), EngineError>(())
         })?;
-        Ok(self.runs.iter_mut().enumerate().filter(|(r, _)| !done[*r]).map(|(r, run)| (r, run.end_cycle(exp))).collect())
+        let mut ended = ended.into_inner().expect("no worker panicked holding it");
+        ended.sort_by_key(|(r, _)| *r);
+        Ok(ended)
     }
 
     pub fn finished(&self) -> bool {
@@ -363,17 +369,29 @@ impl Engine {
                 beta: &mut group.beta,
                 observations: &mut group.observations,
                 next_cells: &mut group.next_cells,
+                active: &mut group.active,
+                boundary: false,
             };
-            group_periods(kernel.choice().isa, rules, kernel, &mut group.batch, &mut group.lanes, &mut policy, periods)
+            // A learner whose trials are over idles until the next call begins its next cycle.
+            let mut done = 0;
+            while done < periods {
+                policy.boundary = false;
+                done += group_periods(kernel.choice().isa, rules, kernel, &mut group.batch, &mut group.lanes, &mut policy, periods - done)?;
+                if !policy.boundary {
+                    break;
+                }
+            }
+            Ok(())
         })?;
         Ok(self.runs.iter().map(|r| r.agent_steps).sum::<u64>() - before)
     }
 }
 
 crate::multiversion!(
-    /// Up to `periods` control periods of a group (fewer when its learners' trials run out:
-    /// a period with no trial changes nothing), compiled with everything it inlines — the
-    /// policy, the learner's rule, the Q gathers and softmaxes — for instruction set `isa`.
+    /// Up to `periods` control periods of a group, fewer when a learner's cycle is over (its
+    /// last trial ended: `policy.boundary`) or when no lane has a trial; returns how many ran.
+    /// Compiled with everything it inlines — the policy, the learner's rule, the Q gathers and
+    /// softmaxes — for instruction set `isa`.
     fn group_periods(
         rules: &TrialRules,
         kernel: &LaneKernel,
@@ -381,7 +399,7 @@ crate::multiversion!(
         lanes: &mut Lanes,
         policy: &mut Training<'_>,
         periods: usize,
-    ) -> Result<(), EngineError> => group_periods_body
+    ) -> Result<usize, EngineError> => group_periods_body
 );
 
 #[inline(always)]
@@ -392,12 +410,12 @@ fn group_periods_body(
     lanes: &mut Lanes,
     policy: &mut Training<'_>,
     periods: usize,
-) -> Result<(), EngineError> {
+) -> Result<usize, EngineError> {
     let mut done = 0;
-    while done < periods && rollout::period(rules, kernel, batch, lanes, policy)? {
+    while done < periods && !policy.boundary && rollout::period(rules, kernel, batch, lanes, policy)? {
         done += 1;
     }
-    Ok(())
+    Ok(done)
 }
 
 /// The CMAC coder of an experiment (its joint ranges and resolution), in f32 lanes.
@@ -417,6 +435,10 @@ struct Training<'a> {
     beta: &'a mut [f32],
     observations: &'a mut [[f32; 4]],
     next_cells: &'a mut [Cells],
+    /// Per learner: its arms with a trial in progress.
+    active: &'a mut [u32],
+    /// Set when a learner's last trial of its cycle has ended.
+    boundary: bool,
 }
 
 impl Policy for Training<'_> {
@@ -438,6 +460,7 @@ impl Policy for Training<'_> {
         batch.set_state(lane, z);
         self.cells[lane] = self.encoder.cells_one(observe(z, exp.learner.sensor_noise, rng));
         let module = run.learner.draw_module(task, 0, rng);
+        self.active[lane / arms] += 1;
         Ok(Some(Trial::new(task, module)))
     }
 
@@ -552,6 +575,11 @@ impl Training<'_> {
             );
         }
         if outcome.ends_trial() {
+            let r = lane / arms;
+            self.active[r] -= 1;
+            if self.active[r] == 0 && run.cycle_over() {
+                self.boundary = true;
+            }
             let c = &mut run.counts;
             c.trials += 1;
             c.task_trials[t.task] += 1;

@@ -159,11 +159,12 @@ impl RunDir {
         crate::engine::metrics::parse_csv(&text).map_err(|message| OutputError::Invalid { path: shown_path(&self.file("metrics.csv")), message })
     }
 
-    /// After a cycle (what `train` and `sweep` both do): every `every` cycles and at the
-    /// run's end, [`RunDir::save`]. (`metrics.csv` was once rewritten after every cycle:
-    /// O(cycles²) bytes, 0.47 GB for a 32-seed paper sweep; now it follows the checkpoints.)
-    pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32) -> Result<(), OutputError> {
-        if run.cycles_done.is_multiple_of(every.max(1)) || run.finished(exp) {
+    /// After a cycle (what `train` and `sweep` both do): every `every` cycles, at the run's
+    /// end and where training leaves it (`last`: a stop), [`RunDir::save`]. (`metrics.csv`
+    /// was once rewritten after every cycle: O(cycles²) bytes, 0.47 GB for a 32-seed paper
+    /// sweep; now it follows the checkpoints.)
+    pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32, last: bool) -> Result<(), OutputError> {
+        if last || run.cycles_done.is_multiple_of(every.max(1)) || run.finished(exp) {
             self.save(exp, run, rows)?;
         }
         Ok(())

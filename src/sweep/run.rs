@@ -1,10 +1,12 @@
-//! Running a plan: one [`Engine`] per variant, engines (and the groups inside them) in
-//! parallel a cycle at a time; after every cycle each learner's metrics are written and,
-//! every K cycles and at its end, its checkpoint; at the end every learner is evaluated and
-//! `summary.csv` written. With `resume`, every learner continues from its checkpoint.
+//! Running a plan: one [`Engine`] per variant, the groups of every engine on the worker
+//! threads together ([`crate::engine::train`]: no learner waits for another's cycle); every
+//! K cycles of a learner, at its end and where a stop leaves it, its metrics and checkpoint
+//! are written; at the end every learner is evaluated and `summary.csv` written. With
+//! `resume`, every learner continues from its checkpoint.
 
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -106,7 +108,7 @@ fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64,
 
 /// Runs (or, with `resume`, continues) the plan in `out`. When `stop` becomes true, the sweep
 /// ends at the next cycle boundary with every learner checkpointed there.
-pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &AtomicBool, mut progress: impl FnMut(&Progress)) -> Result<Finish, SweepError> {
+pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &AtomicBool, progress: impl FnMut(&Progress) + Send) -> Result<Finish, SweepError> {
     let mut evaluator = Evaluator::new(backend)?;
     // A resume takes the lock before it reads anything, so that a live holder is named.
     let early = if resume && out.is_dir() { Some(lock::acquire(out)?) } else { None };
@@ -143,31 +145,37 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     let total = plan.learner_cycles();
     let steps_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
     let cycles_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-    // Time spent writing metrics and checkpoints, between cycles.
-    let mut io = std::time::Duration::ZERO;
-    while !engines.iter().all(Engine::finished) {
-        let metrics: Vec<Vec<(usize, CycleMetrics)>> = engines.par_iter_mut().map(|e| e.run_cycle()).collect::<Result<_, _>>()?;
+    // Each learner's boundary is recorded by the worker thread that reached it; the time
+    // spent writing is summed over the workers.
+    let offsets: Vec<usize> = engines.iter().scan(0, |n, e| Some(std::mem::replace(n, *n + e.runs.len()))).collect();
+    let slots: Vec<Mutex<Slot>> = slots.into_iter().map(Mutex::new).collect();
+    let (cycles_done, steps_done, io_nanos) = (AtomicU64::new(cycles_before), AtomicU64::new(0), AtomicU64::new(0));
+    let progress = Mutex::new(progress);
+    crate::engine::train(&mut engines, None, stop, |b| -> Result<(), SweepError> {
         let io_start = Instant::now();
-        for slot in &mut slots {
-            let engine = &engines[slot.engine];
-            let Some((_, m)) = metrics[slot.engine].iter().find(|(r, _)| *r == slot.index) else { continue };
-            slot.rows.push(m.clone());
-            slot.dir.record_cycle(&engine.exp, &engine.runs[slot.index], &slot.rows, plan.checkpoint_every)?;
-        }
-        io += io_start.elapsed();
+        let mut slot = slots[offsets[b.engine] + b.index].lock().expect("no worker panics holding it");
+        slot.rows.push(b.metrics.clone());
+        slot.dir.record_cycle(b.exp, b.run, &slot.rows, plan.checkpoint_every, b.last)?;
+        drop(slot);
+        io_nanos.fetch_add(io_start.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        let done = cycles_done.fetch_add(1, Ordering::Relaxed) + 1;
+        let steps = steps_done.fetch_add(b.metrics.steps, Ordering::Relaxed) + b.metrics.steps;
+        (progress.lock().expect("no worker panics holding it"))(&Progress {
+            learner_cycles_done: done,
+            learner_cycles: total,
+            agent_steps: steps,
+            seconds: start.elapsed().as_secs_f64(),
+        });
+        Ok(())
+    })?;
+    let slots: Vec<Slot> = slots.into_iter().map(|s| s.into_inner().expect("no worker panicked holding it")).collect();
+    let io = std::time::Duration::from_nanos(io_nanos.into_inner());
+    if !engines.iter().all(Engine::finished) {
+        // Stopped: every learner that has not finished was checkpointed at its boundary.
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-        let steps: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
-        progress(&Progress { learner_cycles_done: done, learner_cycles: total, agent_steps: steps - steps_before, seconds: start.elapsed().as_secs_f64() });
-        if stop.load(Ordering::SeqCst) && !engines.iter().all(Engine::finished) {
-            for slot in &slots {
-                let run = &engines[slot.engine].runs[slot.index];
-                if !run.finished(&engines[slot.engine].exp) {
-                    slot.dir.save(&engines[slot.engine].exp, run, &slot.rows)?;
-                }
-            }
-            log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64())?;
-            return Ok(Finish::Stopped { learner_cycles_done: done, learner_cycles: total });
-        }
+        debug_assert_eq!(engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum::<u64>() - steps_before, steps_done.into_inner());
+        log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64())?;
+        return Ok(Finish::Stopped { learner_cycles_done: done, learner_cycles: total });
     }
     let seconds = start.elapsed().as_secs_f64();
 

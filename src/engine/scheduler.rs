@@ -1,0 +1,185 @@
+//! Training without a barrier: every group of learners runs on a worker thread, and every
+//! learner goes from one cycle to the next as soon as its own cycle's trials are over. The
+//! learners never wait for each other, so a learner that takes longer than the rest (one
+//! whose composite trials run long in phase 2) holds up only itself.
+//!
+//! A group runs until one of its learners ends a cycle; that learner's boundary is handed to
+//! the caller's `on_cycle` (on the worker thread: its metrics, its checkpoint), the learner
+//! begins its next cycle unless it pauses there, and the group goes on. Between two of its
+//! boundaries a worker keeps its group, unless a waiting group has more cycles left: the
+//! group with a slow learner in it gets the threads first, so it does not end up alone on
+//! one thread at the end.
+//!
+//! A learner's results depend only on its own streams (the module header), so neither the
+//! order in which groups run nor the thread that runs them changes a bit.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+use super::{group_periods, Engine, EngineError, Group, Run, Training};
+use crate::arm::lanes::LaneKernel;
+use crate::cmac::index::LaneEncoder;
+use crate::engine::metrics::CycleMetrics;
+use crate::engine::rollout::TrialRules;
+use crate::experiment::Experiment;
+
+/// A learner at the end of one of its cycles, as [`train`] hands it to its caller.
+pub struct Boundary<'a> {
+    /// The engine among those trained, and the learner's index in its `runs`.
+    pub engine: usize,
+    pub index: usize,
+    pub exp: &'a Experiment,
+    pub run: &'a Run,
+    pub metrics: CycleMetrics,
+    /// Whether the learner stops here in this call: it has finished (every cycle done, or
+    /// diverged), a stop was asked for, or it has run the cycles it was given. A caller
+    /// checkpoints such a learner, so that it can be continued from here.
+    pub last: bool,
+}
+
+/// Trains the learners of `engines` without a barrier between their cycles: each learner
+/// runs at most `cycles` more cycles (all it has left with `None`), and none begins a cycle
+/// after `stop` is set. `on_cycle` sees every learner's every boundary, on the worker thread
+/// that reached it; the first error it or the engine returns stops every learner at its next
+/// boundary and is returned.
+pub fn train<E>(engines: &mut [Engine], cycles: Option<u32>, stop: &AtomicBool, on_cycle: impl Fn(Boundary<'_>) -> Result<(), E> + Sync) -> Result<(), E>
+where
+    E: From<EngineError> + Send,
+{
+    let failed = AtomicBool::new(false);
+    let mut units = Vec::new();
+    for (e, engine) in engines.iter_mut().enumerate() {
+        let Engine { exp, rules, kernel, encoder, runs, group, groups } = engine;
+        let (exp, rules, kernel, encoder): (&Experiment, &TrialRules, &LaneKernel, &LaneEncoder) = (exp, rules, kernel, encoder);
+        let per = *group;
+        for (k, (runs, group)) in runs.chunks_mut(per).zip(groups.iter_mut()).enumerate() {
+            let until = runs.iter().map(|r| cycles.map_or(u32::MAX, |c| r.cycles_done.saturating_add(c))).collect();
+            let unit = Unit { engine: e, first: k * per, exp, rules, kernel, encoder, runs, group, until };
+            for i in 0..unit.runs.len() {
+                if !unit.runs[i].in_cycle() && unit.may_begin(i, stop, &failed) {
+                    unit.runs[i].begin_cycle(exp);
+                }
+            }
+            if unit.more() {
+                units.push(unit);
+            }
+        }
+    }
+    let workers = rayon::current_num_threads().min(units.len());
+    let pool = Mutex::new(units);
+    let error: Mutex<Option<E>> = Mutex::new(None);
+    rayon::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|_| {
+                if let Err(e) = work(&pool, stop, &failed, &on_cycle) {
+                    failed.store(true, Ordering::SeqCst);
+                    error.lock().expect("no worker panics holding it").get_or_insert(e);
+                }
+            });
+        }
+    });
+    match error.into_inner().expect("no worker panicked holding it") {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// One worker: takes the waiting group with the most cycles left, runs it from boundary to
+/// boundary, and trades it for a waiting group only when that one has more cycles left;
+/// returns when no group is waiting and its own is done.
+fn work<E: From<EngineError>>(
+    pool: &Mutex<Vec<Unit<'_>>>,
+    stop: &AtomicBool,
+    failed: &AtomicBool,
+    on_cycle: &(impl Fn(Boundary<'_>) -> Result<(), E> + Sync),
+) -> Result<(), E> {
+    let mut current: Option<Unit<'_>> = None;
+    loop {
+        {
+            let mut waiting = pool.lock().expect("no worker panics holding it");
+            let best = (0..waiting.len()).max_by_key(|&i| (waiting[i].left(), std::cmp::Reverse((waiting[i].engine, waiting[i].first))));
+            current = match (current.take().filter(Unit::more), best) {
+                (Some(mine), Some(b)) if waiting[b].left() > mine.left() => {
+                    let theirs = waiting.swap_remove(b);
+                    waiting.push(mine);
+                    Some(theirs)
+                }
+                (Some(mine), _) => Some(mine),
+                (None, Some(b)) => Some(waiting.swap_remove(b)),
+                (None, None) => return Ok(()),
+            };
+        }
+        current.as_mut().expect("chosen above").run_to_boundary(stop, failed, on_cycle)?;
+    }
+}
+
+/// A group of one engine's learners, with what it needs to run them.
+struct Unit<'a> {
+    engine: usize,
+    /// The index of its first learner in the engine's `runs`.
+    first: usize,
+    exp: &'a Experiment,
+    rules: &'a TrialRules,
+    kernel: &'a LaneKernel,
+    encoder: &'a LaneEncoder,
+    runs: &'a mut [Run],
+    group: &'a mut Group,
+    /// Per learner: the cycle count it stops at in this call.
+    until: Vec<u32>,
+}
+
+impl Unit<'_> {
+    /// Whether learner `i` (at a boundary) may begin another cycle.
+    fn may_begin(&self, i: usize, stop: &AtomicBool, failed: &AtomicBool) -> bool {
+        let run = &self.runs[i];
+        !run.finished(self.exp) && run.cycles_done < self.until[i] && !stop.load(Ordering::SeqCst) && !failed.load(Ordering::SeqCst)
+    }
+
+    /// Whether any of its learners is inside a cycle.
+    fn more(&self) -> bool {
+        self.runs.iter().any(Run::in_cycle)
+    }
+
+    /// The most cycles any of its learners has left (the current one included).
+    fn left(&self) -> u32 {
+        let total = self.exp.schedule.cycles();
+        self.runs.iter().filter(|r| r.in_cycle()).map(|r| total - r.cycles_done).max().unwrap_or(0)
+    }
+
+    /// Runs periods until a learner's cycle is over (or no lane has a trial), then ends every
+    /// cycle that is over: hands its boundary to `on_cycle` and begins the learner's next.
+    fn run_to_boundary<E: From<EngineError>>(
+        &mut self,
+        stop: &AtomicBool,
+        failed: &AtomicBool,
+        on_cycle: &impl Fn(Boundary<'_>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let exp = self.exp;
+        let group = &mut *self.group;
+        let mut policy = Training {
+            exp,
+            tasks: &self.rules.tasks,
+            encoder: self.encoder,
+            runs: &mut *self.runs,
+            cells: &mut group.cells,
+            beta: &mut group.beta,
+            observations: &mut group.observations,
+            next_cells: &mut group.next_cells,
+            active: &mut group.active,
+            boundary: false,
+        };
+        group_periods(self.kernel.choice().isa, self.rules, self.kernel, &mut group.batch, &mut group.lanes, &mut policy, usize::MAX)?;
+        for i in 0..self.runs.len() {
+            if !(self.runs[i].in_cycle() && self.runs[i].cycle_over() && self.group.active[i] == 0) {
+                continue;
+            }
+            let metrics = self.runs[i].end_cycle(exp);
+            let last = !self.may_begin(i, stop, failed);
+            on_cycle(Boundary { engine: self.engine, index: self.first + i, exp, run: &self.runs[i], metrics, last })?;
+            if !last {
+                self.runs[i].begin_cycle(exp);
+            }
+        }
+        Ok(())
+    }
+}
