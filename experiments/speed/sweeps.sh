@@ -38,7 +38,7 @@ for who in $ORDER; do
   case "$who" in
     old) one "ea6542c-${n[old]}" "$OLD_BIN" --set learner.sigma=0.3 --set learner.gating_rate=0.03 --set learner.bias_rate=0.005 --set learner.q_rate=0.3 ;;
     head) one "head-${n[head]}" "$NEW_BIN" ;;
-    prev) one "prev-${n[prev]}" "${PREV_BIN:?PREV_BIN: the earlier head's binary}" ;;
+    prev) one "prev-${n[prev]}" "${PREV_BIN:?PREV_BIN, the earlier head binary}" ;;
     *) echo "ORDER names old, head or prev, not '$who'" >&2; exit 2 ;;
   esac
 done
