@@ -378,7 +378,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let summaries = match finish {
                 cqlarm::sweep::Finish::Done(s) => s,
                 cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
-                    eprintln!("stopped at a cycle boundary ({learner_cycles_done} of {learner_cycles} learner-cycles); every learner is checkpointed: continue with --resume");
+                    eprintln!("stopped: every learner at the end of a cycle ({learner_cycles_done} of {learner_cycles} learner-cycles done), checkpointed there: continue with --resume");
                     // 128 + SIGTERM: the status a scheduler expects of a job it asked to stop.
                     return Err(Error::Stopped);
                 }
@@ -414,7 +414,7 @@ fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
-/// A flag that SIGTERM or SIGINT sets: the sweep stops at the next cycle boundary. A second
+/// A flag that SIGTERM or SIGINT sets: each learner of the sweep stops at the end of its cycle. A second
 /// signal ends the process at once (every file is written atomically, so all stay valid).
 fn stop_on_signals() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, Error> {
     use signal_hook::consts::{SIGINT, SIGTERM};

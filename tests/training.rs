@@ -272,9 +272,10 @@ fn train_without_barrier(engines: &mut [Engine], stop_after: Option<usize>) -> B
 
 /// Property (SPEC §5): training without a barrier — two engines (the noisy variant and one
 /// with 2 arms a learner) whose learners run from cycle to cycle without waiting for each
-/// other, groups of 2 learners, 2 threads — gives every learner bit for bit what training
-/// one cycle at a time gives (weights, gating, bias, streams, every cycle's metrics in
-/// order), and marks only its final boundary as its last.
+/// other, groups of 2 learners, 2 threads — gives every learner bit for bit what it gets
+/// trained alone, one cycle at a time (where there is no other learner to wait for): weights,
+/// gating, bias, streams, every cycle's metrics in order; and marks only its final boundary
+/// as its last.
 #[test]
 fn learners_that_do_not_wait_for_each_other_train_as_cycle_by_cycle() {
     let mut arms = tiny("baseline");
@@ -286,11 +287,11 @@ fn learners_that_do_not_wait_for_each_other_train_as_cycle_by_cycle() {
     engines.iter_mut().for_each(|e| e.set_group(2));
     let seen = pool.install(|| train_without_barrier(&mut engines, None));
     for (e, exp) in exps.iter().enumerate() {
-        let (reference, rows) = train(exp, &seeds);
-        assert_eq!(engines[e].runs, reference.runs, "engine {e}");
-        for (r, rows) in rows.iter().enumerate() {
+        for (r, &seed) in seeds.iter().enumerate() {
+            let (alone, rows) = train(exp, &[seed]);
+            assert_eq!(engines[e].runs[r], alone.runs[0], "engine {e}, learner {r}");
             let got: Vec<_> = seen[&(e, r)].iter().map(|(m, _)| m.clone()).collect();
-            assert_eq!(&got, rows, "engine {e}, learner {r}: metrics");
+            assert_eq!(got, rows[0], "engine {e}, learner {r}: metrics");
             let lasts: Vec<bool> = seen[&(e, r)].iter().map(|(_, l)| *l).collect();
             assert_eq!(lasts.iter().filter(|&&l| l).count(), 1, "engine {e}, learner {r}: {lasts:?}");
             assert!(lasts[lasts.len() - 1]);

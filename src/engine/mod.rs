@@ -114,6 +114,7 @@ impl Run {
         let phase = exp.schedule.phase(self.cycles_done);
         let tasks: Vec<usize> = exp.tasks_in(phase).collect();
         let n = exp.schedule.trials_per_cycle as usize;
+        debug_assert!(n > 0, "a validated schedule has trials in every cycle");
         let mut queue: Vec<u8> = (0..n).map(|k| tasks[k % tasks.len()] as u8).collect();
         // Fisher–Yates.
         for i in (1..n).rev() {
@@ -167,6 +168,11 @@ impl Run {
     /// one does).
     fn cycle_over(&self) -> bool {
         self.started >= self.queue.len()
+    }
+
+    /// Whether the current cycle is over, with `active` of its arms still in a trial.
+    fn cycle_ended(&self, active: u32) -> bool {
+        self.in_cycle() && self.cycle_over() && active == 0
     }
 }
 
@@ -279,9 +285,10 @@ impl Group {
 /// Learners × arms stepped in lockstep.
 ///
 /// The learners are split into groups of about one physics chunk of arms (8 or 16 lanes,
-/// the kernel's [`Choice`](crate::simd::Choice)); a group runs a whole cycle in its own
-/// batch, period by period, its learning compiled for the chosen instruction set, and groups
-/// run in parallel on rayon's pool.
+/// the kernel's [`Choice`](crate::simd::Choice)); a group runs its learners' cycles in its
+/// own batch, period by period, its learning compiled for the chosen instruction set, each
+/// learner going from the end of one cycle into the next without waiting for the others, and
+/// the groups of every engine trained together share rayon's threads ([`train`]).
 /// Groups never share state, so a learner's results do not depend on the grouping, the
 /// thread count or its neighbours.
 pub struct Engine {
@@ -372,7 +379,7 @@ impl Engine {
                 active: &mut group.active,
                 boundary: false,
             };
-            // A learner whose trials are over idles until the next call begins its next cycle.
+            // A learner whose cycle is over idles from there on (its cycle is not ended).
             let mut done = 0;
             while done < periods {
                 policy.boundary = false;
@@ -577,7 +584,7 @@ impl Training<'_> {
         if outcome.ends_trial() {
             let r = lane / arms;
             self.active[r] -= 1;
-            if self.active[r] == 0 && run.cycle_over() {
+            if run.cycle_ended(self.active[r]) {
                 self.boundary = true;
             }
             let c = &mut run.counts;

@@ -32,8 +32,9 @@ pub struct Boundary<'a> {
     pub run: &'a Run,
     pub metrics: CycleMetrics,
     /// Whether the learner stops here in this call: it has finished (every cycle done, or
-    /// diverged), a stop was asked for, or it has run the cycles it was given. A caller
-    /// checkpoints such a learner, so that it can be continued from here.
+    /// diverged), a stop was asked for, it has run the cycles it was given, or another
+    /// learner's boundary or the engine failed. A caller checkpoints such a learner, so that
+    /// it can be continued from here.
     pub last: bool,
 }
 
@@ -140,7 +141,8 @@ impl Unit<'_> {
         self.runs.iter().any(Run::in_cycle)
     }
 
-    /// The most cycles any of its learners has left (the current one included).
+    /// The most cycles of the schedule any of its learners has left (the current one
+    /// included): the priority of the group among those waiting.
     fn left(&self) -> u32 {
         let total = self.exp.schedule.cycles();
         self.runs.iter().filter(|r| r.in_cycle()).map(|r| total - r.cycles_done).max().unwrap_or(0)
@@ -170,7 +172,7 @@ impl Unit<'_> {
         };
         group_periods(self.kernel.choice().isa, self.rules, self.kernel, &mut group.batch, &mut group.lanes, &mut policy, usize::MAX)?;
         for i in 0..self.runs.len() {
-            if !(self.runs[i].in_cycle() && self.runs[i].cycle_over() && self.group.active[i] == 0) {
+            if !self.runs[i].cycle_ended(self.group.active[i]) {
                 continue;
             }
             let metrics = self.runs[i].end_cycle(exp);

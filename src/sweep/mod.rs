@@ -2,13 +2,13 @@
 //!
 //! - [`plan`]: what a sweep runs — its variants' experiments, seeds, shard — checked before
 //!   any work, and described for `--dry-run`;
-//! - [`run`]: the orchestration — engines a cycle at a time, run directories, checkpoints and
-//!   resume, the final evaluation;
+//! - [`run`]: the orchestration — the engines' learners trained together without waiting for
+//!   each other, run directories, checkpoints and resume, the final evaluation;
 //! - [`summary`]: `summary.csv`, one row per learner.
 //!
 //! Checkpoints are written at cycle boundaries (atomically), so a killed sweep resumes with
 //! `--resume` and ends bit-identical to an uninterrupted one. A stop request (SIGTERM, SIGINT)
-//! is honoured at the next cycle boundary, after every learner's checkpoint is written; a
+//! stops each learner at the end of the cycle it is in, checkpointed there; a
 //! directory is locked ([`lock`]) while a process writes to it; [`status`] reads progress. `--shard i/n` runs a fixed
 //! subset of the learners, so shards can run on different machines (a Slurm job array) and
 //! `report` reads their directories together.

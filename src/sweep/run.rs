@@ -45,11 +45,13 @@ impl SweepManifest {
 pub enum Finish {
     /// Every learner finished: the summaries in plan order (`summary.csv` written).
     Done(Vec<Summary>),
-    /// A stop was requested: every learner's checkpoint is at the cycle boundary reached.
+    /// A stop was requested: every learner's checkpoint is at the end of the cycle it was in.
     Stopped { learner_cycles_done: u64, learner_cycles: u64 },
 }
 
-/// Progress after a sweep cycle.
+/// Progress, reported after every learner's every cycle (on the worker thread that ended
+/// it, one report at a time, counts never going back): the learner-cycles done, and the agent
+/// steps of the cycles ended in this process.
 pub struct Progress {
     pub learner_cycles_done: u64,
     pub learner_cycles: u64,
@@ -96,7 +98,9 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
 
 /// Appends this process's line to `sessions.jsonl`: whether it resumed, the learner-cycles
 /// that were done before it and those it ran — so a resumed sweep shows that it ran only the
-/// missing cycles.
+/// missing cycles — its training seconds, and `io_seconds`: the seconds the worker threads
+/// spent recording boundaries (metrics, checkpoints), summed over the threads; they overlap
+/// the other threads' training.
 fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64, io_seconds: f64) -> Result<(), SweepError> {
     let path = top.file("sessions.jsonl");
     let mut text = std::fs::read_to_string(&path).unwrap_or_default();
@@ -106,8 +110,9 @@ fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64,
     Ok(crate::rundir::write_atomic(&path, text.as_bytes())?)
 }
 
-/// Runs (or, with `resume`, continues) the plan in `out`. When `stop` becomes true, the sweep
-/// ends at the next cycle boundary with every learner checkpointed there.
+/// Runs (or, with `resume`, continues) the plan in `out`. When `stop` becomes true, each
+/// learner stops at the end of the cycle it is in, checkpointed there (a learner that had
+/// not begun a cycle keeps the checkpoint it had, or none), and the sweep ends.
 pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &AtomicBool, progress: impl FnMut(&Progress) + Send) -> Result<Finish, SweepError> {
     let mut evaluator = Evaluator::new(backend)?;
     // A resume takes the lock before it reads anything, so that a live holder is named.
@@ -143,29 +148,26 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
 
     let start = Instant::now();
     let total = plan.learner_cycles();
-    let steps_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum();
     let cycles_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
     // Each learner's boundary is recorded by the worker thread that reached it; the time
     // spent writing is summed over the workers.
     let offsets: Vec<usize> = engines.iter().scan(0, |n, e| Some(std::mem::replace(n, *n + e.runs.len()))).collect();
     let slots: Vec<Mutex<Slot>> = slots.into_iter().map(Mutex::new).collect();
-    let (cycles_done, steps_done, io_nanos) = (AtomicU64::new(cycles_before), AtomicU64::new(0), AtomicU64::new(0));
-    let progress = Mutex::new(progress);
+    let io_nanos = AtomicU64::new(0);
+    // The counts and the report under one lock, so that the reports come in order.
+    let progress = Mutex::new((cycles_before, 0u64, progress));
     crate::engine::train(&mut engines, None, stop, |b| -> Result<(), SweepError> {
         let io_start = Instant::now();
+        let cycle_steps = b.metrics.steps;
         let mut slot = slots[offsets[b.engine] + b.index].lock().expect("no worker panics holding it");
-        slot.rows.push(b.metrics.clone());
+        slot.rows.push(b.metrics);
         slot.dir.record_cycle(b.exp, b.run, &slot.rows, plan.checkpoint_every, b.last)?;
         drop(slot);
         io_nanos.fetch_add(io_start.elapsed().as_nanos() as u64, Ordering::Relaxed);
-        let done = cycles_done.fetch_add(1, Ordering::Relaxed) + 1;
-        let steps = steps_done.fetch_add(b.metrics.steps, Ordering::Relaxed) + b.metrics.steps;
-        (progress.lock().expect("no worker panics holding it"))(&Progress {
-            learner_cycles_done: done,
-            learner_cycles: total,
-            agent_steps: steps,
-            seconds: start.elapsed().as_secs_f64(),
-        });
+        let mut p = progress.lock().expect("no worker panics holding it");
+        let (done, steps, report) = &mut *p;
+        (*done, *steps) = (*done + 1, *steps + cycle_steps);
+        report(&Progress { learner_cycles_done: *done, learner_cycles: total, agent_steps: *steps, seconds: start.elapsed().as_secs_f64() });
         Ok(())
     })?;
     let slots: Vec<Slot> = slots.into_iter().map(|s| s.into_inner().expect("no worker panicked holding it")).collect();
@@ -173,7 +175,6 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     if !engines.iter().all(Engine::finished) {
         // Stopped: every learner that has not finished was checkpointed at its boundary.
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-        debug_assert_eq!(engines.iter().flat_map(|e| &e.runs).map(|r| r.agent_steps).sum::<u64>() - steps_before, steps_done.into_inner());
         log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64())?;
         return Ok(Finish::Stopped { learner_cycles_done: done, learner_cycles: total });
     }

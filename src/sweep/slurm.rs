@@ -41,7 +41,7 @@ pub fn script(binary: &Path, args: &[String], out: &Path, job: &Job) -> String {
     s += "#SBATCH --open-mode=append\n";
     s += &format!("#SBATCH --output={}/shard-%a/slurm-%A_%a.log\n", quote(&out));
     s += &format!("#SBATCH --cpus-per-task={}\n", job.cpus_per_task);
-    // SIGTERM first on preemption or requeue; the sweep stops at its next cycle boundary.
+    // SIGTERM first on preemption or requeue; each learner stops at the end of its cycle.
     s += "#SBATCH --signal=TERM@60\n";
     if let Some(p) = &job.partition {
         s += &format!("#SBATCH --partition={}\n", quote(p));
