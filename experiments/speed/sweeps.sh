@@ -21,7 +21,12 @@ ROUNDS="${ROUNDS:-2}"
 ORDER="${ORDER:-$(for r in $(seq "$ROUNDS"); do printf 'old head '; done)}"
 CYCLES="${CYCLES:---cycles-elemental 20 --cycles-composite 10}"
 OUT="${OUT:-/tmp/cqlarm-sweeps}"
-echo "== $(date -u +%FT%TZ) $(lscpu | sed -n 's/^Model name:\s*//p') nproc=$(nproc); $CYCLES"
+# Every run of the head (and prev) on one instruction set and lane width: the choice the
+# head's calibration makes now, unless CQLARM_SIMD is set. A process's own start-up
+# calibration can pick another under load, and the learner's code is then slower (AVX-512
+# at 8 lanes: 5-13 % on the Xeon of 2026-12-15; results never change). ea6542c ignores it.
+export CQLARM_SIMD="${CQLARM_SIMD:-$("$NEW_BIN" sweep --seeds 1 --out /tmp/cqlarm-dry --dry-run 2>/dev/null | sed -n 's/^simd: \([a-z0-9]*\).*/\1/p')}"
+echo "== $(date -u +%FT%TZ) $(lscpu | sed -n 's/^Model name:\s*//p') nproc=$(nproc); CQLARM_SIMD=$CQLARM_SIMD; $CYCLES"
 one() {
   local label="$1" bin="$2"; shift 2
   rm -rf "$OUT/$label"
