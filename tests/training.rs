@@ -328,3 +328,48 @@ fn a_stop_leaves_each_learner_at_its_own_boundary_and_training_goes_on_from_ther
         assert_eq!(&got, rows, "learner {r}: metrics before and after the stop");
     }
 }
+
+#[derive(Debug)]
+enum Refused {
+    Engine(#[allow(dead_code)] cqlarm::engine::EngineError),
+    Write,
+}
+
+impl From<cqlarm::engine::EngineError> for Refused {
+    fn from(e: cqlarm::engine::EngineError) -> Self {
+        Refused::Engine(e)
+    }
+}
+
+/// Property: when recording a boundary fails (learner 2's second cycle here, as a full disk
+/// would), `engine::train` returns that error, and only after every other learner has
+/// reached a boundary of its own, marked `last` (where a sweep checkpoints it): no learner
+/// is left inside a cycle, none begins one after the failure, and each is at the cycle it
+/// reported last.
+#[test]
+fn a_failed_boundary_is_returned_after_every_other_learner_reaches_its_own() {
+    use std::sync::atomic::AtomicBool;
+    let exp = tiny("baseline");
+    let seeds = [20, 21, 22, 23, 24];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let mut engine = Engine::new(exp.clone(), &seeds);
+    engine.set_group(2);
+    let seen = std::sync::Mutex::new(Boundaries::new());
+    let result = pool.install(|| {
+        cqlarm::engine::train(std::slice::from_mut(&mut engine), None, &AtomicBool::new(false), |b| {
+            seen.lock().unwrap().entry((b.engine, b.index)).or_default().push((b.metrics, b.last));
+            if b.index == 2 && b.run.cycles_done == 2 {
+                return Err(Refused::Write);
+            }
+            Ok(())
+        })
+    });
+    assert!(matches!(result, Err(Refused::Write)), "{result:?}");
+    let seen = seen.into_inner().unwrap();
+    assert_eq!(engine.runs[2].cycles_done, 2, "the failing learner begins no cycle after its failed boundary");
+    for (r, run) in engine.runs.iter().enumerate().filter(|(r, _)| *r != 2) {
+        let mine = &seen[&(0, r)];
+        assert_eq!(run.cycles_done as usize, mine.len(), "learner {r} is at the boundary it reported last");
+        assert!(mine.last().unwrap().1, "learner {r}: its last boundary is marked, so a sweep saves it");
+    }
+}

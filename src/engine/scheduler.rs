@@ -41,13 +41,15 @@ pub struct Boundary<'a> {
 /// Trains the learners of `engines` without a barrier between their cycles: each learner
 /// runs at most `cycles` more cycles (all it has left with `None`), and none begins a cycle
 /// after `stop` is set. `on_cycle` sees every learner's every boundary, on the worker thread
-/// that reached it; the first error it or the engine returns stops every learner at its next
-/// boundary and is returned.
-pub fn train<E>(engines: &mut [Engine], cycles: Option<u32>, stop: &AtomicBool, on_cycle: impl Fn(Boundary<'_>) -> Result<(), E> + Sync) -> Result<(), E>
+/// that reached it. The first error it or the engine returns is returned once every other
+/// learner has reached its next boundary (marked `last`): only the learners of a group
+/// whose engine failed are left inside a cycle.
+pub fn train<E, F>(engines: &mut [Engine], cycles: Option<u32>, stop: &AtomicBool, on_cycle: F) -> Result<(), E>
 where
     E: From<EngineError> + Send,
+    F: Fn(Boundary<'_>) -> Result<(), E> + Sync,
 {
-    let failed = AtomicBool::new(false);
+    let shared = Shared { stop, failed: AtomicBool::new(false), error: Mutex::new(None), on_cycle };
     let mut units = Vec::new();
     for (e, engine) in engines.iter_mut().enumerate() {
         let Engine { exp, rules, kernel, encoder, runs, group, groups } = engine;
@@ -57,7 +59,7 @@ where
             let until = runs.iter().map(|r| cycles.map_or(u32::MAX, |c| r.cycles_done.saturating_add(c))).collect();
             let unit = Unit { engine: e, first: k * per, exp, rules, kernel, encoder, runs, group, until };
             for i in 0..unit.runs.len() {
-                if !unit.runs[i].in_cycle() && unit.may_begin(i, stop, &failed) {
+                if !unit.runs[i].in_cycle() && unit.may_begin(i, &shared) {
                     unit.runs[i].begin_cycle(exp);
                 }
             }
@@ -68,32 +70,47 @@ where
     }
     let workers = rayon::current_num_threads().min(units.len());
     let pool = Mutex::new(units);
-    let error: Mutex<Option<E>> = Mutex::new(None);
     rayon::scope(|s| {
         for _ in 0..workers {
-            s.spawn(|_| {
-                if let Err(e) = work(&pool, stop, &failed, &on_cycle) {
-                    failed.store(true, Ordering::SeqCst);
-                    error.lock().expect("no worker panics holding it").get_or_insert(e);
-                }
-            });
+            s.spawn(|_| work(&pool, &shared));
         }
     });
-    match error.into_inner().expect("no worker panicked holding it") {
+    match shared.error.into_inner().expect("no worker panicked holding it") {
         Some(e) => Err(e),
         None => Ok(()),
     }
 }
 
+/// What every worker shares: the stop asked for, the first error and whether there is one,
+/// the caller's `on_cycle`.
+struct Shared<'s, E, F> {
+    stop: &'s AtomicBool,
+    failed: AtomicBool,
+    error: Mutex<Option<E>>,
+    on_cycle: F,
+}
+
+impl<E, F> Shared<'_, E, F> {
+    /// Keeps the first error; from now on no learner begins a cycle.
+    fn fail(&self, e: E) {
+        self.failed.store(true, Ordering::SeqCst);
+        self.error.lock().expect("no worker panics holding it").get_or_insert(e);
+    }
+
+    fn stopping(&self) -> bool {
+        self.stop.load(Ordering::SeqCst) || self.failed.load(Ordering::SeqCst)
+    }
+}
+
 /// One worker: takes the waiting group with the most cycles left, runs it from boundary to
 /// boundary, and trades it for a waiting group only when that one has more cycles left;
-/// returns when no group is waiting and its own is done.
-fn work<E: From<EngineError>>(
-    pool: &Mutex<Vec<Unit<'_>>>,
-    stop: &AtomicBool,
-    failed: &AtomicBool,
-    on_cycle: &(impl Fn(Boundary<'_>) -> Result<(), E> + Sync),
-) -> Result<(), E> {
+/// returns when no group is waiting and its own is done. A group whose engine fails is
+/// dropped, its learners inside their cycle.
+fn work<E, F>(pool: &Mutex<Vec<Unit<'_>>>, shared: &Shared<'_, E, F>)
+where
+    E: From<EngineError>,
+    F: Fn(Boundary<'_>) -> Result<(), E>,
+{
     let mut current: Option<Unit<'_>> = None;
     loop {
         {
@@ -107,10 +124,13 @@ fn work<E: From<EngineError>>(
                 }
                 (Some(mine), _) => Some(mine),
                 (None, Some(b)) => Some(waiting.swap_remove(b)),
-                (None, None) => return Ok(()),
+                (None, None) => return,
             };
         }
-        current.as_mut().expect("chosen above").run_to_boundary(stop, failed, on_cycle)?;
+        if let Err(e) = current.as_mut().expect("chosen above").run_to_boundary(shared) {
+            shared.fail(e.into());
+            current = None;
+        }
     }
 }
 
@@ -131,9 +151,9 @@ struct Unit<'a> {
 
 impl Unit<'_> {
     /// Whether learner `i` (at a boundary) may begin another cycle.
-    fn may_begin(&self, i: usize, stop: &AtomicBool, failed: &AtomicBool) -> bool {
+    fn may_begin<E, F>(&self, i: usize, shared: &Shared<'_, E, F>) -> bool {
         let run = &self.runs[i];
-        !run.finished(self.exp) && run.cycles_done < self.until[i] && !stop.load(Ordering::SeqCst) && !failed.load(Ordering::SeqCst)
+        !run.finished(self.exp) && run.cycles_done < self.until[i] && !shared.stopping()
     }
 
     /// Whether any of its learners is inside a cycle.
@@ -149,13 +169,12 @@ impl Unit<'_> {
     }
 
     /// Runs periods until a learner's cycle is over (or no lane has a trial), then ends every
-    /// cycle that is over: hands its boundary to `on_cycle` and begins the learner's next.
-    fn run_to_boundary<E: From<EngineError>>(
-        &mut self,
-        stop: &AtomicBool,
-        failed: &AtomicBool,
-        on_cycle: &impl Fn(Boundary<'_>) -> Result<(), E>,
-    ) -> Result<(), E> {
+    /// cycle that is over: hands its boundary to `on_cycle` (whose error is kept in `shared`)
+    /// and begins the learner's next. Returns the engine's error, if it fails.
+    fn run_to_boundary<E, F>(&mut self, shared: &Shared<'_, E, F>) -> Result<(), EngineError>
+    where
+        F: Fn(Boundary<'_>) -> Result<(), E>,
+    {
         let exp = self.exp;
         let group = &mut *self.group;
         let mut policy = Training {
@@ -176,9 +195,10 @@ impl Unit<'_> {
                 continue;
             }
             let metrics = self.runs[i].end_cycle(exp);
-            let last = !self.may_begin(i, stop, failed);
-            on_cycle(Boundary { engine: self.engine, index: self.first + i, exp, run: &self.runs[i], metrics, last })?;
-            if !last {
+            let last = !self.may_begin(i, shared);
+            if let Err(e) = (shared.on_cycle)(Boundary { engine: self.engine, index: self.first + i, exp, run: &self.runs[i], metrics, last }) {
+                shared.fail(e);
+            } else if !last {
                 self.runs[i].begin_cycle(exp);
             }
         }
