@@ -280,6 +280,30 @@ impl Group {
             active: vec![0; learners],
         }
     }
+
+    /// The group's batch and lanes, and the training policy of its learners `runs` over its
+    /// scratch.
+    fn training<'a>(
+        &'a mut self,
+        exp: &'a Experiment,
+        tasks: &'a [Task],
+        encoder: &'a LaneEncoder,
+        runs: &'a mut [Run],
+    ) -> (&'a mut ArmBatch, &'a mut Lanes, Training<'a>) {
+        let policy = Training {
+            exp,
+            tasks,
+            encoder,
+            runs,
+            cells: &mut self.cells,
+            beta: &mut self.beta,
+            observations: &mut self.observations,
+            next_cells: &mut self.next_cells,
+            active: &mut self.active,
+            boundary: false,
+        };
+        (&mut self.batch, &mut self.lanes, policy)
+    }
 }
 
 /// Learners × arms stepped in lockstep.
@@ -367,23 +391,12 @@ impl Engine {
             for run in runs.iter_mut().filter(|r| r.queue.is_empty()) {
                 run.begin_cycle(exp);
             }
-            let mut policy = Training {
-                exp,
-                tasks: &rules.tasks,
-                encoder,
-                runs,
-                cells: &mut group.cells,
-                beta: &mut group.beta,
-                observations: &mut group.observations,
-                next_cells: &mut group.next_cells,
-                active: &mut group.active,
-                boundary: false,
-            };
+            let (batch, lanes, mut policy) = group.training(exp, &rules.tasks, encoder, runs);
             // A learner whose cycle is over idles from there on (its cycle is not ended).
             let mut done = 0;
             while done < periods {
                 policy.boundary = false;
-                done += group_periods(kernel.choice().isa, rules, kernel, &mut group.batch, &mut group.lanes, &mut policy, periods - done)?;
+                done += group_periods(kernel.choice().isa, rules, kernel, batch, lanes, &mut policy, periods - done)?;
                 if !policy.boundary {
                     break;
                 }

@@ -16,7 +16,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
-use super::{group_periods, Engine, EngineError, Group, Run, Training};
+use super::{group_periods, Engine, EngineError, Group, Run};
 use crate::arm::lanes::LaneKernel;
 use crate::cmac::index::LaneEncoder;
 use crate::engine::metrics::CycleMetrics;
@@ -176,20 +176,8 @@ impl Unit<'_> {
         F: Fn(Boundary<'_>) -> Result<(), E>,
     {
         let exp = self.exp;
-        let group = &mut *self.group;
-        let mut policy = Training {
-            exp,
-            tasks: &self.rules.tasks,
-            encoder: self.encoder,
-            runs: &mut *self.runs,
-            cells: &mut group.cells,
-            beta: &mut group.beta,
-            observations: &mut group.observations,
-            next_cells: &mut group.next_cells,
-            active: &mut group.active,
-            boundary: false,
-        };
-        group_periods(self.kernel.choice().isa, self.rules, self.kernel, &mut group.batch, &mut group.lanes, &mut policy, usize::MAX)?;
+        let (batch, lanes, mut policy) = self.group.training(exp, &self.rules.tasks, self.encoder, self.runs);
+        group_periods(self.kernel.choice().isa, self.rules, self.kernel, batch, lanes, &mut policy, usize::MAX)?;
         for i in 0..self.runs.len() {
             if !self.runs[i].cycle_ended(self.group.active[i]) {
                 continue;
