@@ -7,10 +7,12 @@
 //! the caller's `on_cycle` (on the worker thread: its metrics, its checkpoint), the learner
 //! begins its next cycle unless it pauses there, and the group goes on. Between two of its
 //! boundaries a worker keeps its group, unless a waiting group has more cycles left: the
-//! group with a slow learner in it gets the threads first, so it does not end up alone on
-//! one thread at the end.
+//! group with a slow learner in it (it falls behind in cycles) gets a thread first, so that
+//! as little as possible of its work is left when the other groups are done. (What is left
+//! is that learner's own last steps, which no schedule can share out: on a paper sweep with
+//! one straggler, ≈ 30–60 s on one thread; `experiments/speed/README.md`.)
 //!
-//! A learner's results depend only on its own streams (the module header), so neither the
+//! A learner's results depend only on its own streams (the engine's header), so neither the
 //! order in which groups run nor the thread that runs them changes a bit.
 
 use std::sync::atomic::{AtomicBool, Ordering};
