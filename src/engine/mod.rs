@@ -388,7 +388,7 @@ impl Engine {
         let (exp, rules, kernel, encoder) = (&self.exp, &self.rules, &self.kernel, &self.encoder);
         let before: u64 = self.runs.iter().map(|r| r.agent_steps).sum();
         self.runs.par_chunks_mut(self.group).zip(self.groups.par_iter_mut()).try_for_each(|(runs, group)| -> Result<(), EngineError> {
-            for run in runs.iter_mut().filter(|r| r.queue.is_empty()) {
+            for run in runs.iter_mut().filter(|r| !r.in_cycle()) {
                 run.begin_cycle(exp);
             }
             let (batch, lanes, mut policy) = group.training(exp, &rules.tasks, encoder, runs);
