@@ -301,6 +301,41 @@ fn arm_trajectory_is_bitwise_identical_across_lanes_batch_sizes_threads_isas_and
     }
 }
 
+/// Every lane of a batch of random arms, period after period (lanes with an event restart),
+/// under every instruction set and lane width this CPU runs: the same state bits, events and
+/// substeps as the portable 8-lane kernel. 37 arms, so the last chunk has padding lanes.
+#[test]
+fn every_lane_of_a_batch_is_bitwise_identical_across_isas_and_lane_widths() {
+    let arm = ArmParams::default();
+    let world = World::default();
+    let run = |choice: Choice| {
+        let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice);
+        let mut rng = stream(11, &[]);
+        let mut batch = ArmBatch::new(37);
+        let mut out = Vec::new();
+        for period in 0..60 {
+            for i in 0..batch.len() {
+                if period == 0 || batch.event[i] != 0 {
+                    let z = sampler::start_state(&mut rng, &arm, &world, 0).unwrap();
+                    batch.set_state(i, z.map(|v| v as f32));
+                    batch.arrival_mask[i] = (i % 8) as u8;
+                }
+                batch.cmd1[i] = random_action(&mut rng) as f32;
+                batch.cmd2[i] = random_action(&mut rng) as f32;
+            }
+            kernel.step(&mut batch);
+            out.push((0..batch.len()).map(|i| (batch.state(i).map(f32::to_bits), batch.event[i], batch.substep[i])).collect::<Vec<_>>());
+        }
+        out
+    };
+    let want = run(Choice { isa: Isa::Generic, lanes: 8 });
+    let events: usize = want.iter().flatten().filter(|l| l.1 != 0).count();
+    assert!(events > 100, "the periods should include many events ({events})");
+    for choice in Choice::available() {
+        assert!(run(choice) == want, "{choice} differs from genericx8");
+    }
+}
+
 #[test]
 fn lane_kernel_and_reference_report_the_same_events_in_the_default_world() {
     let arm = ArmParams::default();

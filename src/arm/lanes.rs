@@ -2,7 +2,11 @@
 //! structure-of-arrays form (SPEC §5), with collision and arrival detection after every
 //! RK4 substep (SPEC §1.4). The scalar f64 twin is `reference.rs`.
 //!
-//! Arms are processed in chunks of 8 or 16 lanes ([`Choice`]). Every lane of a chunk runs the same
+//! Arms are processed in chunks of 8 or 16 lanes ([`Choice`]). The kernel is written once over
+//! [`Lanes`]: the portable lane arrays, which LLVM vectorises, and at 16 lanes under AVX-512
+//! explicit registers ([`Zmm`]), which keep a chunk's whole RK4 chain in registers (the
+//! chain's latency, not its arithmetic, sets a chunk's time, so 16 lanes in one register
+//! cost about what 8 do). Every lane of a chunk runs the same
 //! instructions for all T_c/h substeps; a lane whose event has happened is masked (its
 //! state frozen at the event's substep), and a chunk stops early once all its lanes are
 //! done. A lane's result depends only on its own inputs: it is bit-identical whatever its
@@ -16,7 +20,10 @@ use crate::multiversion;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use crate::simd::{Choice, F32s, Mask, W, W16};
+#[cfg(target_arch = "x86_64")]
+use crate::simd::zmm::Zmm;
+use crate::simd::{sincos, Choice, F32s, Isa, LaneMask, Lanes, W, W16};
+use std::ops::BitOr;
 
 use super::{code, ArmParams, World};
 
@@ -256,6 +263,11 @@ impl LaneKernel {
 /// instruction set.
 fn period_dispatch(kernel: &LaneKernel, view: View<'_>) {
     match kernel.choice.lanes {
+        #[cfg(target_arch = "x86_64")]
+        W16 if kernel.choice.isa == Isa::Avx512 && crate::simd::zmm::available() => {
+            // SAFETY: the CPU was checked to have AVX-512.
+            unsafe { period_zmm(kernel, view) }
+        }
         W16 => period_x16(kernel.choice.isa, kernel, view),
         _ => period_x8(kernel.choice.isa, kernel, view),
     }
@@ -266,55 +278,73 @@ multiversion!(fn period_x16(kernel: &LaneKernel, view: View<'_>) => period_all16
 
 #[inline(always)]
 fn period_all8(kernel: &LaneKernel, view: View<'_>) {
-    period_all::<W>(kernel, view)
+    period_all::<W, F32s<W>>(kernel, view)
 }
 
 #[inline(always)]
 fn period_all16(kernel: &LaneKernel, view: View<'_>) {
-    period_all::<W16>(kernel, view)
+    period_all::<W16, F32s<W16>>(kernel, view)
+}
+
+/// The AVX-512 build at 16 lanes: the same source on [`Zmm`] registers (bit-identical to the
+/// lane arrays, `tests/physics.rs`), which keep every value of a chunk's RK4 chain in a
+/// register where LLVM's vectoriser keeps the 16-lane arrays in memory.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+fn period_zmm(kernel: &LaneKernel, view: View<'_>) {
+    period_all::<W16, Zmm>(kernel, view)
 }
 
 #[inline(always)]
-fn period_all<const N: usize>(kernel: &LaneKernel, mut view: View<'_>) {
+fn period_all<const N: usize, V: Lanes<N>>(kernel: &LaneKernel, mut view: View<'_>) {
     let n = view.len();
     let mut start = 0;
     while start < n {
         let lanes = (n - start).min(N);
-        period_chunk::<N>(kernel, &mut view, start, lanes);
+        period_chunk::<N, V>(kernel, &mut view, start, lanes);
         start += lanes;
     }
 }
 
 /// Lane values of one RK4 evaluation point: the state and its trigonometry.
 #[derive(Clone, Copy)]
-struct Point<const N: usize> {
-    th1: F32s<N>,
-    thd1: F32s<N>,
-    th2: F32s<N>,
-    thd2: F32s<N>,
-    s1: F32s<N>,
-    c1: F32s<N>,
-    s2: F32s<N>,
-    c2: F32s<N>,
+struct Point<V> {
+    th1: V,
+    thd1: V,
+    th2: V,
+    thd2: V,
+    s1: V,
+    c1: V,
+    s2: V,
+    c2: V,
 }
 
-impl<const N: usize> Point<N> {
+impl<V> Point<V> {
     #[inline(always)]
-    fn new(th1: F32s<N>, thd1: F32s<N>, th2: F32s<N>, thd2: F32s<N>) -> Point<N> {
-        let (s1, c1) = th1.sincos();
-        let (s2, c2) = th2.sincos();
+    fn new<const N: usize>(th1: V, thd1: V, th2: V, thd2: V) -> Point<V>
+    where
+        V: Lanes<N>,
+    {
+        let (s1, c1) = sincos(th1);
+        let (s2, c2) = sincos(th2);
         Point { th1, thd1, th2, thd2, s1, c1, s2, c2 }
     }
 
     /// z + f·k for a derivative k = (θ̇1, θ̈1, θ̇2, θ̈2).
     #[inline(always)]
-    fn shifted(&self, f: F32s<N>, k: &Deriv<N>) -> Point<N> {
+    fn shifted<const N: usize>(&self, f: V, k: &Deriv<V>) -> Point<V>
+    where
+        V: Lanes<N>,
+    {
         Point::new(self.th1 + f * k.0, self.thd1 + f * k.1, self.th2 + f * k.2, self.thd2 + f * k.3)
     }
 
     #[inline(always)]
-    fn select(m: Mask<N>, a: &Point<N>, b: &Point<N>) -> Point<N> {
-        let s = |x: F32s<N>, y: F32s<N>| F32s::select(m, x, y);
+    fn select<const N: usize>(m: V::Mask, a: &Point<V>, b: &Point<V>) -> Point<V>
+    where
+        V: Lanes<N>,
+    {
+        let s = |x: V, y: V| V::select(m, x, y);
         Point {
             th1: s(a.th1, b.th1),
             thd1: s(a.thd1, b.thd1),
@@ -329,27 +359,33 @@ impl<const N: usize> Point<N> {
 
     /// sin and cos of θ1 + θ2.
     #[inline(always)]
-    fn s12_c12(&self) -> (F32s<N>, F32s<N>) {
+    fn s12_c12<const N: usize>(&self) -> (V, V)
+    where
+        V: Lanes<N>,
+    {
         (self.s1 * self.c2 + self.c1 * self.s2, self.c1 * self.c2 - self.s1 * self.s2)
     }
 }
 
 /// (θ̇1, θ̈1, θ̇2, θ̈2).
 #[derive(Clone, Copy)]
-struct Deriv<const N: usize>(F32s<N>, F32s<N>, F32s<N>, F32s<N>);
+struct Deriv<V>(V, V, V, V);
 
-impl<const N: usize> Deriv<N> {
+impl<V> Deriv<V> {
     /// self + f·k, component by component.
     #[inline(always)]
-    fn plus(&self, f: F32s<N>, k: &Deriv<N>) -> Deriv<N> {
+    fn plus<const N: usize>(&self, f: V, k: &Deriv<V>) -> Deriv<V>
+    where
+        V: Lanes<N>,
+    {
         Deriv(self.0 + f * k.0, self.1 + f * k.1, self.2 + f * k.2, self.3 + f * k.3)
     }
 }
 
 /// dz/dt at a point, with the servo torque recomputed from that point (SPEC §1.2–§1.3).
 #[inline(always)]
-fn derivative<const N: usize>(k: &LaneKernel, z: &Point<N>, ref1: F32s<N>, ref2: F32s<N>) -> Deriv<N> {
-    let sp = F32s::<N>::splat;
+fn derivative<const N: usize, V: Lanes<N>>(k: &LaneKernel, z: &Point<V>, ref1: V, ref2: V) -> Deriv<V> {
+    let sp = V::splat;
     let (s12, _) = z.s12_c12();
     let m11 = sp(k.a) + sp(2.0 * k.b) * z.c2;
     let m12 = sp(k.d) + sp(k.b) * z.c2;
@@ -366,11 +402,26 @@ fn derivative<const N: usize>(k: &LaneKernel, z: &Point<N>, ref1: F32s<N>, ref2:
     Deriv(z.thd1, (m22 * rhs1 - m12 * rhs2) * inv_det, z.thd2, (m11 * rhs2 - m12 * rhs1) * inv_det)
 }
 
-/// Event codes of a point: collisions (bits per link) before arrivals (first destination
-/// in the mask).
+/// The lanes of a point in contact with something: per link (the joint limits, circles and
+/// half-planes), and at each destination that the lane's mask checks.
+struct Hits<M> {
+    link1: M,
+    link2: M,
+    arrived: [M; 3],
+}
+
+impl<M: Copy + BitOr<Output = M>> Hits<M> {
+    /// Lanes with any hit.
+    #[inline(always)]
+    fn any(&self) -> M {
+        self.link1 | self.link2 | self.arrived[0] | self.arrived[1] | self.arrived[2]
+    }
+}
+
+/// The hits of a point: collisions of either link, arrivals at the destinations in `dest`.
 #[inline(always)]
-fn events<const N: usize>(k: &LaneKernel, g: &Geometry, z: &Point<N>, dest: &[Mask<N>; 3]) -> [u32; N] {
-    let sp = F32s::<N>::splat;
+fn events<const N: usize, V: Lanes<N>>(k: &LaneKernel, g: &Geometry, z: &Point<V>, dest: &[V::Mask; 3]) -> Hits<V::Mask> {
+    let sp = V::splat;
     let (s12, c12) = z.s12_c12();
     let (p1x, p1y) = (sp(k.l1) * z.s1, -(sp(k.l1) * z.c1));
     let (vx, vy) = (sp(k.l2) * s12, -(sp(k.l2) * c12));
@@ -398,39 +449,64 @@ fn events<const N: usize>(k: &LaneKernel, g: &Geometry, z: &Point<N>, dest: &[Ma
         link1 = link1 | d1.le(limit);
         link2 = link2 | d1.min(d2).le(limit);
     }
-    let mut arrived = [Mask::splat(false); 3];
-    for (kk, d) in g.destinations.iter().enumerate() {
+    let mut arrived = *dest;
+    for (a, d) in arrived.iter_mut().zip(&g.destinations) {
         let (dx, dy) = (p2x - sp(d[0]), p2y - sp(d[1]));
-        arrived[kk] = dest[kk] & (dx * dx + dy * dy).le(sp(g.tolerance_sq));
+        *a = *a & (dx * dx + dy * dy).le(sp(g.tolerance_sq));
     }
-    let mut out = [0u32; N];
+    Hits { link1, link2, arrived }
+}
+
+/// The event codes of the lanes in `newly`: non-finite before collisions (bits per link)
+/// before arrivals (the first destination hit). Out of line: a lane's period ends at most
+/// once, and kept in the loop it costs the loop registers.
+#[cold]
+#[inline(never)]
+fn record<const N: usize, M: LaneMask<N>>(event: &mut [u8; N], substep: &mut [u8; N], s: u32, newly: M, finite: M, hits: &Hits<M>) {
+    let (newly, finite, link1, link2) = (newly.to_array(), finite.to_array(), hits.link1.to_array(), hits.link2.to_array());
+    let arrived = [hits.arrived[0].to_array(), hits.arrived[1].to_array(), hits.arrived[2].to_array()];
     for i in 0..N {
-        let collision = (link1.0[i] & code::LINK1 as u32) | (link2.0[i] & code::LINK2 as u32);
-        let mut arrival = 0;
-        for kk in (0..3).rev() {
-            arrival = if arrived[kk].lane(i) { (code::ARRIVAL as u32) | kk as u32 } else { arrival };
+        if newly[i] {
+            let collision = if link1[i] { code::LINK1 } else { 0 } | if link2[i] { code::LINK2 } else { 0 };
+            let mut arrival = 0;
+            for kk in (0..3).rev() {
+                arrival = if arrived[kk][i] { code::ARRIVAL | kk as u8 } else { arrival };
+            }
+            event[i] = if !finite[i] {
+                code::NON_FINITE
+            } else if collision != 0 {
+                collision
+            } else {
+                arrival
+            };
+            substep[i] = s as u8;
         }
-        out[i] = if collision != 0 { collision } else { arrival };
     }
-    out
 }
 
 /// One control period of lanes `start .. start + lanes` (lanes ≤ N) of the view.
 #[inline(always)]
-fn period_chunk<const N: usize>(k: &LaneKernel, v: &mut View<'_>, start: usize, lanes: usize) {
+fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, start: usize, lanes: usize) {
     let end = start + lanes;
     // Padding lanes start done, so they never hold the chunk back; their values are unused.
-    let mut done = Mask(std::array::from_fn(|i| if i < lanes { 0 } else { u32::MAX }));
-    let load = |s: &[f32]| F32s::<N>::load_padded(&s[start..end], 0.0);
+    let mut padding = [false; N];
+    let mut bits = [[false; N]; 3];
+    for i in 0..N {
+        padding[i] = i >= lanes;
+        for (b, bits) in bits.iter_mut().enumerate() {
+            bits[i] = i < lanes && v.arrival_mask[start + i] >> b & 1 != 0;
+        }
+    }
+    let mut done = V::Mask::from_array(padding);
+    let dest = [V::Mask::from_array(bits[0]), V::Mask::from_array(bits[1]), V::Mask::from_array(bits[2])];
+    let load = |s: &[f32]| V::from_array(F32s::<N>::load_padded(&s[start..end], 0.0).0);
     let mut z = Point::new(load(v.th1), load(v.thd1), load(v.th2), load(v.thd2));
     let ref1 = z.th1 + load(v.cmd1);
     let ref2 = z.th2 + load(v.cmd2);
-    let bits: [u32; N] = std::array::from_fn(|i| if i < lanes { v.arrival_mask[start + i] as u32 } else { 0 });
-    let dest = [Mask::from_bit(bits, 0), Mask::from_bit(bits, 1), Mask::from_bit(bits, 2)];
-    let mut event = [0u32; N];
-    let mut substep = [0u32; N];
-    let (hh, h, h6) = (F32s::splat(0.5 * k.h), F32s::splat(k.h), F32s::splat(k.h / 6.0));
-    let two = F32s::splat(2.0);
+    let mut event = [0u8; N];
+    let mut substep = [0u8; N];
+    let (hh, h, h6) = (V::splat(0.5 * k.h), V::splat(k.h), V::splat(k.h / 6.0));
+    let two = V::splat(2.0);
     for s in 1..=k.substeps {
         if !(!done).any() {
             break;
@@ -448,30 +524,27 @@ fn period_chunk<const N: usize>(k: &LaneKernel, v: &mut View<'_>, start: usize, 
         sum = Deriv(sum.0 + k4.0, sum.1 + k4.1, sum.2 + k4.2, sum.3 + k4.3);
         let next = Point::new(z.th1 + h6 * sum.0, z.thd1 + h6 * sum.1, z.th2 + h6 * sum.2, z.thd2 + h6 * sum.3);
         let finite = next.th1.is_finite() & next.thd1.is_finite() & next.th2.is_finite() & next.thd2.is_finite();
-        let mut codes = match &k.geometry {
+        let hits = match &k.geometry {
             Some(g) => events(k, g, &next, &dest),
-            None => [0; N],
+            None => {
+                let none = V::Mask::from_array([false; N]);
+                Hits { link1: none, link2: none, arrived: [none; 3] }
+            }
         };
-        for i in 0..N {
-            codes[i] = if finite.lane(i) { codes[i] } else { code::NON_FINITE as u32 };
-        }
-        // A non-finite lane keeps its last finite state; a lane with an event keeps this one.
+        // The lanes whose period ends here: a state not finite, or an event. A non-finite
+        // lane keeps its last finite state; a lane with an event keeps this one.
+        let newly = !done & (!finite | hits.any());
         z = Point::select(!done & finite, &next, &z);
-        for i in 0..N {
-            let newly = !done.lane(i) && codes[i] != 0;
-            event[i] = if newly { codes[i] } else { event[i] };
-            substep[i] = if newly { s } else { substep[i] };
-            done.0[i] |= if newly { u32::MAX } else { 0 };
+        if newly.any() {
+            record(&mut event, &mut substep, s, newly, finite, &hits);
+            done = done | newly;
         }
     }
-    z.th1.store(&mut v.th1[start..end]);
-    z.thd1.store(&mut v.thd1[start..end]);
-    z.th2.store(&mut v.th2[start..end]);
-    z.thd2.store(&mut v.thd2[start..end]);
-    for i in 0..lanes {
-        v.event[start + i] = event[i] as u8;
-        v.substep[start + i] = substep[i] as u8;
+    for (x, s) in [(z.th1, &mut *v.th1), (z.thd1, &mut *v.thd1), (z.th2, &mut *v.th2), (z.thd2, &mut *v.thd2)] {
+        F32s(x.to_array()).store(&mut s[start..end]);
     }
+    v.event[start..end].copy_from_slice(&event[..lanes]);
+    v.substep[start..end].copy_from_slice(&substep[..lanes]);
 }
 
 /// This machine's instruction set and lane width for the hot loops, and how they were chosen.

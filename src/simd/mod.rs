@@ -13,6 +13,9 @@
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 use std::sync::OnceLock;
 
+#[cfg(target_arch = "x86_64")]
+pub mod zmm;
+
 /// Lanes per vector where code does not choose: one AVX2 register of f32.
 pub const W: usize = 8;
 /// The wide lane count: one AVX-512 register of f32 (and one 64-byte cache line).
@@ -174,32 +177,149 @@ impl<const N: usize> F32s<N> {
         self.abs().lt(F32s::splat(f32::INFINITY))
     }
 
-    /// (sin x, cos x) in each lane, within 2 ulp of the exact values for |x| < 1e4.
-    ///
-    /// Cody–Waite reduction by multiples of π/2 (three-part constant; the rounding uses
-    /// the 1.5·2²³ trick, so no rounding instruction or int conversion is needed) and the
-    /// Cephes minimax polynomials on [−π/4, π/4]; quadrant selection is branch-free.
+    /// (sin x, cos x) in each lane: [`sincos`].
     #[inline(always)]
     pub fn sincos(self) -> (F32s<N>, F32s<N>) {
-        const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23
-        const P1: f32 = 1.570_312_5;
-        const P2: f32 = 4.837_513e-4;
-        const P3: f32 = 7.549_79e-8;
-        let x = self;
-        let t = x * F32s::splat(std::f32::consts::FRAC_2_PI) + F32s::splat(MAGIC);
-        let quadrant = t.to_bits().and(3);
-        let j = t - F32s::splat(MAGIC);
-        let r = ((x - j * F32s::splat(P1)) - j * F32s::splat(P2)) - j * F32s::splat(P3);
-        let z = r * r;
-        let sin_r = ((F32s::splat(-1.951_529_6e-4) * z + F32s::splat(8.332_161e-3)) * z + F32s::splat(-1.666_665_5e-1)) * z * r + r;
-        let cos_r = ((F32s::splat(2.443_315_7e-5) * z + F32s::splat(-1.388_731_6e-3)) * z + F32s::splat(4.166_664_6e-2)) * z * z - F32s::splat(0.5) * z
-            + F32s::splat(1.0);
-        let odd = quadrant.and(1).eq(1);
-        let s = F32s::select(odd, cos_r, sin_r);
-        let c = F32s::select(odd, sin_r, cos_r);
-        let sin_neg = quadrant.and(2).eq(2);
-        let cos_neg = Mask(quadrant.0.map(|q| if (q + 1) & 2 != 0 { u32::MAX } else { 0 }));
-        (F32s::select(sin_neg, -s, s), F32s::select(cos_neg, -c, c))
+        sincos::<N, F32s<N>>(self)
+    }
+}
+
+/// The lane operations of the physics kernel, so that one source runs on the portable lane
+/// arrays [`F32s<N>`] and, under AVX-512, on sixteen lanes held in one register
+/// ([`zmm::Zmm`]). Every operation is the exactly rounded IEEE one, lane by lane, and the
+/// comparisons are ordered (false where a lane is NaN, like Rust's `<`), so every
+/// implementation gives the same bits.
+pub trait Lanes<const N: usize>: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
+    type Mask: LaneMask<N>;
+    fn splat(v: f32) -> Self;
+    fn from_array(a: [f32; N]) -> Self;
+    fn to_array(self) -> [f32; N];
+    /// Lane-wise `if m { a } else { b }`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    fn lt(self, o: Self) -> Self::Mask;
+    fn le(self, o: Self) -> Self::Mask;
+    fn gt(self, o: Self) -> Self::Mask;
+    fn ge(self, o: Self) -> Self::Mask;
+    /// The sign bit cleared.
+    fn abs(self) -> Self;
+    /// True where the lane's bits, masked with `and`, equal `eq`.
+    fn bits_eq(self, and: u32, eq: u32) -> Self::Mask;
+
+    /// `self` where it is less than `o`, else `o`.
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        Self::select(self.lt(o), self, o)
+    }
+    /// `self` where it is greater than `o`, else `o`.
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        Self::select(self.gt(o), self, o)
+    }
+    /// True where the lane is neither infinite nor NaN.
+    #[inline(always)]
+    fn is_finite(self) -> Self::Mask {
+        self.abs().lt(Self::splat(f32::INFINITY))
+    }
+}
+
+/// Lane flags of a [`Lanes`] type.
+pub trait LaneMask<const N: usize>: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
+    fn from_array(a: [bool; N]) -> Self;
+    fn to_array(self) -> [bool; N];
+    fn any(self) -> bool;
+}
+
+/// (sin x, cos x) in each lane, within 2 ulp of the exact values for |x| < 1e4.
+///
+/// Cody–Waite reduction by multiples of π/2 (three-part constant; the rounding uses the
+/// 1.5·2²³ trick, so no rounding instruction or int conversion is needed) and the Cephes
+/// minimax polynomials on [−π/4, π/4]; quadrant selection is branch-free.
+#[inline(always)]
+pub fn sincos<const N: usize, V: Lanes<N>>(x: V) -> (V, V) {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23
+    const P1: f32 = 1.570_312_5;
+    const P2: f32 = 4.837_513e-4;
+    const P3: f32 = 7.549_79e-8;
+    let sp = V::splat;
+    let t = x * sp(std::f32::consts::FRAC_2_PI) + sp(MAGIC);
+    // The quadrant is t's two lowest bits.
+    let j = t - sp(MAGIC);
+    let r = ((x - j * sp(P1)) - j * sp(P2)) - j * sp(P3);
+    let z = r * r;
+    let sin_r = ((sp(-1.951_529_6e-4) * z + sp(8.332_161e-3)) * z + sp(-1.666_665_5e-1)) * z * r + r;
+    let cos_r = ((sp(2.443_315_7e-5) * z + sp(-1.388_731_6e-3)) * z + sp(4.166_664_6e-2)) * z * z - sp(0.5) * z + sp(1.0);
+    let odd = t.bits_eq(1, 1);
+    let s = V::select(odd, cos_r, sin_r);
+    let c = V::select(odd, sin_r, cos_r);
+    let sin_neg = t.bits_eq(2, 2);
+    let cos_neg = t.bits_eq(3, 1) | t.bits_eq(3, 2);
+    (V::select(sin_neg, -s, s), V::select(cos_neg, -c, c))
+}
+
+impl<const N: usize> Lanes<N> for F32s<N> {
+    type Mask = Mask<N>;
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        F32s::splat(v)
+    }
+    #[inline(always)]
+    fn from_array(a: [f32; N]) -> Self {
+        F32s(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f32; N] {
+        self.0
+    }
+    #[inline(always)]
+    fn select(m: Mask<N>, a: Self, b: Self) -> Self {
+        F32s::select(m, a, b)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> Mask<N> {
+        F32s::lt(self, o)
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> Mask<N> {
+        F32s::le(self, o)
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> Mask<N> {
+        F32s::gt(self, o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> Mask<N> {
+        F32s::ge(self, o)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        F32s::abs(self)
+    }
+    #[inline(always)]
+    fn bits_eq(self, and: u32, eq: u32) -> Mask<N> {
+        self.to_bits().and(and).eq(eq)
+    }
+}
+
+impl<const N: usize> LaneMask<N> for Mask<N> {
+    #[inline(always)]
+    fn from_array(a: [bool; N]) -> Self {
+        let mut m = [0; N];
+        for (m, &a) in m.iter_mut().zip(&a) {
+            *m = if a { u32::MAX } else { 0 };
+        }
+        Mask(m)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [bool; N] {
+        let mut a = [false; N];
+        for (a, &m) in a.iter_mut().zip(&self.0) {
+            *a = m != 0;
+        }
+        a
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        Mask::any(self)
     }
 }
 
