@@ -12,7 +12,8 @@
 #
 # ORDER names the runs in turn ("old head" by default, ROUNDS times); "head old old head"
 # is an ABBA design, which cancels a drift of the host that is linear in time. "prev" runs
-# PREV_BIN, a third binary of the same parameters as the head (an earlier head).
+# PREV_BIN, a third binary of the same parameters as the head (an earlier head), on
+# PREV_SIMD where set (an earlier head's own best choice), else the head's.
 # CYCLES=" " runs the paper's full schedule.
 set -euo pipefail
 OLD_BIN="${OLD_BIN:?the ea6542c binary}"
@@ -43,7 +44,7 @@ for who in $ORDER; do
   case "$who" in
     old) one "ea6542c-${n[old]}" "$OLD_BIN" --set learner.sigma=0.3 --set learner.gating_rate=0.03 --set learner.bias_rate=0.005 --set learner.q_rate=0.3 ;;
     head) one "head-${n[head]}" "$NEW_BIN" ;;
-    prev) one "prev-${n[prev]}" "${PREV_BIN:?PREV_BIN, the earlier head binary}" ;;
+    prev) CQLARM_SIMD="${PREV_SIMD:-$CQLARM_SIMD}" one "prev-${n[prev]}" "${PREV_BIN:?PREV_BIN, the earlier head binary}" ;;
     *) echo "ORDER names old, head or prev, not '$who'" >&2; exit 2 ;;
   esac
 done
