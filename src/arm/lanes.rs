@@ -4,7 +4,7 @@
 //!
 //! Arms are processed in chunks of 8 or 16 lanes ([`Choice`]). The kernel is written once over
 //! [`Lanes`]: the portable lane arrays, which LLVM vectorises, and at 16 lanes under AVX-512
-//! explicit registers ([`Zmm`]), which keep a chunk's whole RK4 chain in registers (the
+//! explicit registers (`simd::zmm::Zmm`), which keep a chunk's whole RK4 chain in registers (the
 //! chain's latency, not its arithmetic, sets a chunk's time, so 16 lanes in one register
 //! cost about what 8 do). Every lane of a chunk runs the same
 //! instructions for all T_c/h substeps; a lane whose event has happened is masked (its
@@ -286,7 +286,7 @@ fn period_all16(kernel: &LaneKernel, view: View<'_>) {
     period_all::<W16, F32s<W16>>(kernel, view)
 }
 
-/// The AVX-512 build at 16 lanes: the same source on [`Zmm`] registers (bit-identical to the
+/// The AVX-512 build at 16 lanes: the same source on `Zmm` registers (bit-identical to the
 /// lane arrays, `tests/physics.rs`), which keep every value of a chunk's RK4 chain in a
 /// register where LLVM's vectoriser keeps the 16-lane arrays in memory.
 #[cfg(target_arch = "x86_64")]

@@ -14,7 +14,7 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 use std::sync::OnceLock;
 
 #[cfg(target_arch = "x86_64")]
-pub mod zmm;
+pub(crate) mod zmm;
 
 /// Lanes per vector where code does not choose: one AVX2 register of f32.
 pub const W: usize = 8;
@@ -186,7 +186,7 @@ impl<const N: usize> F32s<N> {
 
 /// The lane operations of the physics kernel, so that one source runs on the portable lane
 /// arrays [`F32s<N>`] and, under AVX-512, on sixteen lanes held in one register
-/// ([`zmm::Zmm`]). Every operation is the exactly rounded IEEE one, lane by lane, and the
+/// (`zmm::Zmm`, private to the crate). Every operation is the exactly rounded IEEE one, lane by lane, and the
 /// comparisons are ordered (false where a lane is NaN, like Rust's `<`), so every
 /// implementation gives the same bits.
 pub trait Lanes<const N: usize>: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {

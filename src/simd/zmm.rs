@@ -7,7 +7,8 @@
 //!
 //! A `Zmm` may only be made and used where the CPU has AVX-512 F (the engine's
 //! `arm::lanes::period_zmm`, reached only after [`Isa::available`](super::Isa::available)
-//! found it, and tests that check first): every method runs AVX-512 instructions.
+//! found it, and tests that check first): every method runs AVX-512 instructions. So the
+//! module is private to the crate, and the constructors check it in debug builds.
 
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
