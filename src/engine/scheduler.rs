@@ -9,8 +9,9 @@
 //! boundaries a worker keeps its group, unless a waiting group has more cycles left: the
 //! group with a slow learner in it (it falls behind in cycles) gets a thread first, so that
 //! as little as possible of its work is left when the other groups are done. (What is left
-//! is that learner's own last steps, which no schedule can share out: on a paper sweep with
-//! one straggler, ≈ 30–60 s on one thread; `experiments/speed/README.md`.)
+//! is that learner's own last steps and those of its group, which no schedule can share
+//! out: on a paper sweep with one straggler, ≈ 30–60 s on one thread with groups of 8,
+//! ≈ 3 minutes with groups of 16, one group a thread; `experiments/speed/README.md`.)
 //!
 //! A learner's results depend only on its own streams (the engine's header), so neither the
 //! order in which groups run nor the thread that runs them changes a bit.

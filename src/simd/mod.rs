@@ -72,7 +72,7 @@ macro_rules! compare {
     };
 }
 
-/// Integer lanes, for bit manipulation inside [`F32s::sincos`].
+/// Integer lanes, for the bit manipulation of [`F32s`]' negation, `abs` and [`Lanes::bits_eq`].
 #[derive(Clone, Copy)]
 pub struct U32s<const N: usize>(pub [u32; N]);
 
@@ -339,18 +339,9 @@ impl<const N: usize> Mask<N> {
         }
         Mask(m)
     }
-    /// Lane i is true where bit `bit` of `bits[i]` is set.
-    #[inline(always)]
-    pub fn from_bit(bits: [u32; N], bit: u32) -> Mask<N> {
-        Mask(bits.map(|b| if (b >> bit) & 1 != 0 { u32::MAX } else { 0 }))
-    }
     #[inline(always)]
     pub fn any(self) -> bool {
         self.0.iter().fold(0, |a, &b| a | b) != 0
-    }
-    #[inline(always)]
-    pub fn lane(self, i: usize) -> bool {
-        self.0[i] != 0
     }
 }
 

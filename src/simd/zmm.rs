@@ -45,6 +45,16 @@ binary!(Sub, sub, _mm512_sub_ps);
 binary!(Mul, mul, _mm512_mul_ps);
 binary!(Div, div, _mm512_div_ps);
 
+macro_rules! compare {
+    ($name:ident, $predicate:ident) => {
+        #[inline(always)]
+        fn $name(self, o: Zmm) -> ZmmMask {
+            // SAFETY: a Zmm exists only where the CPU has AVX-512 F (module doc).
+            ZmmMask(unsafe { _mm512_cmp_ps_mask::<$predicate>(self.0, o.0) })
+        }
+    };
+}
+
 impl Zmm {
     /// The lanes' bits with `op` applied to them and the splatted `m`.
     #[inline(always)]
@@ -89,26 +99,11 @@ impl Lanes<16> for Zmm {
         // SAFETY: as above. The blend takes its second operand where the mask bit is set.
         Zmm(unsafe { _mm512_mask_blend_ps(m.0, b.0, a.0) })
     }
-    #[inline(always)]
-    fn lt(self, o: Zmm) -> ZmmMask {
-        // SAFETY: as above. Ordered and quiet: false for NaN, like `<` on f32.
-        ZmmMask(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn le(self, o: Zmm) -> ZmmMask {
-        // SAFETY: as above.
-        ZmmMask(unsafe { _mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn gt(self, o: Zmm) -> ZmmMask {
-        // SAFETY: as above.
-        ZmmMask(unsafe { _mm512_cmp_ps_mask::<_CMP_GT_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn ge(self, o: Zmm) -> ZmmMask {
-        // SAFETY: as above.
-        ZmmMask(unsafe { _mm512_cmp_ps_mask::<_CMP_GE_OQ>(self.0, o.0) })
-    }
+    // Ordered and quiet: false where a lane is NaN, like `<` on f32.
+    compare!(lt, _CMP_LT_OQ);
+    compare!(le, _CMP_LE_OQ);
+    compare!(gt, _CMP_GT_OQ);
+    compare!(ge, _CMP_GE_OQ);
     #[inline(always)]
     fn abs(self) -> Zmm {
         self.bits_op(0x7FFF_FFFF, _mm512_and_si512)
