@@ -426,6 +426,48 @@ fn draw_actions_equals_the_scalar_boltzmann_draw() {
     }
 }
 
+#[test]
+fn action_draws_of_many_arms_at_once_give_each_arms_own_draw() {
+    // `ActionDraws` (the engine's path: up to 8 arms' draws side by side, lane-wise) against
+    // `draw_actions` one arm at a time, each arm with its own stream: batches of every size
+    // from 1 to 8, the arms' modules, cells and β random, on a random table.
+    use cqlarm::learner::ActionDraws;
+    let mut rng = stream(13, &[5]);
+    let l = Learner::with_table(config(), &tasks(), QTable::random(3, 0.5, &mut rng));
+    let mut draws = ActionDraws::default();
+    for case in 0..1_000 {
+        let arms = 1 + case % cqlarm::simd::W;
+        let mut want = Vec::new();
+        for arm in 0..arms {
+            let mut x = [0u32; TILINGS];
+            for c in &mut x {
+                *c = (uniform(&mut rng) * CELLS as f64) as u32;
+            }
+            let (module, beta) = ((case + arm) % 3, 10f32.powf(-1.0 + 3.0 * uniform(&mut rng) as f32));
+            let mut own = stream(case as u64, &[arm as u64]);
+            want.push(l.draw_actions(module, &x, beta, &mut own.clone()));
+            l.push_actions(&mut draws, module, &x, beta, &mut own);
+        }
+        assert_eq!(draws.len(), arms);
+        assert_eq!(&draws.draw()[..arms], &want[..], "case {case}");
+        assert!(draws.is_empty());
+    }
+    // Rows far from a trained table's: some −∞, ties, β from 0.01 to 1,000 (exponentials
+    // that underflow to 0), against the scalar softmax and draw.
+    for case in 0..5_000 {
+        let mut want = Vec::new();
+        for arm in 0..cqlarm::simd::W {
+            let beta = 10f32.powf(-2.0 + 5.0 * uniform(&mut rng) as f32);
+            let rows = [random_row(11, case + arm, &mut rng), random_row(11, case / 3 + arm, &mut rng)];
+            let u = [uniform(&mut rng) as f32, uniform(&mut rng) as f32];
+            want.push([0, 1].map(|j| draw_scalar(&softmax_scalar(&rows[j], beta), u[j])));
+            let q = [0, 1].map(|j| cqlarm::simd::F32s(std::array::from_fn(|a| rows[j].get(a).copied().unwrap_or(0.0))));
+            draws.push(q, beta, u);
+        }
+        assert_eq!(&draws.draw()[..], &want[..], "case {case}");
+    }
+}
+
 /// A stream that always gives the same word (`u64::MAX`: u just below 1).
 struct OneStream(u64);
 

@@ -29,8 +29,9 @@ use crate::arm::sampler::{self, NoFreeStart};
 use crate::cmac::index::LaneEncoder;
 use crate::cmac::{Encoder, QTable};
 use crate::experiment::Experiment;
-use crate::learner::{Cells, Learner, Phase, Transition, DIVERGENCE_BOUND};
+use crate::learner::{ActionDraws, Cells, Learner, Phase, Transition, DIVERGENCE_BOUND};
 use crate::rng::{stream, uniform};
+use crate::simd::W;
 use crate::tasks::Task;
 
 pub use metrics::{bias_columns, gating_columns, CycleMetrics, MetricsTable};
@@ -487,18 +488,28 @@ impl Policy for Training<'_> {
     #[inline(always)]
     fn choose(&mut self, trials: &mut [Option<Trial>]) -> Result<(), EngineError> {
         let arms = self.exp.schedule.arms;
-        for (lane, trial) in trials.iter_mut().enumerate() {
-            if let Some(t) = trial {
-                // The update after the physics reads every module at x: its misses are
-                // started now and overlap the physics of the whole group. (Unless only an
-                // arrival can make the step learn: phase 2 under the paper's rules.)
-                let run = &self.runs[lane / arms];
-                if run.learner.learning(self.tasks[t.task].is_composite(), false, self.exp.schedule.phase(run.cycles_done)).any() {
-                    self.prefetch_x(lane, t);
-                }
-                let run = &mut self.runs[lane / arms];
-                t.actions = run.learner.draw_actions(t.module, &self.cells[lane], self.beta[lane], &mut run.arm_rngs[lane % arms]);
+        // The action draws of W arms at a time, side by side (each arm's uniforms drawn from
+        // its own stream as it comes: the same draws as one arm at a time).
+        let mut draws = ActionDraws::default();
+        let mut drawn = [0usize; W];
+        for lane in 0..trials.len() {
+            let Some(t) = &trials[lane] else { continue };
+            // The update after the physics reads every module at x: its misses are started
+            // now and overlap the physics of the whole group. (Unless only an arrival can
+            // make the step learn: phase 2 under the paper's rules.)
+            let run = &self.runs[lane / arms];
+            if run.learner.learning(self.tasks[t.task].is_composite(), false, self.exp.schedule.phase(run.cycles_done)).any() {
+                self.prefetch_x(lane, t);
             }
+            drawn[draws.len()] = lane;
+            let run = &mut self.runs[lane / arms];
+            run.learner.push_actions(&mut draws, t.module, &self.cells[lane], self.beta[lane], &mut run.arm_rngs[lane % arms]);
+            if draws.is_full() {
+                set_actions(trials, &drawn, &mut draws);
+            }
+        }
+        if !draws.is_empty() {
+            set_actions(trials, &drawn, &mut draws);
         }
         Ok(())
     }
@@ -530,6 +541,17 @@ impl Policy for Training<'_> {
             }
         }
         Ok(())
+    }
+}
+
+/// The actions of the arms in `draws` (pushed from lanes `lanes`, in order) set on their
+/// trials.
+#[inline(always)]
+fn set_actions(trials: &mut [Option<Trial>], lanes: &[usize; W], draws: &mut ActionDraws) {
+    let n = draws.len();
+    let actions = draws.draw();
+    for (&lane, actions) in lanes[..n].iter().zip(actions) {
+        trials[lane].as_mut().expect("an arm with a trial").actions = actions;
     }
 }
 

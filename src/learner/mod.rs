@@ -237,6 +237,16 @@ impl Learner {
         a
     }
 
+    /// [`Learner::draw_actions`] deferred: the Q-values it reads and the uniforms it draws
+    /// (from `rng`, now, in the same order) go into a free slot of `draws`, whose
+    /// [`ActionDraws::draw`] then gives the same actions.
+    #[inline(always)]
+    pub fn push_actions<R: Rng>(&self, draws: &mut ActionDraws, module: usize, x: &Cells, beta: f32, rng: &mut R) {
+        let q = [self.q.q_lanes(module, 0, x), self.q.q_lanes(module, 1, x)];
+        let u = [uniform(rng) as f32, uniform(rng) as f32];
+        draws.push(q, beta, u);
+    }
+
     /// argmax_a q_{module, j}(x, a) for each joint.
     #[inline(always)]
     pub fn greedy_actions(&self, module: usize, x: &Cells) -> [usize; JOINTS] {
@@ -454,6 +464,101 @@ fn softmax_rows<const R: usize, const B: usize>(z: [[F32s<W>; B]; R], beta: f32)
         }
     }
     e
+}
+
+/// The Boltzmann action draws (Eq. 2) of up to W arms taken together, an arm to a lane: the
+/// arms' Q-values are transposed as they come in, so that action a of every arm is one
+/// vector, and the maximum, the exponentials, the sum in action order, the division and the
+/// draw's partial sums are each one lane-wise operation for all of them.
+///
+/// Each lane does the operations of [`Learner::draw_actions`] in the same order, so gives its
+/// index bit for bit (the maximum is exact in any order; it ignores NaN, as `f32::max`
+/// does). One arm at a time, those operations are one chain of dependent steps that the
+/// control step waits on; here the chains of W arms run side by side.
+#[derive(Clone, Debug)]
+pub struct ActionDraws {
+    /// q[j][a], lane s: arm s's q_{module, j}(x, a).
+    q: [[F32s<W>; ACTIONS]; JOINTS],
+    beta: F32s<W>,
+    /// The uniform of each joint's draw.
+    u: [F32s<W>; JOINTS],
+    len: usize,
+}
+
+impl Default for ActionDraws {
+    fn default() -> Self {
+        Self { q: [[F32s::splat(0.0); ACTIONS]; JOINTS], beta: F32s::splat(1.0), u: [F32s::splat(0.0); JOINTS], len: 0 }
+    }
+}
+
+impl ActionDraws {
+    /// Arms pushed since the last draw.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Whether every lane holds an arm (the next push needs a draw first).
+    pub fn is_full(&self) -> bool {
+        self.len == W
+    }
+
+    /// Adds an arm: the 16 sums of [`QTable::q_lanes`] of each joint (11 Q-values, then
+    /// padding), β, and the uniform in [0, 1) of each joint's draw.
+    #[inline(always)]
+    pub fn push(&mut self, q: [F32s<{ crate::cmac::table::STRIDE }>; JOINTS], beta: f32, u: [f32; JOINTS]) {
+        assert!(self.len < W, "a full batch of action draws is drawn before the next push");
+        let s = self.len;
+        for j in 0..JOINTS {
+            for a in 0..ACTIONS {
+                self.q[j][a].0[s] = q[j].0[a];
+            }
+            self.u[j].0[s] = u[j];
+        }
+        self.beta.0[s] = beta;
+        self.len += 1;
+    }
+
+    /// The actions of the arms pushed, in the order pushed (the entries after `len` are
+    /// of lanes left over from earlier draws, computed and meaningless); empties the batch.
+    #[inline(always)]
+    pub fn draw(&mut self) -> [[usize; JOINTS]; W] {
+        let mut out = [[0; JOINTS]; W];
+        for j in 0..JOINTS {
+            let z = &self.q[j];
+            let mut m = F32s::splat(f32::NEG_INFINITY);
+            for z in z {
+                m = z.max(m);
+            }
+            let mut p = [F32s::splat(0.0); ACTIONS];
+            let mut sum = F32s::splat(0.0);
+            for (p, &z) in p.iter_mut().zip(z) {
+                *p = (self.beta * (z - m)).exp();
+                sum = sum + *p;
+            }
+            // `draw`, lane-wise: the first index whose partial sum exceeds u (∞: none).
+            let mut acc = F32s::splat(0.0);
+            let mut first = F32s::splat(f32::INFINITY);
+            for (a, p) in p.iter_mut().enumerate() {
+                *p = *p / sum;
+                acc = acc + *p;
+                first = first.min(F32s::select(self.u[j].lt(acc), F32s::splat(a as f32), F32s::splat(f32::INFINITY)));
+            }
+            for (s, out) in out.iter_mut().enumerate() {
+                out[j] = if first.0[s] < ACTIONS as f32 {
+                    first.0[s] as usize
+                } else {
+                    // Rounding left u above the last partial sum: the last index with mass.
+                    (0..ACTIONS).rev().find(|&a| p[a].0[s] > 0.0).unwrap_or(0)
+                };
+            }
+        }
+        self.len = 0;
+        out
+    }
 }
 
 /// An index drawn with probabilities `p` (summing to 1): the first i with u < p_0 + … + p_i
