@@ -468,6 +468,32 @@ fn action_draws_of_many_arms_at_once_give_each_arms_own_draw() {
     }
 }
 
+#[test]
+fn lane_wise_softmax_and_draw_equal_the_row_wise_ones_bit_for_bit() {
+    // `softmax_lanes` / `draw_lanes` (W rows at once, a row to a lane: the engine's module
+    // draws, priors and posteriors of W arms) against `softmax` / `draw` row by row: rows of
+    // every length 1–11, some −∞ or tied, β from 0.01 to 1,000, every probability's bits.
+    use cqlarm::learner::{draw_lanes, softmax_lanes};
+    use cqlarm::simd::{F32s, W};
+    let mut rng = stream(14, &[6]);
+    for case in 0..10_000 {
+        let n = 1 + case % 11;
+        let rows: Vec<Vec<f32>> = (0..W).map(|s| random_row(n, case + s, &mut rng)).collect();
+        let beta = 10f32.powf(-2.0 + 5.0 * uniform(&mut rng) as f32);
+        let u: Vec<f32> = (0..W).map(|_| uniform(&mut rng) as f32).collect();
+        let mut z: Vec<F32s<W>> = (0..n).map(|i| F32s(std::array::from_fn(|s| rows[s][i]))).collect();
+        softmax_lanes(&mut z, F32s::splat(beta));
+        let drawn = draw_lanes(&z, F32s(std::array::from_fn(|s| u[s])));
+        for s in 0..W {
+            let want = cqlarm::learner::softmax::<16>(&rows[s], beta);
+            for i in 0..n {
+                assert_eq!(z[i].0[s].to_bits(), want[i].to_bits(), "case {case}, row {s}, entry {i}");
+            }
+            assert_eq!(drawn[s], draw_scalar(&want[..n], u[s]), "case {case}, row {s}");
+        }
+    }
+}
+
 /// A stream that always gives the same word (`u64::MAX`: u just below 1).
 struct OneStream(u64);
 

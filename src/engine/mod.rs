@@ -29,9 +29,9 @@ use crate::arm::sampler::{self, NoFreeStart};
 use crate::cmac::index::LaneEncoder;
 use crate::cmac::{Encoder, QTable};
 use crate::experiment::Experiment;
-use crate::learner::{ActionDraws, Cells, Learner, Phase, Transition, DIVERGENCE_BOUND};
+use crate::learner::{draw_lanes, softmax_lanes, ActionDraws, Architecture, Cells, Learner, Phase, Transition, DIVERGENCE_BOUND, MAX_MODULES};
 use crate::rng::{stream, uniform};
-use crate::simd::W;
+use crate::simd::{F32s, W};
 use crate::tasks::Task;
 
 pub use metrics::{bias_columns, gating_columns, CycleMetrics, MetricsTable};
@@ -534,10 +534,33 @@ impl Policy for Training<'_> {
                 self.prefetch_y(lane, t, step);
             }
         }
-        // Learn, one arm after another (the order of every arm's draws is unchanged).
-        for (lane, (trial, step)) in trials.iter_mut().zip(steps).enumerate() {
-            if let (Some(t), Some(step)) = (trial.as_mut(), step) {
-                self.learn(lane, t, step);
+        if exp.learner.architecture == Architecture::Monolithic {
+            // Learn, one arm after another.
+            for (lane, (trial, step)) in trials.iter_mut().zip(steps).enumerate() {
+                if let (Some(t), Some(step)) = (trial.as_mut(), step) {
+                    self.learn(lane, t, step);
+                }
+            }
+            return Ok(());
+        }
+        // Learn, W arms at a time, each of another learner: arm 0 of every learner, then
+        // arm 1, … . A learner's arms learn in their order, and any two arms of one batch
+        // read and write different tables.
+        let mut lanes = [0usize; W];
+        for a in 0..arms {
+            let mut n = 0;
+            for lane in (a..trials.len()).step_by(arms) {
+                if trials[lane].is_some() && steps[lane].is_some() {
+                    lanes[n] = lane;
+                    n += 1;
+                }
+                if n == W {
+                    self.learn_arms(&lanes, trials, steps);
+                    n = 0;
+                }
+            }
+            if n > 0 {
+                self.learn_arms(&lanes[..n], trials, steps);
             }
         }
         Ok(())
@@ -583,7 +606,8 @@ impl Training<'_> {
         }
     }
 
-    /// The next module drawn, the learner's update (SPEC §4 steps 4–6), the cycle's counts.
+    /// The next module drawn, the learner's update (SPEC §4 steps 4–6), the cycle's counts:
+    /// one arm (the reference of [`Training::learn_arms`], and the path of `monolithic`).
     #[inline(always)]
     fn learn(&mut self, lane: usize, t: &mut Trial, step: &Step) {
         let exp = self.exp;
@@ -591,33 +615,87 @@ impl Training<'_> {
         let run = &mut self.runs[lane / arms];
         let phase = exp.schedule.phase(run.cycles_done);
         let outcome = step.outcome;
-        let y = self.next_cells[lane];
-        run.agent_steps += 1;
-        run.counts.steps += 1;
         let next_module = if outcome.terminated { None } else { Some(run.learner.draw_module(t.task, outcome.augm, &mut run.arm_rngs[lane % arms])) };
         // A step from which no part learns (phase 2 between arrivals, under the paper's
         // rules) skips the update: it would change nothing.
         let composite = self.tasks[t.task].is_composite();
         if run.learner.learning(composite, outcome.augm != t.augm, phase).any() {
-            run.learner.update(
-                &Transition {
-                    task: t.task,
-                    composite,
-                    augm: t.augm,
-                    next_augm: outcome.augm,
-                    module: t.module,
-                    actions: t.actions,
-                    x: &self.cells[lane],
-                    reward: step.reward,
-                    terminated: outcome.terminated,
-                    y: &y,
-                    next_module,
-                },
-                phase,
-            );
+            run.learner.update(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next_module), phase);
         }
+        self.end_step(lane, t, step, next_module);
+    }
+
+    /// [`Training::learn`] of the arms in `lanes` (at most W, each of another learner),
+    /// stage by stage for all of them, so that their chains of dependent operations run side
+    /// by side: every next module drawn (the priors' softmaxes and the draws lane-wise), every
+    /// update prepared, every prior and posterior normalised lane-wise, every update
+    /// applied. Each arm's update is `Learner::update`'s, bit for bit, and its draw the one
+    /// `draw_module` makes from its stream.
+    #[inline(always)]
+    fn learn_arms(&mut self, lanes: &[usize], trials: &mut [Option<Trial>], steps: &[Option<Step>]) {
+        let exp = self.exp;
+        let (arms, m) = (exp.schedule.arms, exp.learner.modules);
+        let one = F32s::splat(1.0);
+        let arm = |lane: usize| (trials[lane].as_ref().expect("an arm with a trial"), steps[lane].as_ref().expect("and a step"));
+        // sel(t+1) ~ g(τ, u') of every arm whose trial goes on.
+        let mut g = [F32s::splat(0.0); MAX_MODULES];
+        let mut u = F32s::splat(0.0);
+        for (s, &lane) in lanes.iter().enumerate() {
+            let (t, step) = arm(lane);
+            if !step.outcome.terminated {
+                let run = &mut self.runs[lane / arms];
+                for (g, &v) in g.iter_mut().zip(run.learner.gating_outputs(t.task, step.outcome.augm)) {
+                    g.0[s] = v;
+                }
+                u.0[s] = uniform(&mut run.arm_rngs[lane % arms]) as f32;
+            }
+        }
+        softmax_lanes(&mut g[..m], one);
+        let drawn = draw_lanes(&g[..m], u);
+        let next = |s: usize, step: &Step| (!step.outcome.terminated).then_some(drawn[s]);
+        // Each update's target and predictions, the prior's and posterior's logits
+        // transposed (a step that learns nothing skips its update, as in `learn`).
+        let mut prepared = [None; W];
+        let mut logits = [[F32s::splat(0.0); MAX_MODULES]; 2];
+        for (s, &lane) in lanes.iter().enumerate() {
+            let (t, step) = arm(lane);
+            let run = &self.runs[lane / arms];
+            let composite = self.tasks[t.task].is_composite();
+            if run.learner.learning(composite, step.outcome.augm != t.augm, exp.schedule.phase(run.cycles_done)).any() {
+                let p = run.learner.prepare(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next(s, step)));
+                for i in 0..m {
+                    logits[0][i].0[s] = p.s[i];
+                    logits[1][i].0[s] = p.log_h[i];
+                }
+                prepared[s] = Some(p);
+            }
+        }
+        for l in &mut logits {
+            softmax_lanes(&mut l[..m], one);
+        }
+        for (s, &lane) in lanes.iter().enumerate() {
+            let (t, step) = (trials[lane].as_mut().expect("an arm with a trial"), steps[lane].as_ref().expect("and a step"));
+            if let Some(p) = &prepared[s] {
+                let run = &mut self.runs[lane / arms];
+                let phase = exp.schedule.phase(run.cycles_done);
+                let [prior, posterior] = [0, 1].map(|k| std::array::from_fn(|i| if i < m { logits[k][i].0[s] } else { 0.0 }));
+                let composite = self.tasks[t.task].is_composite();
+                run.learner.apply(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next(s, step)), p, &prior, &posterior, phase);
+            }
+            self.end_step(lane, t, step, next(s, step));
+        }
+    }
+
+    /// A learnt step's counts, and its trial ended or moved on to `next_module` at y.
+    #[inline(always)]
+    fn end_step(&mut self, lane: usize, t: &mut Trial, step: &Step, next_module: Option<usize>) {
+        let arms = self.exp.schedule.arms;
+        let r = lane / arms;
+        let run = &mut self.runs[r];
+        let outcome = step.outcome;
+        run.agent_steps += 1;
+        run.counts.steps += 1;
         if outcome.ends_trial() {
-            let r = lane / arms;
             self.active[r] -= 1;
             if run.cycle_ended(self.active[r]) {
                 self.boundary = true;
@@ -635,8 +713,26 @@ impl Training<'_> {
             }
         } else {
             t.module = next_module.expect("drawn for a non-terminal step");
-            self.cells[lane] = y;
+            self.cells[lane] = self.next_cells[lane];
         }
+    }
+}
+
+/// The learner's view of step `step` of trial `t`, from cells x to y.
+#[inline(always)]
+fn transition<'a>(t: &Trial, step: &Step, composite: bool, x: &'a Cells, y: &'a Cells, next_module: Option<usize>) -> Transition<'a> {
+    Transition {
+        task: t.task,
+        composite,
+        augm: t.augm,
+        next_augm: step.outcome.augm,
+        module: t.module,
+        actions: t.actions,
+        x,
+        reward: step.reward,
+        terminated: step.outcome.terminated,
+        y,
+        next_module,
     }
 }
 

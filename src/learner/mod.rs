@@ -61,6 +61,20 @@ pub struct Transition<'a> {
     pub next_module: Option<usize>,
 }
 
+/// What [`Learner::prepare`] computes of a step's update, for [`Learner::apply`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prepared {
+    /// D, K(t) and q_des = D − K(t), per joint.
+    pub target: [f32; JOINTS],
+    pub k: [f32; JOINTS],
+    pub q_des: [f32; JOINTS],
+    /// q_{i,j}(x, a_j).
+    pub q_i: [[f32; JOINTS]; MAX_MODULES],
+    /// The gating outputs s_i and the unnormalised log posterior, per module (−∞ after M).
+    pub s: [f32; MAX_MODULES],
+    pub log_h: [f32; MAX_MODULES],
+}
+
 /// What an update computed (returned for tests and diagnostics).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Update {
@@ -282,15 +296,25 @@ impl Learner {
     }
 
     /// The learning rule of one control step (SPEC §4 steps 4–6), under the paper's rules on
-    /// which parts learn when.
+    /// which parts learn when: [`Learner::prepare`], the prior and posterior normalised
+    /// (Eq. 5), [`Learner::apply`].
     #[inline(always)]
     pub fn update(&mut self, t: &Transition<'_>, phase: Phase) -> Update {
         if self.monolithic() {
             return self.update_monolithic(t);
         }
         let m = self.config.modules;
+        let p = self.prepare(t);
+        let [prior, posterior] = softmax_each::<2, MAX_MODULES>([&p.s[..m], &p.log_h[..m]], 1.0);
+        self.apply(t, &p, &prior, &posterior, phase)
+    }
+
+    /// The update's steps 4 and 5 up to the normalisation: the target, q_des, each module's
+    /// prediction and its unnormalised log posterior (a CQ-L learner; reads only).
+    #[inline(always)]
+    pub fn prepare(&self, t: &Transition<'_>) -> Prepared {
+        let m = self.config.modules;
         let sigma2 = self.config.sigma * self.config.sigma;
-        let changed = t.next_augm != t.augm;
 
         // Step 4: the target D = R + max_l q_{sel(t+1)}(y, l) + b(τ, u'), or R when terminal.
         let mut target = [t.reward; JOINTS];
@@ -310,10 +334,12 @@ impl Learner {
 
         // Step 5: each module's prediction q_i = [q_{i,1}(x, a_1), q_{i,2}(x, a_2)], its
         // Gaussian likelihood (Eq. 4) and the posterior h_i = g_i p_i / Σ g_j p_j (Eq. 5),
-        // in log space: log h_i = s_i − ‖q_des − q_i‖² / 2σ² − logsumexp(·).
+        // in log space: log h_i = s_i − ‖q_des − q_i‖² / 2σ² − logsumexp(·); the prior g
+        // is softmax(s).
         let mut q_i = [[0.0f32; JOINTS]; MAX_MODULES];
         let mut log_h = [f32::NEG_INFINITY; MAX_MODULES];
-        let s = self.gating_outputs(t.task, t.augm);
+        let mut s = [f32::NEG_INFINITY; MAX_MODULES];
+        s[..m].copy_from_slice(self.gating_outputs(t.task, t.augm));
         for i in 0..m {
             let mut dist2 = 0.0f32;
             for j in 0..JOINTS {
@@ -322,10 +348,17 @@ impl Learner {
             }
             log_h[i] = s[i] - dist2 / (2.0 * sigma2);
         }
-        let [prior, posterior] = softmax_each::<2, MAX_MODULES>([s, &log_h[..m]], 1.0);
+        Prepared { target, k, q_des, q_i, s, log_h }
+    }
 
-        // Step 6: which parts learn.
-        let Learning { q: updated_q, gating: updated_gating, bias: updated_bias } = self.learning(t.composite, changed, phase);
+    /// The update's step 6 given the prior g = softmax(s) and the posterior h =
+    /// softmax(log h) of `p` (their first M entries): which parts learn, and their steps.
+    #[inline(always)]
+    pub fn apply(&mut self, t: &Transition<'_>, p: &Prepared, prior: &[f32; MAX_MODULES], posterior: &[f32; MAX_MODULES], phase: Phase) -> Update {
+        let m = self.config.modules;
+        let sigma2 = self.config.sigma * self.config.sigma;
+        let Prepared { target, k, q_des, q_i, .. } = *p;
+        let Learning { q: updated_q, gating: updated_gating, bias: updated_bias } = self.learning(t.composite, t.next_augm != t.augm, phase);
 
         if updated_q {
             // Eqs. 6 and 8: q_{i,j}(x, a_j) += α_Q (1/σ²) h_i (q_des,j − q_{i,j}(x, a_j)).
@@ -353,7 +386,7 @@ impl Learner {
                 self.bias[row][j] += rate * (target[j] - predicted);
             }
         }
-        Update { target, q_des, prior, posterior, updated_q, updated_gating, updated_bias }
+        Update { target, q_des, prior: *prior, posterior: *posterior, updated_q, updated_gating, updated_bias }
     }
 
     /// Singh's one-for-one architecture: one-step Q-learning of the row's own module over the
@@ -528,37 +561,58 @@ impl ActionDraws {
     pub fn draw(&mut self) -> [[usize; JOINTS]; W] {
         let mut out = [[0; JOINTS]; W];
         for j in 0..JOINTS {
-            let z = &self.q[j];
-            let mut m = F32s::splat(f32::NEG_INFINITY);
-            for z in z {
-                m = z.max(m);
-            }
-            let mut p = [F32s::splat(0.0); ACTIONS];
-            let mut sum = F32s::splat(0.0);
-            for (p, &z) in p.iter_mut().zip(z) {
-                *p = (self.beta * (z - m)).exp();
-                sum = sum + *p;
-            }
-            // `draw`, lane-wise: the first index whose partial sum exceeds u (∞: none).
-            let mut acc = F32s::splat(0.0);
-            let mut first = F32s::splat(f32::INFINITY);
-            for (a, p) in p.iter_mut().enumerate() {
-                *p = *p / sum;
-                acc = acc + *p;
-                first = first.min(F32s::select(self.u[j].lt(acc), F32s::splat(a as f32), F32s::splat(f32::INFINITY)));
-            }
-            for (s, out) in out.iter_mut().enumerate() {
-                out[j] = if first.0[s] < ACTIONS as f32 {
-                    first.0[s] as usize
-                } else {
-                    // Rounding left u above the last partial sum: the last index with mass.
-                    (0..ACTIONS).rev().find(|&a| p[a].0[s] > 0.0).unwrap_or(0)
-                };
+            let mut p = self.q[j];
+            softmax_lanes(&mut p, self.beta);
+            for (out, a) in out.iter_mut().zip(draw_lanes(&p, self.u[j])) {
+                out[j] = a;
             }
         }
         self.len = 0;
         out
     }
+}
+
+/// softmax(β z) over the entries of `z`, lane by lane (each lane one row, z[i] its entry i),
+/// in place: in each lane exactly the operations of [`softmax`] in the same order (the
+/// maximum as a fold that ignores NaN, which gives `f32::max`'s value; the sum in index
+/// order), so the same bits, for W rows at once.
+#[inline(always)]
+pub fn softmax_lanes(z: &mut [F32s<W>], beta: F32s<W>) {
+    let mut m = F32s::splat(f32::NEG_INFINITY);
+    for z in z.iter() {
+        m = z.max(m);
+    }
+    let mut sum = F32s::splat(0.0);
+    for z in z.iter_mut() {
+        *z = (beta * (*z - m)).exp();
+        sum = sum + *z;
+    }
+    for z in z.iter_mut() {
+        *z = *z / sum;
+    }
+}
+
+/// [`draw`] lane by lane: lane s's index drawn with probabilities p[·] lane s at uniform u
+/// lane s, the same index as `draw` gives.
+#[inline(always)]
+pub fn draw_lanes(p: &[F32s<W>], u: F32s<W>) -> [usize; W] {
+    // The first index whose partial sum exceeds u (∞: none).
+    let mut acc = F32s::splat(0.0);
+    let mut first = F32s::splat(f32::INFINITY);
+    for (i, &p) in p.iter().enumerate() {
+        acc = acc + p;
+        first = first.min(F32s::select(u.lt(acc), F32s::splat(i as f32), F32s::splat(f32::INFINITY)));
+    }
+    let mut out = [0; W];
+    for (s, out) in out.iter_mut().enumerate() {
+        *out = if first.0[s] < p.len() as f32 {
+            first.0[s] as usize
+        } else {
+            // Rounding left u above the last partial sum: the last index with mass.
+            (0..p.len()).rev().find(|&i| p[i].0[s] > 0.0).unwrap_or(0)
+        };
+    }
+    out
 }
 
 /// An index drawn with probabilities `p` (summing to 1): the first i with u < p_0 + … + p_i
