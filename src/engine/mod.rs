@@ -678,7 +678,15 @@ impl Training<'_> {
             if let Some(p) = &prepared[s] {
                 let run = &mut self.runs[lane / arms];
                 let phase = exp.schedule.phase(run.cycles_done);
-                let [prior, posterior] = [0, 1].map(|k| std::array::from_fn(|i| if i < m { logits[k][i].0[s] } else { 0.0 }));
+                // (Plain loops: a closure handed to a std function is compiled apart from the
+                // instruction-set dispatch.)
+                let mut h = [[0.0; MAX_MODULES]; 2];
+                for (h, l) in h.iter_mut().zip(&logits) {
+                    for i in 0..m {
+                        h[i] = l[i].0[s];
+                    }
+                }
+                let [prior, posterior] = h;
                 let composite = self.tasks[t.task].is_composite();
                 run.learner.apply(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next(s, step)), p, &prior, &posterior, phase);
             }
