@@ -20,7 +20,7 @@ pub fn stream(master: u64, path: &[u64]) -> Xoshiro256PlusPlus {
     }
     let mut seed = [0u8; 32];
     for (k, word) in seed.chunks_exact_mut(8).enumerate() {
-        word.copy_from_slice(&mix(h.wrapping_add(k as u64 * 0x9E37_79B9_7F4A_7C15)).to_le_bytes());
+        word.copy_from_slice(&mix(h.wrapping_add((k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))).to_le_bytes());
     }
     Xoshiro256PlusPlus::from_seed(seed)
 }

@@ -635,6 +635,7 @@ impl Training<'_> {
     fn learn_arms(&mut self, lanes: &[usize], trials: &mut [Option<Trial>], steps: &[Option<Step>]) {
         let exp = self.exp;
         let (arms, m) = (exp.schedule.arms, exp.learner.modules);
+        debug_assert!(lanes.len() <= W && lanes.windows(2).all(|w| w[0] / arms < w[1] / arms), "W arms at most, of different learners");
         let one = F32s::splat(1.0);
         let arm = |lane: usize| (trials[lane].as_ref().expect("an arm with a trial"), steps[lane].as_ref().expect("and a step"));
         // sel(t+1) ~ g(τ, u') of every arm whose trial goes on.
