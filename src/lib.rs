@@ -10,7 +10,7 @@
 //! 1. [`arm`]: the two-link arm (SPEC §1) — parameters and world as data, the scalar f64
 //!    reference, the batched f32 kernel, the sampler and the world's analysis;
 //! 2. [`cmac`]: the CMAC coding, the weight tables and the Q-evaluation interface (SPEC §3);
-//! 3. [`gpu`] (feature `gpu`): the WGSL implementation of that interface (SPEC §8);
+//! 3. `gpu` (feature `gpu`): the WGSL implementation of that interface (SPEC §8);
 //! 4. [`tasks`]: tasks, augmenting bits, rewards (SPEC §2);
 //! 5. [`learner`]: the CQ-L update (SPEC §4);
 //! 6. [`experiment`]: what a run is, presets, variants and plan files;

@@ -3,7 +3,7 @@
 //!
 //! - [`params`]: [`ArmParams`], the dynamics and servo constants (SPEC §1.2–§1.3);
 //! - [`world`]: [`World`], obstacles, joint ranges and destinations, as data (SPEC §1.4);
-//! - [`reference`]: the f64 scalar derivative, RK4 substep and control period;
+//! - [`reference`](mod@reference): the f64 scalar derivative, RK4 substep and control period;
 //! - [`lanes`]: the f32 kernel stepping B arms in lockstep, events per substep and lane;
 //! - [`sampler`]: start states of a trial (SPEC §1.4), with a bounded number of draws;
 //! - [`analysis`]: what is known before training — inverse kinematics per destination,

@@ -1,9 +1,12 @@
 //! The CQ-L learner (SPEC §4; the paper's §2–§3.2, Eqs. 2 and 4–10): M Q-modules of CMACs,
-//! a gating table s[task][augm][module] and a bias table b[task][augm][joint].
+//! a gating table `s[task][augm][module]` and a bias table `b[task][augm][joint]`.
 //!
 //! [`Learner::update`] is the whole learning rule of one control step, top to bottom with
-//! the paper's equation numbers; [`Learner::draw_module`] and [`Learner::draw_actions`] are
-//! the stochastic switch and the Boltzmann action selector.
+//! the paper's equation numbers ([`Learner::prepare`], the normalisation of Eq. 5,
+//! [`Learner::apply`]); [`Learner::draw_module`] and [`Learner::draw_actions`] are the
+//! stochastic switch and the Boltzmann action selector, one arm at a time. The engine takes
+//! the draws and softmaxes of up to W arms together, an arm to a vector lane
+//! ([`ActionDraws`], [`softmax_lanes`], [`draw_lanes`]), with the same bits.
 
 pub mod config;
 
@@ -111,9 +114,9 @@ impl Learning {
 pub struct Learner {
     pub config: LearnerConfig,
     pub q: QTable,
-    /// s[task][augm][module], flattened (empty for `monolithic`).
+    /// `s[task][augm][module]`, flattened (empty for `monolithic`).
     pub gating: Vec<f32>,
-    /// b[task][augm] per joint, flattened (empty for `monolithic`).
+    /// `b[task][augm]` per joint, flattened (empty for `monolithic`).
     pub bias: Vec<[f32; JOINTS]>,
     tasks: usize,
     /// `monolithic`: the module of each (task, augm) row (`u16::MAX` for rows no task visits).
@@ -181,7 +184,7 @@ impl Learner {
         m as usize
     }
 
-    /// The gating outputs s[task][augm][·] (empty for `monolithic`).
+    /// The gating outputs `s[task][augm][·]` (empty for `monolithic`).
     #[inline(always)]
     pub fn gating_outputs(&self, task: usize, augm: u8) -> &[f32] {
         if self.monolithic() {
@@ -198,7 +201,7 @@ impl Learner {
         &mut self.gating[r..r + m]
     }
 
-    /// g = softmax(s[task][augm]), the prior of the stochastic switch.
+    /// g = `softmax(s[task][augm])`, the prior of the stochastic switch.
     #[inline(always)]
     pub fn prior(&self, task: usize, augm: u8) -> [f32; MAX_MODULES] {
         softmax(self.gating_outputs(task, augm), 1.0)
@@ -232,7 +235,8 @@ impl Learner {
         argmax(self.gating_outputs(task, augm))
     }
 
-    /// a_j drawn from P(a) ∝ exp(β q_{module, j}(x, a)) for each joint (Eq. 2).
+    /// a_j drawn from P(a) ∝ exp(β q_{module, j}(x, a)) for each joint (Eq. 2), for one arm
+    /// (the reference of [`ActionDraws`], which the engine uses).
     #[inline(always)]
     pub fn draw_actions<R: Rng>(&self, module: usize, x: &Cells, beta: f32, rng: &mut R) -> [usize; JOINTS] {
         // Both joints' distributions side by side (their chains overlap), then the draws in
@@ -572,7 +576,7 @@ impl ActionDraws {
     }
 }
 
-/// softmax(β z) over the entries of `z`, lane by lane (each lane one row, z[i] its entry i),
+/// softmax(β z) over the entries of `z`, lane by lane (each lane one row, `z[i]` its entry i),
 /// in place: in each lane exactly the operations of [`softmax`] in the same order (the
 /// maximum as a fold that ignores NaN, which gives `f32::max`'s value; the sum in index
 /// order), so the same bits, for W rows at once.

@@ -2,7 +2,7 @@
 //!
 //! - [`plan`]: what a sweep runs — its variants' experiments, seeds, shard — checked before
 //!   any work, and described for `--dry-run`;
-//! - [`run`]: the orchestration — the engines' learners trained together without waiting for
+//! - [`run`](mod@run): the orchestration — the engines' learners trained together without waiting for
 //!   each other, run directories, checkpoints and resume, the final evaluation;
 //! - [`summary`]: `summary.csv`, one row per learner.
 //!
