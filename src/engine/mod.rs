@@ -655,20 +655,21 @@ impl Training<'_> {
         let drawn = draw_lanes(&g[..m], u);
         let next = |s: usize, step: &Step| (!step.outcome.terminated).then_some(drawn[s]);
         // Each update's target and predictions, the prior's and posterior's logits
-        // transposed (a step that learns nothing skips its update, as in `learn`).
+        // transposed (a step that learns nothing skips its update, as in `learn`); kept with
+        // the step's kind and phase for its application.
         let mut prepared = [None; W];
         let mut logits = [[F32s::splat(0.0); MAX_MODULES]; 2];
         for (s, &lane) in lanes.iter().enumerate() {
             let (t, step) = arm(lane);
             let run = &self.runs[lane / arms];
-            let composite = self.tasks[t.task].is_composite();
-            if run.learner.learning(composite, step.outcome.augm != t.augm, exp.schedule.phase(run.cycles_done)).any() {
+            let (composite, phase) = (self.tasks[t.task].is_composite(), exp.schedule.phase(run.cycles_done));
+            if run.learner.learning(composite, step.outcome.augm != t.augm, phase).any() {
                 let p = run.learner.prepare(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next(s, step)));
                 for i in 0..m {
                     logits[0][i].0[s] = p.s[i];
                     logits[1][i].0[s] = p.log_h[i];
                 }
-                prepared[s] = Some(p);
+                prepared[s] = Some((p, composite, phase));
             }
         }
         for l in &mut logits {
@@ -676,9 +677,7 @@ impl Training<'_> {
         }
         for (s, &lane) in lanes.iter().enumerate() {
             let (t, step) = (trials[lane].as_mut().expect("an arm with a trial"), steps[lane].as_ref().expect("and a step"));
-            if let Some(p) = &prepared[s] {
-                let run = &mut self.runs[lane / arms];
-                let phase = exp.schedule.phase(run.cycles_done);
+            if let Some((p, composite, phase)) = &prepared[s] {
                 // (Plain loops: a closure handed to a std function is compiled apart from the
                 // instruction-set dispatch.)
                 let mut h = [[0.0; MAX_MODULES]; 2];
@@ -688,8 +687,8 @@ impl Training<'_> {
                     }
                 }
                 let [prior, posterior] = h;
-                let composite = self.tasks[t.task].is_composite();
-                run.learner.apply(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next(s, step)), p, &prior, &posterior, phase);
+                let tr = transition(t, step, *composite, &self.cells[lane], &self.next_cells[lane], next(s, step));
+                self.runs[lane / arms].learner.apply(&tr, p, &prior, &posterior, *phase);
             }
             self.end_step(lane, t, step, next(s, step));
         }

@@ -301,7 +301,8 @@ impl Learner {
 
     /// The learning rule of one control step (SPEC §4 steps 4–6), under the paper's rules on
     /// which parts learn when: [`Learner::prepare`], the prior and posterior normalised
-    /// (Eq. 5), [`Learner::apply`].
+    /// (Eq. 5), [`Learner::apply`]. (The engine runs these pieces for 8 arms at a time, the
+    /// normalisations lane-wise; this is the one-arm form.)
     #[inline(always)]
     pub fn update(&mut self, t: &Transition<'_>, phase: Phase) -> Update {
         if self.monolithic() {
