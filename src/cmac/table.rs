@@ -59,17 +59,52 @@ impl Cell {
 }
 
 /// The Q-weights of all modules of one learner.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct QTable {
     modules: usize,
     cells: Vec<Cell>,
+}
+
+impl Clone for QTable {
+    fn clone(&self) -> Self {
+        let mut cells = cell_vec(self.cells.len());
+        cells.extend_from_slice(&self.cells);
+        Self { modules: self.modules, cells }
+    }
+}
+
+/// An empty vector with room for `n` cells, backed by 2 MB pages where the OS allows it
+/// (Linux's transparent huge pages, asked for before the memory is first touched, which is
+/// what their `madvise` mode needs). A learner's table (31.8 MB at the paper's scale) is
+/// read at random: in 4 KB pages nearly every line missed is also a TLB miss and a page
+/// walk, which under a hypervisor is a walk of two page tables. Only a hint to the kernel:
+/// the contents are the same either way.
+fn cell_vec(n: usize) -> Vec<Cell> {
+    let v: Vec<Cell> = Vec::with_capacity(n);
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let start = v.as_ptr() as usize;
+        let end = start + v.capacity() * std::mem::size_of::<Cell>();
+        let (first, last) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
+        if last > first {
+            // SAFETY: MADV_HUGEPAGE on whole pages inside this vector's own allocation
+            // changes only how the kernel backs them, not their contents or the mapping; its
+            // failure (a kernel without THP) leaves ordinary pages.
+            unsafe {
+                libc::madvise(first as *mut libc::c_void, last - first, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    v
 }
 
 impl QTable {
     /// M modules with every weight drawn uniformly from (−init, init); padding is zero.
     pub fn random<R: Rng>(modules: usize, init: f64, rng: &mut R) -> Self {
         let n = modules * JOINTS * TILINGS * CELLS;
-        let cells = (0..n).map(|_| random_cell(init, rng)).collect();
+        let mut cells = cell_vec(n);
+        cells.extend((0..n).map(|_| random_cell(init, rng)));
         Self { modules, cells }
     }
 
@@ -110,7 +145,10 @@ impl QTable {
 
     /// M modules, every weight zero (for tests).
     pub fn zeros(modules: usize) -> Self {
-        Self { modules, cells: vec![Cell([0.0; STRIDE]); modules * JOINTS * TILINGS * CELLS] }
+        let n = modules * JOINTS * TILINGS * CELLS;
+        let mut cells = cell_vec(n);
+        cells.resize(n, Cell([0.0; STRIDE]));
+        Self { modules, cells }
     }
 
     pub fn modules(&self) -> usize {
@@ -243,7 +281,8 @@ impl QTable {
         if bytes.len() != n * CELL_BYTES {
             return None;
         }
-        let cells = bytes.chunks_exact(CELL_BYTES).map(Cell::from_bytes).collect();
+        let mut cells = cell_vec(n);
+        cells.extend(bytes.chunks_exact(CELL_BYTES).map(Cell::from_bytes));
         Some(Self { modules, cells })
     }
 }
