@@ -75,7 +75,7 @@ impl Clone for QTable {
 
 /// An empty vector with room for `n` cells, backed by 2 MB pages where the OS allows it
 /// (Linux's transparent huge pages, asked for before the memory is first touched, which is
-/// what their `madvise` mode needs). A learner's table (31.8 MB at the paper's scale) is
+/// what their `madvise` mode needs). A learner's table (8.0 MB for the paper's 3 modules) is
 /// read at random: in 4 KB pages nearly every line missed is also a TLB miss and a page
 /// walk, which under a hypervisor is a walk of two page tables. Only a hint to the kernel:
 /// the contents are the same either way.
