@@ -5,10 +5,13 @@
 //! - [`index`]: which cell of each tiling an input falls in (f64 reference and f32 lanes);
 //! - [`table`]: the weights of M modules × 2 joints × 11 actions, laid out so that the 11
 //!   action weights of one cell are one cache line;
+//! - `pages`: the 2 MB-aligned memory a table lives in, backed by huge pages where Linux
+//!   allows it;
 //! - [`source`]: [`QSource`], the Q-evaluation interface, and its CPU implementation (the
 //!   GPU one is `gpu::GpuQ`).
 
 pub mod index;
+mod pages;
 pub mod source;
 pub mod table;
 

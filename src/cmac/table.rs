@@ -7,6 +7,7 @@
 
 use rand_core::Rng;
 
+use super::pages::Pages;
 use super::{CELLS, TILINGS};
 use crate::rng::uniform;
 use crate::simd::{F32s, Mask};
@@ -58,54 +59,19 @@ impl Cell {
     }
 }
 
-/// The Q-weights of all modules of one learner.
-#[derive(Debug, PartialEq)]
+/// The Q-weights of all modules of one learner, in 2 MB pages of their own where the OS
+/// allows it ([`Pages`]).
+#[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
     modules: usize,
-    cells: Vec<Cell>,
-}
-
-impl Clone for QTable {
-    fn clone(&self) -> Self {
-        let mut cells = cell_vec(self.cells.len());
-        cells.extend_from_slice(&self.cells);
-        Self { modules: self.modules, cells }
-    }
-}
-
-/// An empty vector with room for `n` cells, backed by 2 MB pages where the OS allows it
-/// (Linux's transparent huge pages, asked for before the memory is first touched, which is
-/// what their `madvise` mode needs). A learner's table (8.0 MB for the paper's 3 modules) is
-/// read at random: in 4 KB pages nearly every line missed is also a TLB miss and a page
-/// walk, which under a hypervisor is a walk of two page tables. Only a hint to the kernel:
-/// the contents are the same either way.
-fn cell_vec(n: usize) -> Vec<Cell> {
-    let v: Vec<Cell> = Vec::with_capacity(n);
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE: usize = 2 << 20;
-        let start = v.as_ptr() as usize;
-        let end = start + v.capacity() * std::mem::size_of::<Cell>();
-        let (first, last) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
-        if last > first {
-            // SAFETY: MADV_HUGEPAGE on whole pages inside this vector's own allocation
-            // changes only how the kernel backs them, not their contents or the mapping; its
-            // failure (a kernel without THP) leaves ordinary pages.
-            unsafe {
-                libc::madvise(first as *mut libc::c_void, last - first, libc::MADV_HUGEPAGE);
-            }
-        }
-    }
-    v
+    cells: Pages<Cell>,
 }
 
 impl QTable {
     /// M modules with every weight drawn uniformly from (−init, init); padding is zero.
     pub fn random<R: Rng>(modules: usize, init: f64, rng: &mut R) -> Self {
         let n = modules * JOINTS * TILINGS * CELLS;
-        let mut cells = cell_vec(n);
-        cells.extend((0..n).map(|_| random_cell(init, rng)));
-        Self { modules, cells }
+        Self { modules, cells: Pages::from_fn(n, |_| random_cell(init, rng)) }
     }
 
     /// The cells that differ from those `random(modules, init, rng)` draws (bit for bit, so
@@ -146,9 +112,7 @@ impl QTable {
     /// M modules, every weight zero (for tests).
     pub fn zeros(modules: usize) -> Self {
         let n = modules * JOINTS * TILINGS * CELLS;
-        let mut cells = cell_vec(n);
-        cells.resize(n, Cell([0.0; STRIDE]));
-        Self { modules, cells }
+        Self { modules, cells: Pages::from_fn(n, |_| Cell([0.0; STRIDE])) }
     }
 
     pub fn modules(&self) -> usize {
@@ -240,7 +204,7 @@ impl QTable {
     pub fn max_abs(&self) -> f32 {
         let mut m = F32s::<STRIDE>::splat(0.0);
         let mut finite = true;
-        for c in &self.cells {
+        for c in self.cells.iter() {
             let a = F32s(c.0).abs();
             finite &= !(!a.lt(F32s::splat(f32::INFINITY))).any();
             m = m.max(a);
@@ -260,7 +224,7 @@ impl QTable {
     /// The 11 real weights of every cell in layout order, as little-endian bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.cells.len() * CELL_BYTES);
-        for c in &self.cells {
+        for c in self.cells.iter() {
             out.extend_from_slice(&c.bytes());
         }
         out
@@ -269,7 +233,7 @@ impl QTable {
     /// The CRC-32 of `to_bytes()`, computed without building it.
     pub fn crc32(&self) -> u32 {
         let mut h = crc32fast::Hasher::new();
-        for c in &self.cells {
+        for c in self.cells.iter() {
             h.update(&c.bytes());
         }
         h.finalize()
@@ -281,8 +245,7 @@ impl QTable {
         if bytes.len() != n * CELL_BYTES {
             return None;
         }
-        let mut cells = cell_vec(n);
-        cells.extend(bytes.chunks_exact(CELL_BYTES).map(Cell::from_bytes));
+        let cells = Pages::from_fn(n, |i| Cell::from_bytes(&bytes[i * CELL_BYTES..(i + 1) * CELL_BYTES]));
         Some(Self { modules, cells })
     }
 }
