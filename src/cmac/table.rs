@@ -60,7 +60,7 @@ impl Cell {
 }
 
 /// The Q-weights of all modules of one learner, in 2 MB pages of their own where the OS
-/// allows it ([`Pages`]).
+/// allows it (`cmac::pages`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
     modules: usize,
