@@ -147,10 +147,24 @@ struct Geometry {
     theta2_range: [f32; 2],
     /// (x, y, (radius + link radius)²) of each circle.
     circles: Vec<[f32; 3]>,
+    /// The same for the circles link 1 can reach: not those farther from the shoulder than
+    /// its length plus their reach (a margin above f32's rounding), whose link-1 test is
+    /// false for every state (the default world's two), so that a substep skips it.
+    link1_circles: Vec<[f32; 3]>,
     /// (nx, ny, offset + link radius) of each half-plane: a link point p collides when n·p ≤ limit.
     half_planes: Vec<[f32; 3]>,
     destinations: [[f32; 2]; 3],
     tolerance_sq: f32,
+}
+
+/// Whether link 1 (the segment from the shoulder at the origin, of length `l1`) can come
+/// within `reach` of `center` in the kernel's f32 test. In exact arithmetic it cannot when
+/// |center| > l1 + reach; the f32 test's squared distance is within a few ulp of the exact
+/// one, so a margin of 1e-3 relative (plus 1e-6 m) on each side leaves no state whose f32 test
+/// says hit.
+fn link1_can_reach(l1: f64, center: [f64; 2], reach: f64) -> bool {
+    let distance = center[0].hypot(center[1]);
+    distance - l1 * (1.0 + 1e-3) <= reach * (1.0 + 1e-3) + 1e-6
 }
 
 /// The kernel's constants, precomputed in f32 from [`ArmParams`] and an optional [`World`].
@@ -192,6 +206,15 @@ impl LaneKernel {
             circles: w
                 .circles
                 .iter()
+                .map(|c| {
+                    let reach = c.radius + w.link_radius;
+                    [c.center[0] as f32, c.center[1] as f32, (reach * reach) as f32]
+                })
+                .collect(),
+            link1_circles: w
+                .circles
+                .iter()
+                .filter(|c| link1_can_reach(p.l1, c.center, c.radius + w.link_radius))
                 .map(|c| {
                     let reach = c.radius + w.link_radius;
                     [c.center[0] as f32, c.center[1] as f32, (reach * reach) as f32]
@@ -430,12 +453,15 @@ fn events<const N: usize, V: Lanes<N>>(k: &LaneKernel, g: &Geometry, z: &Point<V
     let mut link2 = z.th2.le(sp(g.theta2_range[0])) | z.th2.ge(sp(g.theta2_range[1]));
     let (inv_l1_sq, inv_l2_sq) = (sp(1.0 / (k.l1 * k.l1)), sp(1.0 / (k.l2 * k.l2)));
     let (zero, one) = (sp(0.0), sp(1.0));
-    for &[cx, cy, reach_sq] in &g.circles {
+    for &[cx, cy, reach_sq] in &g.link1_circles {
         let (cx, cy, reach_sq) = (sp(cx), sp(cy), sp(reach_sq));
         // Link 1: the segment from the shoulder (origin) to p1.
         let t = ((cx * p1x + cy * p1y) * inv_l1_sq).max(zero).min(one);
         let (dx, dy) = (t * p1x - cx, t * p1y - cy);
         link1 = link1 | (dx * dx + dy * dy).le(reach_sq);
+    }
+    for &[cx, cy, reach_sq] in &g.circles {
+        let (cx, cy, reach_sq) = (sp(cx), sp(cy), sp(reach_sq));
         // Link 2: the segment from p1 to p2 = p1 + v.
         let t = (((cx - p1x) * vx + (cy - p1y) * vy) * inv_l2_sq).max(zero).min(one);
         let (dx, dy) = (p1x + t * vx - cx, p1y + t * vy - cy);
@@ -451,8 +477,11 @@ fn events<const N: usize, V: Lanes<N>>(k: &LaneKernel, g: &Geometry, z: &Point<V
     }
     let mut arrived = *dest;
     for (a, d) in arrived.iter_mut().zip(&g.destinations) {
-        let (dx, dy) = (p2x - sp(d[0]), p2y - sp(d[1]));
-        *a = *a & (dx * dx + dy * dy).le(sp(g.tolerance_sq));
+        // Only where some lane checks the destination (else every lane's answer is false).
+        if a.any() {
+            let (dx, dy) = (p2x - sp(d[0]), p2y - sp(d[1]));
+            *a = *a & (dx * dx + dy * dy).le(sp(g.tolerance_sq));
+        }
     }
     Hits { link1, link2, arrived }
 }
@@ -613,4 +642,50 @@ pub fn calibrate() -> Chosen {
     let measured: Vec<(Choice, f64)> = candidates.iter().zip(&best).map(|(&c, t)| (c, substeps / t.as_secs_f64().max(1e-9))).collect();
     let choice = measured.iter().max_by(|a, b| a.1.total_cmp(&b.1)).expect("Generic is always a candidate").0;
     Chosen { choice, how: "measured", measured }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::world::Circle;
+
+    /// A period of many random arms, with the kernel as built (link 1 tested against the
+    /// circles it can reach) and with link 1 tested against every circle: the same states,
+    /// events and substeps, bit for bit, under every choice this CPU can run. One world whose
+    /// circles link 1 cannot reach (the default), one with a circle it can.
+    #[test]
+    fn skipping_the_circles_link1_cannot_reach_changes_no_bit() {
+        let arm = ArmParams::default();
+        let mut near = World::default();
+        near.circles.push(Circle { center: [0.3, -0.1], radius: 0.1 });
+        let mut rng = crate::rng::stream(0x11CC, &[]);
+        let mut u = |lo: f32, hi: f32| lo + (hi - lo) * crate::rng::uniform(&mut rng) as f32;
+        for (world, skipped) in [(World::default(), 2), (near, 2)] {
+            let built = LaneKernel::with_choice_of(&arm, Some(&world), chosen().choice);
+            let g = built.geometry.as_ref().unwrap();
+            assert_eq!(g.circles.len() - g.link1_circles.len(), skipped, "circles link 1 cannot reach");
+            let mut every = built.clone();
+            let circles = g.circles.clone();
+            every.geometry.as_mut().unwrap().link1_circles = circles;
+            let n = 4096;
+            let mut batch = ArmBatch::new(n);
+            for i in 0..n {
+                batch.set_state(i, [u(0.6, 5.7), u(-4.0, 4.0), u(-2.4, 2.4), u(-4.0, 4.0)]);
+                batch.cmd1[i] = u(-0.3, 0.3);
+                batch.cmd2[i] = u(-0.3, 0.3);
+                batch.arrival_mask[i] = (u(0.0, 8.0) as u8).min(7);
+            }
+            let mut hits = 0;
+            for choice in Choice::available() {
+                let (mut a, mut b) = (batch.clone(), batch.clone());
+                built.clone().with_choice(choice).step(&mut a);
+                every.clone().with_choice(choice).step(&mut b);
+                let bits = |x: &ArmBatch| [&x.th1, &x.thd1, &x.th2, &x.thd2].map(|v| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>());
+                assert_eq!(bits(&a), bits(&b), "{choice}: states");
+                assert_eq!((&a.event, &a.substep), (&b.event, &b.substep), "{choice}: events");
+                hits = a.event.iter().filter(|&&e| e & (code::LINK1 | code::LINK2) != 0).count();
+            }
+            assert!(hits > n / 20, "collisions exercised: {hits} of {n}");
+        }
+    }
 }

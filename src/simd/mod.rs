@@ -204,6 +204,10 @@ pub trait Lanes<const N: usize>: Copy + Add<Output = Self> + Sub<Output = Self> 
     fn abs(self) -> Self;
     /// True where the lane's bits, masked with `and`, equal `eq`.
     fn bits_eq(self, and: u32, eq: u32) -> Self::Mask;
+    /// `self` with its sign bit flipped in the lanes where bit 1 of `t`'s bits plus `add`
+    /// (as integers, wrapping) is set: `select(m, -self, self)` for that mask `m`, in
+    /// integer instructions (add, shift, and, xor) without a compare and a blend.
+    fn flip_sign_on_bit1(self, t: Self, add: u32) -> Self;
 
     /// `self` where it is less than `o`, else `o`.
     #[inline(always)]
@@ -251,9 +255,10 @@ pub fn sincos<const N: usize, V: Lanes<N>>(x: V) -> (V, V) {
     let odd = t.bits_eq(1, 1);
     let s = V::select(odd, cos_r, sin_r);
     let c = V::select(odd, sin_r, cos_r);
-    let sin_neg = t.bits_eq(2, 2);
-    let cos_neg = t.bits_eq(3, 1) | t.bits_eq(3, 2);
-    (V::select(sin_neg, -s, s), V::select(cos_neg, -c, c))
+    // sin is negative in quadrants 2 and 3 (bit 1 of the quadrant q set), cos in quadrants 1
+    // and 2 (bit 1 of q + 1 set): the sign flips of `select(q ∈ {2, 3}, -s, s)` and
+    // `select(q ∈ {1, 2}, -c, c)`, bit for bit.
+    (s.flip_sign_on_bit1(t, 0), c.flip_sign_on_bit1(t, 1))
 }
 
 impl<const N: usize> Lanes<N> for F32s<N> {
@@ -297,6 +302,15 @@ impl<const N: usize> Lanes<N> for F32s<N> {
     #[inline(always)]
     fn bits_eq(self, and: u32, eq: u32) -> Mask<N> {
         self.to_bits().and(and).eq(eq)
+    }
+    #[inline(always)]
+    fn flip_sign_on_bit1(self, t: Self, add: u32) -> Self {
+        let (v, t) = (self.to_bits(), t.to_bits());
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = v.0[i] ^ (t.0[i].wrapping_add(add) << 30 & 0x8000_0000);
+        }
+        F32s::from_bits(U32s(r))
     }
 }
 
@@ -667,6 +681,48 @@ mod tests {
             }
         }
         assert!(worst < 2e-7, "worst abs error {worst}");
+    }
+
+    /// The quadrant signs as compares and blends (the form before `flip_sign_on_bit1`), on
+    /// the same polynomials: the sign flips must give the same bits on every input.
+    fn sincos_by_selects<const N: usize>(x: F32s<N>) -> (F32s<N>, F32s<N>) {
+        let (s, c) = x.sincos();
+        let t = x * F32s::splat(std::f32::consts::FRAC_2_PI) + F32s::splat(12_582_912.0);
+        // Undo the new signs (a flip is its own inverse), then apply the old selects.
+        let (s, c) = (s.flip_sign_on_bit1(t, 0), c.flip_sign_on_bit1(t, 1));
+        let (sin_neg, cos_neg) = (t.bits_eq(2, 2), t.bits_eq(3, 1) | t.bits_eq(3, 2));
+        (F32s::select(sin_neg, -s, s), F32s::select(cos_neg, -c, c))
+    }
+
+    #[test]
+    fn sincos_signs_are_the_quadrant_selects_bit_for_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e-40, -1e-40, f32::MAX, f32::MIN];
+        let same = |a: F32s<16>, b: F32s<16>| a.0.iter().zip(&b.0).all(|(x, y)| x.to_bits() == y.to_bits());
+        let mut quadrants = [0usize; 4];
+        for case in 0..50_000 {
+            let x = F32s::<16>(std::array::from_fn(|_| {
+                let r = next();
+                match r % 23 {
+                    0 => specials[(r >> 8) as usize % specials.len()],
+                    1 => f32::from_bits((r >> 32) as u32),
+                    _ => (((r >> 11) as f64 / (1u64 << 53) as f64) * 2e4 - 1e4) as f32 / if case % 2 == 0 { 1.0 } else { 1e3 },
+                }
+            }));
+            let t = x * F32s::splat(std::f32::consts::FRAC_2_PI) + F32s::splat(12_582_912.0);
+            for v in t.0 {
+                quadrants[(v.to_bits() & 3) as usize] += 1;
+            }
+            let ((s, c), (s0, c0)) = (x.sincos(), sincos_by_selects(x));
+            assert!(same(s, s0) && same(c, c0), "sincos of {:?}", x.0);
+        }
+        assert!(quadrants.iter().all(|&q| q > 100_000), "every quadrant seen: {quadrants:?}");
     }
 
     #[test]

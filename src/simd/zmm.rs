@@ -104,6 +104,25 @@ impl Lanes<16> for Zmm {
     compare!(le, _CMP_LE_OQ);
     compare!(gt, _CMP_GT_OQ);
     compare!(ge, _CMP_GE_OQ);
+    /// One `vminps`, whose result is its first operand where that is less than the second
+    /// and the second otherwise (NaN and ±0 ties included): the trait's select, bit for bit.
+    #[inline(always)]
+    fn min(self, o: Zmm) -> Zmm {
+        // SAFETY: as above.
+        Zmm(unsafe { _mm512_min_ps(self.0, o.0) })
+    }
+    /// One `vmaxps`: as [`Zmm::min`], the first operand where it is greater.
+    #[inline(always)]
+    fn max(self, o: Zmm) -> Zmm {
+        // SAFETY: as above.
+        Zmm(unsafe { _mm512_max_ps(self.0, o.0) })
+    }
+    /// One `vfpclassps` for NaN (quiet and signalling) and ±∞, negated.
+    #[inline(always)]
+    fn is_finite(self) -> ZmmMask {
+        // SAFETY: as above (AVX-512 DQ is part of the check).
+        ZmmMask(!unsafe { _mm512_fpclass_ps_mask::<0x99>(self.0) })
+    }
     #[inline(always)]
     fn abs(self) -> Zmm {
         self.bits_op(0x7FFF_FFFF, _mm512_and_si512)
@@ -113,6 +132,15 @@ impl Lanes<16> for Zmm {
         let masked = self.bits_op(and, _mm512_and_si512);
         // SAFETY: as above.
         ZmmMask(unsafe { _mm512_cmpeq_epi32_mask(_mm512_castps_si512(masked.0), _mm512_set1_epi32(eq as i32)) })
+    }
+    #[inline(always)]
+    fn flip_sign_on_bit1(self, t: Zmm, add: u32) -> Zmm {
+        // SAFETY: as above.
+        unsafe {
+            let bits = _mm512_add_epi32(_mm512_castps_si512(t.0), _mm512_set1_epi32(add as i32));
+            let sign = _mm512_and_si512(_mm512_slli_epi32::<30>(bits), _mm512_set1_epi32(i32::MIN));
+            Zmm(_mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(self.0), sign)))
+        }
     }
 }
 
@@ -210,6 +238,9 @@ mod tests {
             assert_eq!(Lanes::is_finite(a).to_array(), za.is_finite().to_array());
             let m = Lanes::lt(a, b);
             assert!(same(<F32s<16> as Lanes<16>>::select(m, a, b).0, Zmm::select(za.lt(zb), za, zb).to_array()));
+            for add in [0, 1] {
+                assert!(same(a.flip_sign_on_bit1(b, add).0, za.flip_sign_on_bit1(zb, add).to_array()));
+            }
             let (s, c) = a.sincos();
             let (zs, zc) = crate::simd::sincos(za);
             assert!(same(s.0, zs.to_array()) && same(c.0, zc.to_array()), "sincos of {:?}", a.0);
