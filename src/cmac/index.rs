@@ -186,7 +186,14 @@ impl LaneEncoder {
                 let shifted = (u[d] + shift) + F32s::splat(1.0);
                 let q = CELLS_PER_INPUT[d] as i32;
                 for i in 0..N {
-                    let c = (shifted.0[i] as i32 - 1).clamp(0, q - 1) as u32;
+                    debug_assert!((0.0..q as f32 + 3.0).contains(&shifted.0[i]));
+                    // SAFETY: `shifted` lies in [0, q + 2.75]: u was clamped to [−1, q + 1] by
+                    // compares that let no NaN through. So the truncation is in range and `as`
+                    // would give the same integer; unchecked, it is one vector conversion for
+                    // all lanes, where `as`'s saturation and NaN rule cost compares and moves
+                    // for each lane.
+                    let t = unsafe { shifted.0[i].to_int_unchecked::<i32>() };
+                    let c = (t - 1).clamp(0, q - 1) as u32;
                     index[i] = index[i] * q as u32 + c;
                 }
             }
