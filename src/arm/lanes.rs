@@ -528,10 +528,16 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
     }
     let mut done = V::Mask::from_array(padding);
     let dest = [V::Mask::from_array(bits[0]), V::Mask::from_array(bits[1]), V::Mask::from_array(bits[2])];
-    let load = |s: &[f32]| V::from_array(F32s::<N>::load_padded(&s[start..end], 0.0).0);
-    let mut z = Point::new(load(v.th1), load(v.thd1), load(v.th2), load(v.thd2));
-    let ref1 = z.th1 + load(v.cmd1);
-    let ref2 = z.th2 + load(v.cmd2);
+    // A function, not a closure: a closure is compiled apart from the instruction-set
+    // dispatch, and its AVX-512 load then is a call.
+    #[inline(always)]
+    fn load<const N: usize, V: Lanes<N>>(s: &[f32]) -> V {
+        V::from_array(F32s::<N>::load_padded(s, 0.0).0)
+    }
+    let r = start..end;
+    let mut z = Point::new(load(&v.th1[r.clone()]), load(&v.thd1[r.clone()]), load(&v.th2[r.clone()]), load(&v.thd2[r.clone()]));
+    let ref1 = z.th1 + load(&v.cmd1[r.clone()]);
+    let ref2 = z.th2 + load(&v.cmd2[r]);
     let mut event = [0u8; N];
     let mut substep = [0u8; N];
     let (hh, h, h6) = (V::splat(0.5 * k.h), V::splat(k.h), V::splat(k.h / 6.0));
