@@ -25,6 +25,7 @@ use crate::simd::zmm::Zmm;
 use crate::simd::{sincos, Choice, F32s, Isa, LaneMask, Lanes, W, W16};
 use std::ops::BitOr;
 
+use super::world::Circle;
 use super::{code, ArmParams, World};
 
 /// The batch: one array per per-arm quantity, all of the same length B.
@@ -200,29 +201,18 @@ impl LaneKernel {
 
     fn with_choice_of(arm: &ArmParams, world: Option<&World>, choice: Choice) -> Self {
         let p = arm;
-        let geometry = world.map(|w| Geometry {
-            theta1_range: w.theta1_range.map(|v| v as f32),
-            theta2_range: w.theta2_range.map(|v| v as f32),
-            circles: w
-                .circles
-                .iter()
-                .map(|c| {
-                    let reach = c.radius + w.link_radius;
-                    [c.center[0] as f32, c.center[1] as f32, (reach * reach) as f32]
-                })
-                .collect(),
-            link1_circles: w
-                .circles
-                .iter()
-                .filter(|c| link1_can_reach(p.l1, c.center, c.radius + w.link_radius))
-                .map(|c| {
-                    let reach = c.radius + w.link_radius;
-                    [c.center[0] as f32, c.center[1] as f32, (reach * reach) as f32]
-                })
-                .collect(),
-            half_planes: w.half_planes.iter().map(|hp| [hp.normal[0] as f32, hp.normal[1] as f32, (hp.offset + w.link_radius) as f32]).collect(),
-            destinations: w.destinations.map(|d| d.map(|v| v as f32)),
-            tolerance_sq: (w.tolerance * w.tolerance) as f32,
+        let geometry = world.map(|w| {
+            let reach = |c: &Circle| c.radius + w.link_radius;
+            let lanes = |c: &Circle| [c.center[0] as f32, c.center[1] as f32, (reach(c) * reach(c)) as f32];
+            Geometry {
+                theta1_range: w.theta1_range.map(|v| v as f32),
+                theta2_range: w.theta2_range.map(|v| v as f32),
+                circles: w.circles.iter().map(lanes).collect(),
+                link1_circles: w.circles.iter().filter(|&c| link1_can_reach(p.l1, c.center, reach(c))).map(lanes).collect(),
+                half_planes: w.half_planes.iter().map(|hp| [hp.normal[0] as f32, hp.normal[1] as f32, (hp.offset + w.link_radius) as f32]).collect(),
+                destinations: w.destinations.map(|d| d.map(|v| v as f32)),
+                tolerance_sq: (w.tolerance * w.tolerance) as f32,
+            }
         });
         Self {
             a: (p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2) + p.i1 + p.i2) as f32,
@@ -653,7 +643,6 @@ pub fn calibrate() -> Chosen {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::arm::world::Circle;
 
     /// A period of many random arms, with the kernel as built (link 1 tested against the
     /// circles it can reach) and with link 1 tested against every circle: the same states,

@@ -233,6 +233,10 @@ pub trait LaneMask<const N: usize>: Copy + BitAnd<Output = Self> + BitOr<Output 
     fn any(self) -> bool;
 }
 
+/// 1.5 · 2²³: adding it to an f32 of magnitude below 2²² rounds it to an integer, which then
+/// sits in the sum's low mantissa bits (sincos's quadrant, exp's power of two).
+const MAGIC: f32 = 12_582_912.0;
+
 /// (sin x, cos x) in each lane, within 2 ulp of the exact values for |x| < 1e4.
 ///
 /// Cody–Waite reduction by multiples of π/2 (three-part constant; the rounding uses the
@@ -240,7 +244,6 @@ pub trait LaneMask<const N: usize>: Copy + BitAnd<Output = Self> + BitOr<Output 
 /// minimax polynomials on [−π/4, π/4]; quadrant selection is branch-free.
 #[inline(always)]
 pub fn sincos<const N: usize, V: Lanes<N>>(x: V) -> (V, V) {
-    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23
     const P1: f32 = 1.570_312_5;
     const P2: f32 = 4.837_513e-4;
     const P3: f32 = 7.549_79e-8;
@@ -540,7 +543,6 @@ impl Isa {
 #[allow(clippy::excessive_precision)]
 #[inline(always)]
 pub fn exp(x: f32) -> f32 {
-    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23: adding it rounds to an integer
     const LN2_HI: f32 = 0.693_359_4;
     const LN2_LO: f32 = -2.121_944_4e-4;
     if x.is_nan() {
@@ -567,7 +569,6 @@ impl<const N: usize> F32s<N> {
     #[inline(always)]
     #[allow(clippy::excessive_precision)]
     pub fn exp(self) -> F32s<N> {
-        const MAGIC: f32 = 12_582_912.0;
         // A lane below −87.33 is 0 (the select at the end), and is computed on −87.33
         // instead, which keeps every intermediate normal: otherwise 2ⁿ's clamp at 2⁻¹²⁶ makes
         // `p * scale` subnormal, and a product with a subnormal result takes a microcode
@@ -599,21 +600,34 @@ impl<const N: usize> F32s<N> {
     }
 }
 
+/// What the lane tests share: a xorshift stream (this module sits below `rng`) and the
+/// special values every lane operation is checked on.
+#[cfg(test)]
+pub(crate) mod testing {
+    /// The xorshift64 stream from `state` (not 0).
+    pub fn xorshift(mut state: u64) -> impl FnMut() -> u64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
+
+    /// NaN, ±∞, ±0, ± a subnormal, the largest finite values.
+    pub const SPECIALS: [f32; 9] = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e-40, -1e-40, f32::MAX, f32::MIN];
+}
+
 #[cfg(test)]
 mod tests {
+    use super::testing::{xorshift, SPECIALS};
     use super::*;
 
     #[test]
     fn max_lane_is_the_folded_maximum() {
         // Random lanes, some NaN or infinite: the tree gives the fold's value (no ±0 ties).
-        // A xorshift stream (this module sits below `rng`).
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut uniform = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
+        let mut uniform = || (next() >> 11) as f64 / (1u64 << 53) as f64;
         for case in 0..10_000 {
             let mut v = [0.0f32; 16];
             for (i, x) in v.iter_mut().enumerate() {
@@ -683,11 +697,16 @@ mod tests {
         assert!(worst < 2e-7, "worst abs error {worst}");
     }
 
+    /// sincos's t, whose two lowest bits are the quadrant.
+    fn quadrant_t<const N: usize>(x: F32s<N>) -> F32s<N> {
+        x * F32s::splat(std::f32::consts::FRAC_2_PI) + F32s::splat(MAGIC)
+    }
+
     /// The quadrant signs as compares and blends (the form before `flip_sign_on_bit1`), on
     /// the same polynomials: the sign flips must give the same bits on every input.
     fn sincos_by_selects<const N: usize>(x: F32s<N>) -> (F32s<N>, F32s<N>) {
         let (s, c) = x.sincos();
-        let t = x * F32s::splat(std::f32::consts::FRAC_2_PI) + F32s::splat(12_582_912.0);
+        let t = quadrant_t(x);
         // Undo the new signs (a flip is its own inverse), then apply the old selects.
         let (s, c) = (s.flip_sign_on_bit1(t, 0), c.flip_sign_on_bit1(t, 1));
         let (sin_neg, cos_neg) = (t.bits_eq(2, 2), t.bits_eq(3, 1) | t.bits_eq(3, 2));
@@ -696,27 +715,19 @@ mod tests {
 
     #[test]
     fn sincos_signs_are_the_quadrant_selects_bit_for_bit() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
-        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e-40, -1e-40, f32::MAX, f32::MIN];
+        let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         let same = |a: F32s<16>, b: F32s<16>| a.0.iter().zip(&b.0).all(|(x, y)| x.to_bits() == y.to_bits());
         let mut quadrants = [0usize; 4];
         for case in 0..50_000 {
             let x = F32s::<16>(std::array::from_fn(|_| {
                 let r = next();
                 match r % 23 {
-                    0 => specials[(r >> 8) as usize % specials.len()],
+                    0 => SPECIALS[(r >> 8) as usize % SPECIALS.len()],
                     1 => f32::from_bits((r >> 32) as u32),
                     _ => (((r >> 11) as f64 / (1u64 << 53) as f64) * 2e4 - 1e4) as f32 / if case % 2 == 0 { 1.0 } else { 1e3 },
                 }
             }));
-            let t = x * F32s::splat(std::f32::consts::FRAC_2_PI) + F32s::splat(12_582_912.0);
-            for v in t.0 {
+            for v in quadrant_t(x).0 {
                 quadrants[(v.to_bits() & 3) as usize] += 1;
             }
             let ((s, c), (s0, c0)) = (x.sincos(), sincos_by_selects(x));

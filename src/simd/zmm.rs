@@ -194,6 +194,7 @@ impl LaneMask<16> for ZmmMask {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::testing::{xorshift, SPECIALS};
     use crate::simd::F32s;
 
     /// Every operation of the kernel on random and special lanes: the same bits as the lane
@@ -203,20 +204,17 @@ mod tests {
         if !available() {
             return;
         }
-        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e-40, -1e-40, f32::MAX, f32::MIN];
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         let same = |a: [f32; 16], b: [f32; 16]| a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
         for case in 0..20_000 {
             let mut lanes = [[0.0f32; 16]; 2];
             for l in lanes.iter_mut().flatten() {
                 let r = next();
-                *l = if r % 17 == 0 { specials[(r >> 8) as usize % specials.len()] } else { (((r >> 11) as f64 / (1u64 << 53) as f64) * 200.0 - 100.0) as f32 };
+                *l = if r.is_multiple_of(17) {
+                    SPECIALS[(r >> 8) as usize % SPECIALS.len()]
+                } else {
+                    (((r >> 11) as f64 / (1u64 << 53) as f64) * 200.0 - 100.0) as f32
+                };
             }
             if case % 5 == 0 {
                 lanes[1] = lanes[0];
