@@ -276,6 +276,10 @@ fn report_draws_figures_for_a_folder_of_runs() {
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("2 run(s)") && md.contains("| baseline | baseline | 2 |"), "{md}");
+    // The timing claims show the paper's windows beside the measured medians (claims 1-3),
+    // and Figure 4's phase 1 is a claim of its own (10).
+    assert_eq!(md.matches("the paper's window").count(), 3, "{md}");
+    assert!(md.contains("rise through phase 1") && md.contains("deepest fall"), "{md}");
     // The report's numbers are those of the files they come from. The greedy table's mean of
     // T1 is the mean of the two summaries' values.
     let summary = |seed: &str| -> serde_json::Value {

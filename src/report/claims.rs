@@ -9,8 +9,17 @@
 //! not to the paper's extent; **not reproduced** otherwise; **not run** when the report has
 //! no runs of the variant the claim needs; **inconclusive** when a claim rests on a test and
 //! there are too few seeds for any difference to reach p < 0.05.
+//!
+//! The paper's timings are judged in the paper's own windows, taken from its text, and each
+//! timing row shows the measured median beside the window with their ratio (to the window's
+//! centre): claim 1 in cycles 50–75, claim 2 in 200–225, claim 3's recovery in 15–35 cycles
+//! (the paper's "in the next 25 cycles" read as *about* 25), and Figure 4's phase 1 (claim 10)
+//! with no fall of the median successes curve deeper than [`DIP`] of its running peak.
+//! Changed on 2026-12-18: claim 3's recovery was "within 25 cycles", which a recovery eight
+//! times faster than the paper's passed; the paper describes 25 cycles of gating learning,
+//! so a band around 25 is its claim. Claim 10 is new.
 
-use super::evidence::{cell_seed, estimate, finite, Group, PerSeed, LEVEL};
+use super::evidence::{cell_seed, deepest_dip, estimate, finite, Group, PerSeed, LEVEL};
 use crate::stats;
 
 /// The smallest two-sided p an exact Mann–Whitney test of n1 against n2 values can give
@@ -19,6 +28,20 @@ fn smallest_p(n1: usize, n2: usize) -> f64 {
     let (n, k) = (n1 + n2, n1.min(n2));
     let binom = (0..k).fold(1.0f64, |c, i| c * (n - i) as f64 / (i + 1) as f64);
     (2.0 / binom).min(1.0)
+}
+
+/// Claim 10: the deepest fall of phase 1's median successes curve below its running peak
+/// that still counts as "rising through phase 1" (a fraction of the peak).
+pub const DIP: f64 = 0.10;
+
+/// Claim 3: the recovery band, in cycles of the paper's 100-cycle phase 2, around its "in
+/// the next 25 cycles".
+pub const RECOVERY_BAND: (f64, f64) = (15.0, 35.0);
+
+/// "window lo–hi; median / centre r×".
+fn window_text(median: f64, window: (f64, f64)) -> String {
+    let centre = (window.0 + window.1) / 2.0;
+    format!("the paper's window {:.0}–{:.0}; median / its centre {:.2}×", window.0, window.1, median / centre)
 }
 
 /// A verdict of the claims table.
@@ -104,7 +127,7 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
             let v: Vec<f64> = p.timing.iter().map(|t| last_of(t.divergence.values().map(|c| c.map(|c| c as f64)))).collect();
             let k = finite(&v).len();
             let m = stats::median(&finite(&v));
-            let measured = format!("{}; diverged on {}; window here {:.0}–{:.0}", median_text(&v, "", &["claim1"]), fraction(k, v.len()), window.0, window.1);
+            let measured = format!("{}; diverged on {}; {}", median_text(&v, "", &["claim1"]), fraction(k, v.len()), window_text(m, window));
             let most = k as f64 >= 0.9 * v.len() as f64;
             Claim { paper: paper.into(), measured, verdict: Verdict::of(most && (window.0..=window.1).contains(&m), k * 2 >= v.len()), rule: rule.into() }
         }
@@ -112,7 +135,7 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
 
     // 2. Decomposition within ~25 cycles of the composites' introduction (§7).
     let paper = "§7: after the composites appear, the gating outputs of the composite tasks diverge and the decomposition is learnt within about 25 cycles (cycles 200–225)";
-    let rule = "per seed that decomposes C1–C3, the cycle (after phase 2 began) by which the gating row of every stage of C1–C3 has diverged (one module ahead by ≥ 1 to the end); reproduced if ≥ 90 % of seeds decompose all and the median is ≤ 25 (scaled to phase 2)";
+    let rule = "per seed that decomposes C1–C3, the cycle (after phase 2 began) by which the gating row of every stage of C1–C3 has diverged (one module ahead by ≥ 1 to the end); reproduced if ≥ 90 % of seeds decompose all and the median lies in the window 0–25 cycles into phase 2, i.e. cycles 200–225 (scaled to phase 2)";
     out.push(match base {
         None => not_run(paper, "baseline", rule),
         Some((g, p)) => {
@@ -137,36 +160,42 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
             let k = p.timing.iter().filter(|t| paper3.iter().all(|c| t.decomposed_at.get(*c).copied().flatten().is_some())).count();
             let m = stats::median(&finite(&v));
             let measured = format!(
-                "every stage's gating diverged {} after the start of phase 2; C1–C3 decomposed on {}",
+                "every stage's gating diverged {} after the start of phase 2; C1–C3 decomposed on {}; {}",
                 median_text(&v, " cycles", &["claim2"]),
-                fraction(k, v.len())
+                fraction(k, v.len()),
+                window_text(m, (0.0, limit))
             );
             Claim { paper: paper.into(), measured, verdict: Verdict::of(k as f64 >= 0.9 * v.len() as f64 && m <= limit, k * 2 >= v.len()), rule: rule.into() }
         }
     });
 
     // 3. Successes halve when the composites appear, then recover (§7, Figure 4).
-    let paper = "§7, Fig. 4: when the composites appear, successes per cycle fall to about half, then recover within the next 25 cycles";
-    let rule = "per seed, the success rate of the first phase-2 cycle over the last phase-1 cycle's, and the cycles until it is back to 95 %; reproduced if the median ratio is in 0.4–0.6 and ≥ 90 % recover within 25 cycles (scaled), partly if one holds";
+    let paper = "§7, Fig. 4: when the composites appear, successes per cycle fall to about half, then recover in the next 25 cycles, while the gating learns the decomposition";
+    let rule = "per seed, the success rate of the first phase-2 cycle over the last phase-1 cycle's, and the cycles until it is back to 95 %; reproduced if the median ratio is in 0.4–0.6 and the median recovery lies in the band 15–35 cycles (about the paper's 25; scaled) with ≥ 90 % of seeds recovered by its end, partly if one holds (until 2026-12-18: recovered within 25 cycles, which any faster recovery passed)";
     out.push(match base {
         None => not_run(paper, "baseline", rule),
         Some((g, p)) => {
             let e = g.exp.schedule.cycles_elemental as f64;
-            let limit = 25.0 * g.exp.schedule.cycles_composite as f64 / 100.0;
+            let scale = g.exp.schedule.cycles_composite as f64 / 100.0;
+            let band = (RECOVERY_BAND.0 * scale, RECOVERY_BAND.1 * scale);
             let ratio = stats::median(&finite(&p.drop_ratio));
             let rec: Vec<f64> = p.timing.iter().map(|t| t.recovery.map_or(f64::NAN, |c| c as f64 - e)).collect();
-            let within = rec.iter().filter(|&&r| r <= limit).count();
+            let within = rec.iter().filter(|&&r| r <= band.1).count();
+            // A seed that never recovers counts as later than any band.
+            let m = stats::median(&rec.iter().map(|&r| if r.is_finite() { r } else { f64::INFINITY }).collect::<Vec<_>>());
             let r = estimate(&p.drop_ratio, cell_seed(&["claim3"]));
             let measured = format!(
-                "ratio median {:.2} [{:.2}, {:.2}]; recovery {}; within {limit:.0} cycles on {}",
+                "ratio median {:.2} [{:.2}, {:.2}]; recovery {}; {}; recovered by cycle {:.0} of phase 2 on {}",
                 r.median,
                 r.ci_median.lo,
                 r.ci_median.hi,
                 median_text(&rec, " cycles", &["claim3r"]),
+                window_text(m, band),
+                band.1,
                 fraction(within, rec.len())
             );
             let halved = (0.4..=0.6).contains(&ratio);
-            let recovered = within as f64 >= 0.9 * rec.len() as f64;
+            let recovered = within as f64 >= 0.9 * rec.len() as f64 && (band.0..=band.1).contains(&m);
             Claim { paper: paper.into(), measured, verdict: Verdict::of(halved && recovered, halved || recovered), rule: rule.into() }
         }
     });
@@ -276,6 +305,22 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
             _ => not_run(paper, preset, rule),
         });
     }
+    // 10. Figure 4's phase 1: successes rise through it (§7, Fig. 4).
+    let paper = "§7, Fig. 4: the successes per cycle rise through phase 1 as the Q-modules learn and the gating outputs diverge";
+    let rule = "the median across seeds of the success rate of every phase-1 cycle, and its deepest fall below its running peak; reproduced if that fall is ≤ 10 % of the peak, partly if ≤ 20 % (new on 2026-12-18)";
+    out.push(match base {
+        None => not_run(paper, "baseline", rule),
+        Some((_, p)) => {
+            let (dip, at) = deepest_dip(&p.median_phase1());
+            let per_seed: Vec<f64> = p.phase1_rates.iter().map(|r| deepest_dip(r).0).collect();
+            let measured = format!(
+                "the median curve's deepest fall {:.0} % of its peak (at cycle {at}); each seed's own curve: {}",
+                100.0 * dip,
+                median_text(&per_seed.iter().map(|d| 100.0 * d).collect::<Vec<_>>(), " %", &["claim10"])
+            );
+            Claim { paper: paper.into(), measured, verdict: Verdict::of(dip <= DIP, dip <= 2.0 * DIP), rule: rule.into() }
+        }
+    });
     out
 }
 
@@ -295,7 +340,17 @@ fn last_of(events: impl Iterator<Item = Option<f64>>) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::evidence::deepest_dip;
     use super::last_of;
+
+    #[test]
+    fn the_deepest_dip_is_the_largest_fall_below_the_running_peak() {
+        assert_eq!(deepest_dip(&[0.1, 0.2, 0.4, 0.8]), (0.0, 0));
+        let (d, at) = deepest_dip(&[0.1, 0.74, 0.58, 0.7, 0.9, 0.85]);
+        assert!((d - 0.16 / 0.74).abs() < 1e-12 && at == 3, "{d} at {at}");
+        assert_eq!(deepest_dip(&[]), (0.0, 0));
+        assert_eq!(deepest_dip(&[f64::NAN, 0.5, f64::NAN, 0.25]), (0.5, 4));
+    }
 
     #[test]
     fn the_last_event_is_nan_unless_every_event_happened() {

@@ -67,6 +67,8 @@ pub struct PerSeed {
     pub drop_ratio: Vec<f64>,
     pub agent_steps: Vec<f64>,
     pub diverged: Vec<bool>,
+    /// Per seed, the success rate of every phase-1 cycle (Figure 4's phase 1).
+    pub phase1_rates: Vec<Vec<f64>>,
 }
 
 /// The distinct modules that lead some gating row at the last cycle.
@@ -109,6 +111,7 @@ impl PerSeed {
             drop_ratio: Vec::new(),
             agent_steps: Vec::new(),
             diverged: Vec::new(),
+            phase1_rates: Vec::new(),
         };
         for (i, r) in runs.iter().enumerate() {
             let s = r.summary.as_ref().expect("a finished run has a summary");
@@ -127,6 +130,7 @@ impl PerSeed {
             out.drop_ratio.push(if e >= 1 && r.metrics.rows > e { rate(e) / rate(e - 1) } else { f64::NAN });
             out.agent_steps.push(s.agent_steps as f64);
             out.diverged.push(s.diverged);
+            out.phase1_rates.push((0..e.min(r.metrics.rows)).map(rate).collect());
         }
         out.greedy = greedy;
         out.decomposed = decomposed;
@@ -155,10 +159,32 @@ impl PerSeed {
         self.decomposed.rows().into_iter().map(|r| r.iter().all(|&d| d == 1.0) as u8 as f64).collect()
     }
 
+    /// The median across seeds of phase 1's success rate, cycle by cycle (the cycles every
+    /// seed has).
+    pub fn median_phase1(&self) -> Vec<f64> {
+        let n = self.phase1_rates.iter().map(Vec::len).min().unwrap_or(0);
+        (0..n).map(|c| stats::median(&finite(&self.phase1_rates.iter().map(|r| r[c]).collect::<Vec<_>>()))).collect()
+    }
+
     /// Per seed, the success rate at cycle `k`.
     pub fn success_at(&self, k: u32) -> Vec<f64> {
         self.timing.iter().map(|t| t.success_at.get(&k).copied().unwrap_or(f64::NAN)).collect()
     }
+}
+
+/// The deepest fall of a curve below its running peak, as a fraction of that peak, and the
+/// cycle (1-based) where it is deepest: Figure 4's "successes rise through phase 1" is a
+/// small value. 0 for a curve that never falls.
+pub fn deepest_dip(curve: &[f64]) -> (f64, usize) {
+    let (mut peak, mut deepest, mut at) = (0.0f64, 0.0f64, 0);
+    for (c, &v) in curve.iter().enumerate().filter(|(_, v)| v.is_finite()) {
+        peak = peak.max(v);
+        if peak > 0.0 && (peak - v) / peak > deepest {
+            deepest = (peak - v) / peak;
+            at = c + 1;
+        }
+    }
+    (deepest, at)
 }
 
 /// Only the finite values.

@@ -128,6 +128,7 @@ pub fn export(dir: &Path, groups: &[(String, Vec<&RunData>)], evidence: &[(Group
             put("diverged_at".into(), cycle(t.diverged_at));
             put("modules_used".into(), cell(p.modules_used[i]));
             put("drop_ratio".into(), cell(p.drop_ratio[i]));
+            put("phase1_dip".into(), cell(super::evidence::deepest_dip(&p.phase1_rates[i]).0));
             put("agent_steps".into(), cell(p.agent_steps[i]));
         }
         if !p.seeds.is_empty() {
