@@ -2,7 +2,8 @@
 # Starts a real single-node Slurm cluster (Debian's slurm-wlm and munge) in a temporary
 # directory, daemons started directly (no systemd), for tests/slurm.rs. Prints the
 # SLURM_CONF to export. Stop it with: .ci/slurm.sh stop DIR
-# Settings follow shared/NOTES.md ("A real single-node Slurm cluster").
+# The settings a one-node Slurm needs without systemd or cgroups (found by trying them here):
+# a loopback controller, linuxproc tracking, no accounting, munge with a private socket.
 set -euo pipefail
 if [ "${1:-}" = stop ]; then
   d=$2

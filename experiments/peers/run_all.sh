@@ -7,7 +7,7 @@
 #   SECONDS_PER_REPEAT=1 bash run_all.sh   # quick smoke run
 #   INSTALL_ONLY=1 VENV=/tmp/x bash run_all.sh   # just build the venv
 #
-# Copied from the team's shared/peers; compare.sh runs it beside cqlarm's own bench.
+# The peers' benchmark driver; compare.sh runs it beside cqlarm's own bench.
 # Needs python3 >= 3.10 with venv (measured with CPython 3.11.7); only PyPI.
 set -euo pipefail
 

@@ -82,7 +82,7 @@ impl Scale {
 
     /// The learner's parameters at this scale: one set shared by every preset (SPEC §4.2),
     /// calibrated on seeds 1000–1007, never the reported ones
-    /// (`experiments/calibration/shared/`). σ = 0.3 everywhere; the rates are per scale because
+    /// (`experiments/calibration/rounds/`). σ = 0.3 everywhere; the rates are per scale because
     /// their time constants are counted in trials and the quick schedule has 25× fewer:
     ///
     /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.03, α_b = 0.005;

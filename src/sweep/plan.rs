@@ -158,7 +158,7 @@ impl Plan {
     }
 
     /// Agent steps to expect, from the steps per trial measured at the paper scale
-    /// (experiments/paper: ≈ 24 in phase 1, ≈ 25 in phase 2 with the paper's composites;
+    /// (experiments/archive/paper: ≈ 24 in phase 1, ≈ 25 in phase 2 with the paper's composites;
     /// longer composites take more).
     pub fn estimated_agent_steps(&self) -> f64 {
         self.learners

@@ -6,8 +6,8 @@ off the loop-carried chain; the quadrant signs as the eighth pass's compares and
 a cycle or two longer than the ninth pass's sign flips) with Skylake-SP's latencies: add, subtract, multiply 4 cycles,
 compare-into-mask 3, blend and integer logic 1, division 18 (512-bit) or the argument.
 
-    python3 experiments/speed/dag.py        # 512-bit division (18 cycles)
-    python3 experiments/speed/dag.py 11     # 256-bit division
+    python3 experiments/speed/probes/dag.py        # 512-bit division (18 cycles)
+    python3 experiments/speed/probes/dag.py 11     # 256-bit division
 """
 # cmp->mask 3, int and/xor 1.
 import sys

@@ -3,7 +3,7 @@
  * A chase of dependent loads through a random cycle of 64-byte lines (the latency), then
  * the same lines as independent loads (what overlapping misses recover).
  *
- *   gcc -O2 -o /tmp/memlat experiments/speed/memlat.c
+ *   gcc -O2 -o /tmp/memlat experiments/speed/probes/memlat.c
  *   for mb in 1 16 256 1024; do /tmp/memlat $mb; /tmp/memlat $mb huge; done
  */
 #include <stdint.h>

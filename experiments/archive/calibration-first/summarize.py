@@ -2,7 +2,7 @@
 """Per-setting summary of calibrate's JSON lines: mean and min greedy success over seeds
 on the elemental and composite tasks, and how many seeds decomposed every composite.
 
-  python3 experiments/calibration/summarize.py results.jsonl
+  python3 experiments/archive/calibration-first/summarize.py results.jsonl
 """
 import json
 import sys

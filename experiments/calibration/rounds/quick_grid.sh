@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The quick scale's shared parameter set: every setting is trained on the calibration seeds
 # 1000-1003 for the four §7 variants at once (one sweep each), σ = 0.3 throughout.
-#   bash experiments/calibration/shared/quick_grid.sh runs/cal/quick
+#   bash experiments/calibration/rounds/quick_grid.sh runs/cal/quick
 set -euo pipefail
 OUT=${1:-runs/cal/quick}
 BIN=${BIN:-target/release/cqlarm}

@@ -7,7 +7,7 @@
  * lines of one (tiling, cell) side by side, [tiling][cell][module][joint], so that they
  * share DRAM rows and the L2's adjacent-line prefetch. Prints ns per 24-line gather.
  *
- *   gcc -O2 -o /tmp/layout experiments/speed/layout.c
+ *   gcc -O2 -o /tmp/layout experiments/speed/probes/layout.c
  *   for m in 0 1; do /tmp/layout $m huge; done; /tmp/layout 0; /tmp/layout 1
  */
 #include <stdint.h>

@@ -4,7 +4,7 @@
  * at (scalar, 256-bit and 512-bit, to see any AVX-512 clock drop); the divisions' times give
  * their latencies in ns.
  *
- *   gcc -O2 -o /tmp/freq experiments/speed/freq.c && /tmp/freq
+ *   gcc -O2 -o /tmp/freq experiments/speed/probes/freq.c && /tmp/freq
  */
 #include <stdio.h>
 #include <time.h>
