@@ -44,8 +44,38 @@ pub enum Error {
 }
 
 impl Error {
-    /// The message on one line.
+    /// The message on one line, at most [`LINE`] characters: a longer one (an error that
+    /// quotes a huge value) keeps its start, which names the problem, and its end.
     pub fn line(&self) -> String {
-        self.to_string().split_whitespace().collect::<Vec<_>>().join(" ")
+        cut_line(&self.to_string().split_whitespace().collect::<Vec<_>>().join(" "))
+    }
+}
+
+/// The longest error line printed whole.
+pub const LINE: usize = 1000;
+
+/// `text` if it has at most [`LINE`] characters; otherwise its first 700 and last 200, with
+/// how many were cut between them.
+fn cut_line(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= LINE {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(700).collect();
+    let tail: String = text.chars().skip(n - 200).collect();
+    format!("{head} … [{} characters cut] … {tail}", n - 900)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{cut_line, LINE};
+
+    #[test]
+    fn a_long_line_keeps_its_start_and_end() {
+        assert_eq!(cut_line("short"), "short");
+        let long = format!("--set learner.sigma: not a number: {}", "9".repeat(10_000_000));
+        let cut = cut_line(&long);
+        assert!(cut.chars().count() < LINE + 50 && cut.starts_with("--set learner.sigma: not a number: 999"), "{}", &cut[..100]);
+        assert!(cut.contains(&format!("[{} characters cut]", long.len() - 900)));
     }
 }

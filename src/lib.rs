@@ -3,7 +3,7 @@
 //! The data flow is one way: configuration ([`experiment::Experiment`], a preset or a plan
 //! file's variant) → engine (arms and learners in lanes, [`engine`]) → run directory
 //! ([`rundir`]) → report ([`report`]). Modules are layered: a module imports only from the
-//! layers below it (`tests/layers.rs` checks the `use crate::` lines against this order).
+//! layers below it (`tests/it/layers.rs` checks the `use crate::` lines against this order).
 //! "SPEC §n" throughout the code is section n of `docs/spec.md`, the contract.
 //!
 //! 0. [`simd`], [`rng`], [`stats`]: the lane abstraction, the random streams every draw comes

@@ -162,7 +162,7 @@ enum Command {
     /// Check the world (inverse kinematics, closed-loop stability, free starts, blocked
     /// paths) and draw it (Figure 2).
     World {
-        /// A world file (TOML, see examples/world.toml); the built-in default without it.
+        /// A world file (TOML, see cases/world.toml); the built-in default without it.
         #[arg(long)]
         world: Option<PathBuf>,
         /// Write the picture as PNG here.
@@ -480,7 +480,7 @@ fn world_cmd(path: Option<PathBuf>, png: Option<PathBuf>, svg: Option<PathBuf>) 
     let arm = ArmParams::default();
     let mut report = vec![match &path {
         Some(p) => format!("world: {}", p.display()),
-        None => "world: built-in default (examples/world.toml)".to_string(),
+        None => "world: built-in default (cases/world.toml)".to_string(),
     }];
     report.extend(cqlarm::arm::analysis::check_world(&arm, &world, 500).lines());
     for target in png.iter().chain(svg.iter()) {

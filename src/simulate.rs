@@ -65,7 +65,7 @@ pub enum CaseError {
     Json { path: String, message: String },
     #[error("case file {path}: {source}")]
     Param { path: String, source: ParamError },
-    #[error("case file {path}: {field} must be finite, got {value}")]
+    #[error("case file {path}: {field} must be finite and within f32's range (±3.4e38, what the lane kernel holds), got {value}")]
     NotFinite { path: String, field: String, value: f64 },
     #[error("case file {path}: {field} has {got} values, expected {expected} ({what})")]
     Length { path: String, field: String, got: usize, expected: usize, what: &'static str },
@@ -100,7 +100,7 @@ pub fn parse(text: &str, shown: &str, base: Option<&Path>) -> Result<Loaded, Cas
         if values.len() != expected {
             return Err(CaseError::Length { path: shown.into(), field, got: values.len(), expected, what });
         }
-        match values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        match values.iter().enumerate().find(|(_, v)| !(v.is_finite() && v.abs() <= f32::MAX as f64)) {
             Some((k, v)) => Err(CaseError::NotFinite { path: shown.into(), field: format!("{field}[{k}]"), value: *v }),
             None => Ok(()),
         }

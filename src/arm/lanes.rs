@@ -300,7 +300,7 @@ fn period_all16(kernel: &LaneKernel, view: View<'_>) {
 }
 
 /// The AVX-512 build at 16 lanes: the same source on `Zmm` registers (bit-identical to the
-/// lane arrays, `tests/physics.rs`), which keep every value of a chunk's RK4 chain in a
+/// lane arrays, `tests/it/physics.rs`), which keep every value of a chunk's RK4 chain in a
 /// register where LLVM's vectoriser keeps the 16-lane arrays in memory.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]

@@ -109,7 +109,7 @@ mod defaults {
 }
 
 impl Default for World {
-    /// The SPEC's default world (also shipped as `examples/world.toml`).
+    /// The SPEC's default world (also shipped as `cases/world.toml`).
     fn default() -> Self {
         Self {
             link_radius: defaults::link_radius(),
@@ -334,7 +334,7 @@ mod tests {
 
     #[test]
     fn default_world_equals_the_shipped_example_file() {
-        let text = include_str!("../../examples/world.toml");
+        let text = include_str!("../../cases/world.toml");
         assert_eq!(World::from_toml(text).unwrap(), World::default());
     }
 

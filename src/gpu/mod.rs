@@ -2,7 +2,7 @@
 //! evaluates the Q-values of a batch of states for every module, joint and action through
 //! wgpu, from the same weight layout as the CPU path (uploaded once, updated by cell range).
 //! `cmac::CpuQ` is the CPU implementation behind the same interface ([`QSource`]); the two agree to 1e-5 relative (in practice bit for bit: the
-//! same f32 operations in the same order, `tests/gpu.rs`).
+//! same f32 operations in the same order, `tests/it/gpu.rs`).
 //!
 //! Without an adapter, [`GpuQ::new`] fails with one line that names the adapters tried.
 

@@ -138,9 +138,14 @@ impl RunDir {
         std::fs::read_to_string(&path).map_err(|e| OutputError::Read { path: shown_path(&path), message: e.to_string() })
     }
 
+    /// `manifest.json`, its experiment checked as strictly as `train` and `sweep` check their
+    /// input: what `report`, `eval` and `--resume` read is never trusted as written.
     pub fn read_manifest(&self) -> Result<Manifest, OutputError> {
         let text = self.read_text("manifest.json")?;
-        Manifest::parse(&text).map_err(|message| OutputError::Invalid { path: shown_path(&self.file("manifest.json")), message })
+        let invalid = |message: String| OutputError::Invalid { path: shown_path(&self.file("manifest.json")), message };
+        let manifest = Manifest::parse(&text).map_err(invalid)?;
+        manifest.experiment.validate().map_err(|e| invalid(e.to_string()))?;
+        Ok(manifest)
     }
 
     /// `summary.json`, if the run has one that reads.

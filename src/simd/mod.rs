@@ -8,7 +8,7 @@
 //! (`arm::lanes::chosen`), picks one at run time (stable Rust has no `std::simd`). No
 //! operation is fused (Rust never contracts `a * b + c` into an FMA) and every lane function
 //! used here is exactly rounded IEEE arithmetic, so every choice gives bit-identical results
-//! — tested in `tests/physics.rs`, `tests/learner.rs` and `tests/training.rs`.
+//! — tested in `tests/it/physics.rs`, `tests/it/learner.rs` and `tests/it/training.rs`.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 use std::sync::OnceLock;

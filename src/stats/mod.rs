@@ -15,7 +15,7 @@
 //!   error or a panic, so that a report can print "n/a" for one cell and go on. Each function
 //!   states exactly when that happens.
 //! - Tests are two-sided. Reference implementations are SciPy 1.17 and statsmodels 0.15;
-//!   `tests/stats.rs` checks the numbers against them and
+//!   `tests/it/stats.rs` checks the numbers against them and
 //!   `experiments/stats_reference/reference.py` regenerates those numbers.
 //! - The only randomness (the bootstrap) comes from a [`rand_xoshiro::Xoshiro256PlusPlus`]
 //!   seeded from an explicit `u64`, so every interval in a report is reproducible bit for bit.

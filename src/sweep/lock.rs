@@ -13,7 +13,21 @@ use crate::rundir::{shown_path, OutputError};
 /// The lock on a sweep directory; dropping it (or the process ending) releases it.
 #[derive(Debug)]
 pub struct DirLock {
-    _file: File,
+    file: File,
+    path: std::path::PathBuf,
+}
+
+impl DirLock {
+    /// Writes this process as the holder into the lock file. Done once the sweep's checks
+    /// have passed, so that a refused `--resume` leaves the file as it was.
+    pub fn claim(&mut self) -> Result<(), SweepError> {
+        let path = &self.path;
+        let fail = |e: std::io::Error| SweepError::Output(OutputError::Write { path: shown_path(path), message: e.to_string() });
+        self.file.set_len(0).map_err(fail)?;
+        self.file.rewind().map_err(fail)?;
+        write!(self.file, "pid {} on {}", std::process::id(), host()).map_err(fail)?;
+        self.file.flush().map_err(fail)
+    }
 }
 
 /// This machine's name (Linux), or "unknown".
@@ -21,7 +35,8 @@ pub fn host() -> String {
     std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).ok().filter(|h| !h.is_empty()).unwrap_or_else(|| "unknown".into())
 }
 
-/// Takes the lock of `dir` (which must exist), or says who holds it.
+/// Takes the lock of `dir` (which must exist), or says who holds it; [`DirLock::claim`]
+/// then writes the holder.
 pub fn acquire(dir: &Path) -> Result<DirLock, SweepError> {
     let path = dir.join(".lock");
     let fail = |e: std::io::Error| SweepError::Output(OutputError::Write { path: shown_path(&path), message: e.to_string() });
@@ -34,11 +49,7 @@ pub fn acquire(dir: &Path) -> Result<DirLock, SweepError> {
         }
         Err(TryLockError::Error(e)) => return Err(fail(e)),
     }
-    file.set_len(0).map_err(fail)?;
-    file.rewind().map_err(fail)?;
-    write!(file, "pid {} on {}", std::process::id(), host()).map_err(fail)?;
-    file.flush().map_err(fail)?;
-    Ok(DirLock { _file: file })
+    Ok(DirLock { file, path })
 }
 
 /// Whether some live process holds the lock of `dir` (and who), without taking it.

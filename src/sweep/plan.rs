@@ -125,6 +125,30 @@ impl Plan {
         Ok(Plan::new(request.scale, experiments, (request.first_seed..=last).collect(), request.shard, request.checkpoint_every))
     }
 
+    /// Checks a plan read back from a file (a sweep's `manifest.json`) as strictly as one
+    /// built from a request: every experiment valid, at most [`MAX_LEARNERS`] learners, a
+    /// shard inside its count, and the learners (and their directories) exactly those
+    /// [`Plan::new`] makes of the rest — so no directory outside the sweep's is ever named.
+    pub fn check(&self) -> Result<(), String> {
+        for e in &self.experiments {
+            e.validate().map_err(|err| format!("variant {}: {err}", crate::experiment::shown(&e.variant)))?;
+        }
+        let n = (self.seeds.len() as u64).checked_mul(self.experiments.len() as u64).unwrap_or(u64::MAX);
+        if n > MAX_LEARNERS {
+            return Err(format!("{n} learners, more than the limit of {MAX_LEARNERS}"));
+        }
+        if let Some(s) = self.shard {
+            if s.count == 0 || s.index >= s.count {
+                return Err(format!("shard {}/{} is not a shard", s.index, s.count));
+            }
+        }
+        let rebuilt = Plan::new(self.scale, self.experiments.clone(), self.seeds.clone(), self.shard, self.checkpoint_every);
+        if rebuilt != *self {
+            return Err(format!("its learners are not those of its variants and seeds ({})", rebuilt.first_difference(self)));
+        }
+        Ok(())
+    }
+
     /// Learner k of all (variant-major, then seed) belongs to shard k mod n.
     pub fn new(scale: Scale, experiments: Vec<Experiment>, seeds: Vec<u64>, shard: Option<Shard>, checkpoint_every: u32) -> Self {
         let mut learners = Vec::new();

@@ -101,10 +101,14 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
 /// missing cycles — its training seconds, and `io_seconds`: the seconds the worker threads
 /// spent recording boundaries (metrics, checkpoints), summed over the threads; they overlap
 /// the other threads' training.
-fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64, io_seconds: f64) -> Result<(), SweepError> {
+/// `restored` lists the learners whose manifest a resume wrote again from the plan.
+fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64, io_seconds: f64, restored: &[String]) -> Result<(), SweepError> {
     let path = top.file("sessions.jsonl");
     let mut text = std::fs::read_to_string(&path).unwrap_or_default();
-    let line = serde_json::json!({"pid": std::process::id(), "simd": crate::arm::lanes::chosen().choice.to_string(), "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds, "io_seconds": io_seconds});
+    let mut line = serde_json::json!({"pid": std::process::id(), "simd": crate::arm::lanes::chosen().choice.to_string(), "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds, "io_seconds": io_seconds});
+    if !restored.is_empty() {
+        line["restored_manifests"] = serde_json::json!(restored);
+    }
     text.push_str(&line.to_string());
     text.push('\n');
     Ok(crate::rundir::write_atomic(&path, text.as_bytes())?)
@@ -118,21 +122,31 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     // A resume takes the lock before it reads anything, so that a live holder is named.
     let early = if resume && out.is_dir() { Some(lock::acquire(out)?) } else { None };
     let top = open_sweep(plan, out, resume)?;
-    let _lock = match early {
+    let mut lock = match early {
         Some(l) => l,
         None => lock::acquire(out)?,
     };
+    lock.claim()?;
 
     // Every learner: fresh, or from its latest checkpoint.
     let mut engines: Vec<Engine> = Vec::new();
     let mut slots = Vec::new();
+    let mut restored = Vec::new();
     for exp in &plan.experiments {
         let mut runs = Vec::new();
         for l in plan.learners.iter().filter(|l| l.variant == exp.variant) {
             let dir = RunDir::open(&out.join(&l.dir));
             let (run, rows) = if resume && dir.file("checkpoint.bin").exists() {
                 dir.remove_stale_temporaries();
-                dir.read_checkpoint(exp)?
+                let checkpoint = dir.read_checkpoint(exp)?;
+                // The learner's manifest is restored from the sweep's plan (which the
+                // checkpoint agrees with) when it is missing, damaged or of another learner,
+                // so that `report` and `eval` read what was trained.
+                if !matches!(dir.read_manifest(), Ok(m) if m.seed == l.seed && m.experiment == *exp) {
+                    dir.write_json("manifest.json", &Manifest::new(exp, l.seed))?;
+                    restored.push(l.dir.clone());
+                }
+                checkpoint
             } else {
                 std::fs::create_dir_all(&dir.path).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(&dir.path), message: e.to_string() })?;
                 dir.write_json("manifest.json", &Manifest::new(exp, l.seed))?;
@@ -175,7 +189,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     if !engines.iter().all(Engine::finished) {
         // Stopped: every learner that has not finished was checkpointed at its boundary.
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-        log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64())?;
+        log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64(), &restored)?;
         return Ok(Finish::Stopped { learner_cycles_done: done, learner_cycles: total });
     }
     let seconds = start.elapsed().as_secs_f64();
@@ -201,6 +215,6 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     };
     summary::write_csv(&top.file("summary.csv"), plan, &summaries)?;
     let cycles_after: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-    log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds, io.as_secs_f64())?;
+    log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds, io.as_secs_f64(), &restored)?;
     Ok(Finish::Done(summaries))
 }

@@ -37,14 +37,27 @@ pub struct DirStatus {
 /// The status of `dir`: a sweep directory, or a folder whose sub-directories are sweeps
 /// (shards); shards of a sharded plan that are absent are listed as missing.
 pub fn status(dir: &Path) -> Result<(Vec<DirStatus>, Vec<String>), SweepError> {
-    let read = |d: &Path| SweepManifest::find(d).map(|m| m.plan);
+    // A sweep manifest that reads is checked as strictly as `sweep` checks its input.
+    let read = |d: &Path| -> Result<Option<Plan>, SweepError> {
+        match SweepManifest::find(d) {
+            None => Ok(None),
+            Some(m) => match m.plan.check() {
+                Ok(()) => Ok(Some(m.plan)),
+                Err(message) => Err(SweepError::Output(crate::rundir::OutputError::Invalid { path: shown_path(&d.join("manifest.json")), message })),
+            },
+        }
+    };
     let mut dirs: Vec<(PathBuf, Plan)> = Vec::new();
-    if let Some(plan) = read(dir) {
+    if let Some(plan) = read(dir)? {
         dirs.push((dir.to_path_buf(), plan));
     } else if let Ok(entries) = std::fs::read_dir(dir) {
         let mut subs: Vec<PathBuf> = entries.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
         subs.sort();
-        dirs.extend(subs.into_iter().filter_map(|d| read(&d).map(|p| (d, p))));
+        for d in subs {
+            if let Some(p) = read(&d)? {
+                dirs.push((d, p));
+            }
+        }
     }
     if dirs.is_empty() {
         return Err(SweepError::Missing(shown_path(dir)));

@@ -4,8 +4,6 @@
 //! that parsing returns; whatever is accepted is then run at a tiny size. A generated
 //! command-line campaign runs the binary itself, each command under a timeout.
 
-mod common;
-
 use std::io::Read;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -100,7 +98,7 @@ fn smoke(mut e: Experiment) {
     greedy_success(&e, &engine.runs[0].learner).expect("a validated world has free starts");
 }
 
-const WORLD: &str = include_str!("../examples/world.toml");
+const WORLD: &str = include_str!("../../cases/world.toml");
 const CASE: &str = r#"{"arm": {"l1": 0.5, "k1": [80, 15]}, "initial": [3.0, 0.0, 1.5, 0.0], "commands": [[0.4, 0.2], [0.0, -0.1]], "world": true}"#;
 const PLAN: &str = "[[variant]]\nname = \"a\"\npreset = \"six-modules\"\nset = { \"learner.sensor_noise\" = 0.05, \"world.tolerance\" = 0.07 }\n";
 
@@ -259,7 +257,7 @@ fn run_with_timeout(args: &[String], dir: &Path, limit: Duration) -> (Option<i32
 /// (exit 101), aborts (a signal) or runs past 30 s.
 #[test]
 fn generated_command_lines_work_or_fail_with_one_line() {
-    let dir = common::scratch("fuzz", "cli");
+    let dir = crate::common::scratch("fuzz", "cli");
     std::fs::write(dir.join("world.toml"), WORLD).unwrap();
     std::fs::write(dir.join("garbage.toml"), "destinations = [[1e400, 0], \"x\"]").unwrap();
     std::fs::write(dir.join("case.json"), CASE).unwrap();

@@ -2,12 +2,9 @@
 //! trains at the quick scale into a complete run directory, a sweep's learner of each equals
 //! `train`'s, and the monolithic architecture goes through the same greedy evaluation.
 
-mod common;
-
 use std::collections::BTreeSet;
-use std::path::PathBuf;
 
-use common::{cqlarm, ok, read};
+use crate::common::{cqlarm, ok, read};
 use cqlarm::engine::eval::greedy_success;
 use cqlarm::engine::Engine;
 use cqlarm::experiment::{presets, Experiment, Scale};
@@ -45,8 +42,8 @@ fn each_preset_changes_only_what_its_name_promises() {
     }
 }
 
-fn scratch(name: &str) -> PathBuf {
-    common::scratch("presets", name)
+fn scratch(name: &str) -> crate::common::Scratch {
+    crate::common::scratch("presets", name)
 }
 
 const TINY: [&str; 10] = ["--scale", "quick", "--trials-per-cycle", "90", "--cycles-elemental", "2", "--cycles-composite", "2", "--eval-starts", "30"];

@@ -142,8 +142,7 @@ fn a_checkpoint_resumes_bit_identically() {
     for _ in 0..2 {
         rows.extend(engine.run_cycle().unwrap().into_iter().map(|(_, m)| m));
     }
-    let dir = std::env::temp_dir().join(format!("cqlarm-ckpt-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::scratch("training", "ckpt");
     let rd = RunDir::create(&dir).unwrap();
     rd.write_checkpoint(&exp, &engine.runs[0], &rows).unwrap();
     let (run, read_rows): (Run, _) = rd.read_checkpoint(&exp).unwrap();
@@ -154,7 +153,6 @@ fn a_checkpoint_resumes_bit_identically() {
     }
     assert_eq!(resumed.runs[0], whole.runs[0]);
     assert_eq!(rows, whole_rows[0]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -228,8 +226,7 @@ fn metrics_are_written_with_each_checkpoint_and_agree_with_it() {
     let mut exp = tiny("baseline");
     exp.schedule.cycles_elemental = 4;
     let mut engine = Engine::new(exp.clone(), &[6]);
-    let dir = std::env::temp_dir().join(format!("cqlarm-metrics-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::scratch("training", "metrics");
     let rd = RunDir::create(&dir).unwrap();
     let mut rows = Vec::new();
     while !engine.finished() {
@@ -246,7 +243,6 @@ fn metrics_are_written_with_each_checkpoint_and_agree_with_it() {
         assert_eq!(ckpt_rows, rows[..saved]);
     }
     assert_eq!(rows.len(), 5);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Every learner's boundaries as `engine::train` hands them over: per (engine, learner),

@@ -1,16 +1,13 @@
 //! The `cqlarm` command line: `simulate`, `world`, `train`, `eval`, `report` — their output,
 //! their files and their errors.
 
-mod common;
-
-use std::path::PathBuf;
 use std::process::Output;
 
-use common::{cqlarm, one_line_failure};
+use crate::common::{cqlarm, one_line_failure};
 use cqlarm::arm::{reference, ArmParams};
 
-fn scratch(name: &str) -> PathBuf {
-    common::scratch("cli", name)
+fn scratch(name: &str) -> crate::common::Scratch {
+    crate::common::scratch("cli", name)
 }
 
 fn write_case(dir: &std::path::Path, name: &str, json: &str) -> String {
@@ -343,7 +340,7 @@ fn remaining_options_and_the_exit_code_contract() {
     assert_eq!(cqlarm(&["simulate", "--case", dir.join("missing.json").to_str().unwrap()]).status.code(), Some(1));
     assert_eq!(cqlarm(&["train", "--set", "learner.sigma=-1", "--quiet"]).status.code(), Some(1));
     // simulate --case - reads standard input, to the same lines as the file.
-    let case = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/reach.json")).unwrap().replace("\"world.toml\"", "true");
+    let case = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/reach.json")).unwrap().replace("\"world.toml\"", "true");
     let mut child = Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(["simulate", "--case", "-"]).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
     child.stdin.take().unwrap().write_all(case.as_bytes()).unwrap();
     let piped = child.wait_with_output().unwrap();

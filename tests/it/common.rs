@@ -1,7 +1,7 @@
-//! Helpers shared by the command-line tests.
+//! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 /// Runs the `cqlarm` binary built for these tests.
@@ -9,12 +9,32 @@ pub fn cqlarm(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().expect("cqlarm runs")
 }
 
-/// A fresh, empty scratch directory for one test of one suite.
-pub fn scratch(suite: &str, name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cqlarm-{suite}-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh, empty scratch directory, removed when the test ends (`tempfile`); it reads as
+/// the `Path` it holds.
+pub struct Scratch(tempfile::TempDir);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.path().as_os_str()
+    }
+}
+
+/// A scratch directory for test `name` of suite `suite` (the names show in its path).
+pub fn scratch(suite: &str, name: &str) -> Scratch {
+    Scratch(tempfile::Builder::new().prefix(&format!("cqlarm-{suite}-{name}-")).tempdir().expect("a scratch directory"))
 }
 
 /// Checks the failure contract — a non-zero exit and exactly one line on stderr — and

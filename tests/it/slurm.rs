@@ -4,12 +4,10 @@
 //! of the same plan, and `report` merges the shards. Without a cluster (no `SLURM_CONF`) the
 //! test says so and passes, unless `CQLARM_REQUIRE_SLURM=1` (as `.ci/run` sets).
 
-mod common;
-
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::{cqlarm, ok, read};
+use crate::common::{cqlarm, ok, read};
 
 fn slurm_available() -> bool {
     std::env::var_os("SLURM_CONF").is_some() && Command::new("sinfo").arg("-h").output().is_ok_and(|o| o.status.success())
@@ -35,7 +33,7 @@ fn a_job_array_with_a_requeued_task_equals_one_process() {
         eprintln!("SKIPPED: no Slurm cluster (SLURM_CONF unset or sinfo fails); .ci/slurm.sh starts one");
         return;
     }
-    let dir = common::scratch("slurm", "array");
+    let dir = crate::common::scratch("slurm", "array");
     let plan = [
         "--seeds",
         "4",

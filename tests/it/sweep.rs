@@ -1,16 +1,14 @@
 //! `cqlarm sweep`: its learners equal `train`'s, at any thread count; a killed sweep resumes
 //! to the same result; shards partition the learners; bad input is refused.
 
-mod common;
-
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{cqlarm, ok, one_line_failure, read};
+use crate::common::{cqlarm, ok, one_line_failure, read};
 
-fn scratch(name: &str) -> PathBuf {
-    common::scratch("sweep", name)
+fn scratch(name: &str) -> crate::common::Scratch {
+    crate::common::scratch("sweep", name)
 }
 
 /// The schedule of these tests: 3 + 2 cycles of 120 trials, quick scale's rates.

@@ -114,8 +114,7 @@ fn eval_and_sweep_give_the_same_numbers_on_cpu_and_gpu() {
         return;
     }
     let cqlarm = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().unwrap();
-    let dir = std::env::temp_dir().join(format!("cqlarm-gpu-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::scratch("gpu", "backends");
     let tiny = ["--scale", "quick", "--trials-per-cycle", "100", "--cycles-elemental", "3", "--cycles-composite", "1", "--eval-starts", "60", "--quiet"];
     let mut results = Vec::new();
     for backend in ["cpu", "gpu"] {
@@ -133,5 +132,4 @@ fn eval_and_sweep_give_the_same_numbers_on_cpu_and_gpu() {
         results.push((summary, eval["greedy_success"].clone()));
     }
     assert_eq!(results[0], results[1]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
