@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Starts a real single-node Slurm cluster (Debian's slurm-wlm and munge) in a temporary
-# directory, daemons started directly (no systemd), for tests/slurm.rs. Prints the
+# directory, daemons started directly (no systemd), for tests/it/slurm.rs. Prints the
 # SLURM_CONF to export. Stop it with: .ci/slurm.sh stop DIR
 # The settings a one-node Slurm needs without systemd or cgroups (found by trying them here):
 # a loopback controller, linuxproc tracking, no accounting, munge with a private socket.
