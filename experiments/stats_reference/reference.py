@@ -1,4 +1,4 @@
-"""Reference values for tests/stats.rs (the statistics module, SPEC §7).
+"""Reference values for tests/it/stats.rs (the statistics module, SPEC §7).
 
 Regenerate with:  python3 experiments/stats_reference/reference.py
 Produced with Python 3.11.7, numpy 2.4.6, SciPy 1.17.1, statsmodels 0.15.0
