@@ -19,12 +19,12 @@ struct Cli {
     command: Command,
 }
 
-/// The built-in presets' names, for `--ablation`.
+/// The built-in presets' names, for `--preset`.
 fn preset_parser() -> clap::builder::PossibleValuesParser {
     clap::builder::PossibleValuesParser::new(presets::names())
 }
 
-/// The presets and `all`, for a sweep's `--ablation`.
+/// The presets and `all`, for a sweep's `--preset`.
 fn preset_or_all_parser() -> clap::builder::PossibleValuesParser {
     clap::builder::PossibleValuesParser::new(presets::names().into_iter().chain(["all"]))
 }
@@ -55,9 +55,10 @@ enum Command {
         /// The learner's seed: every random draw comes from streams derived from it.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// The preset to train (the paper's §7 ablations and comparisons).
-        #[arg(long, alias = "preset", default_value = "baseline", value_parser = preset_parser())]
-        ablation: String,
+        /// The preset to train: the paper's §7 ablations and its comparisons (`--ablation`
+        /// is another name for it).
+        #[arg(long, alias = "ablation", default_value = "baseline", value_parser = preset_parser())]
+        preset: String,
         /// The run directory (created; one that already holds a run is refused).
         /// Default: runs/train/<preset>-seed<S>.
         #[arg(long)]
@@ -70,7 +71,7 @@ enum Command {
     },
     /// Train seeds × variants in lockstep, one run directory per learner, and summarise.
     ///
-    /// The variants are presets (--ablation, repeatable) or the variants of a plan file
+    /// The variants are presets (--preset, repeatable) or the variants of a plan file
     /// (--plan). Writes DIR/manifest.json (the plan), DIR/<variant>/seed-<s>/ (as `train`),
     /// and DIR/summary.csv (one row per learner). Checkpoints at cycle boundaries let
     /// `--resume` continue a killed sweep to the same result.
@@ -81,9 +82,10 @@ enum Command {
         /// The first seed.
         #[arg(long, default_value_t = 0)]
         first_seed: u64,
-        /// Presets to run (repeatable), or `all`. Default: baseline (without --plan).
-        #[arg(long = "ablation", value_parser = preset_or_all_parser())]
-        ablations: Vec<String>,
+        /// Presets to run (repeatable), or `all`: the paper's ablations and its comparisons
+        /// (`--ablation` is another name for it). Default: baseline (without --plan).
+        #[arg(long = "preset", alias = "ablation", value_parser = preset_or_all_parser())]
+        presets: Vec<String>,
         /// A plan file (TOML) listing the variants: [[variant]] name, preset, set = {...}.
         #[arg(long)]
         plan: Option<PathBuf>,
@@ -296,10 +298,10 @@ fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Simulate { case, precision } => simulate_cmd(&case, precision),
         Command::World { world, png, svg } => world_cmd(world, png, svg),
-        Command::Train { seed, ablation, out, config, quiet } => {
-            let mut exp = Experiment::preset(&ablation, config.scale)?;
+        Command::Train { seed, preset, out, config, quiet } => {
+            let mut exp = Experiment::preset(&preset, config.scale)?;
             config.overrides().apply(&mut exp)?;
-            let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{ablation}-seed{seed}")));
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{preset}-seed{seed}")));
             let bar = progress_bar(exp.schedule.cycles() as u64, quiet, "cycle");
             let summary = cqlarm::train::train(&exp, seed, &out, |p| {
                 let m = p.metrics;
@@ -315,12 +317,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             eprintln!("wrote {}", out.display());
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
-        Command::Sweep { seeds, first_seed, ablations, plan, out, threads, resume, shard, dry_run, checkpoint_every, backend, config, slurm, quiet } => {
+        Command::Sweep { seeds, first_seed, presets: chosen, plan, out, threads, resume, shard, dry_run, checkpoint_every, backend, config, slurm, quiet } => {
             let mut variants = match &plan {
                 Some(path) => PlanFile::load(path)?.variants,
                 None => Vec::new(),
             };
-            let asked = if ablations.is_empty() && plan.is_none() { vec!["baseline".to_string()] } else { ablations };
+            let asked = if chosen.is_empty() && plan.is_none() { vec!["baseline".to_string()] } else { chosen };
             for name in asked {
                 let names = if name == "all" { presets::names() } else { vec![name.as_str()] };
                 for n in names {

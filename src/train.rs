@@ -46,7 +46,7 @@ pub fn train(exp: &Experiment, seed: u64, out: &Path, progress: impl FnMut(&Prog
     let mut engine = Engine::new(exp.clone(), &[seed]);
     let rows = Mutex::new(Vec::new());
     let progress = Mutex::new(progress);
-    crate::engine::train(std::slice::from_mut(&mut engine), None, &AtomicBool::new(false), |b| -> Result<(), TrainError> {
+    crate::engine::run_engines(std::slice::from_mut(&mut engine), None, &AtomicBool::new(false), |b| -> Result<(), TrainError> {
         let mut rows = rows.lock().expect("one worker");
         rows.push(b.metrics);
         dir.record_cycle(exp, b.run, &rows, CHECKPOINT_EVERY, b.last)?;

@@ -1,7 +1,8 @@
 //! The Q-evaluation interface: the Q-values of a batch of states for every module, joint
 //! and action, laid out `[state][module][joint][16]` (11 Q-values, 5 zeros). Greedy
 //! evaluation and the report's Q-value surfaces run through it; [`CpuQ`] is the SIMD CPU
-//! implementation and `gpu::GpuQ` (feature `gpu`) the WGSL one, equal bit for bit.
+//! implementation and `gpu::GpuQ` (feature `gpu`) the WGSL one: equal to 1e-5 relative
+//! (SPEC §8), and bit for bit on a software adapter (`tests/it/gpu.rs` asserts both).
 
 use std::convert::Infallible;
 

@@ -36,7 +36,7 @@ use crate::tasks::Task;
 
 pub use metrics::{bias_columns, gating_columns, CycleMetrics, MetricsTable};
 use rollout::{Lanes, Policy, Step, Trial, TrialRules};
-pub use scheduler::{train, Boundary};
+pub use scheduler::{run_engines, Boundary};
 
 /// Stream ids under a learner's seed.
 const TASK_ORDER: u64 = 1;
@@ -313,7 +313,7 @@ impl Group {
 /// the kernel's [`Choice`](crate::simd::Choice)); a group runs its learners' cycles in its
 /// own batch, period by period, its learning compiled for the chosen instruction set, each
 /// learner going from the end of one cycle into the next without waiting for the others, and
-/// the groups of every engine trained together share rayon's threads ([`train`]).
+/// the groups of every engine trained together share rayon's threads ([`run_engines`]).
 /// Groups never share state, so a learner's results do not depend on the grouping, the
 /// thread count or its neighbours.
 pub struct Engine {
@@ -368,7 +368,7 @@ impl Engine {
     /// order of `runs`.
     pub fn run_cycle(&mut self) -> Result<Vec<(usize, CycleMetrics)>, EngineError> {
         let ended = std::sync::Mutex::new(Vec::new());
-        train(std::slice::from_mut(self), Some(1), &std::sync::atomic::AtomicBool::new(false), |b| {
+        run_engines(std::slice::from_mut(self), Some(1), &std::sync::atomic::AtomicBool::new(false), |b| {
             ended.lock().expect("no worker panics holding it").push((b.index, b.metrics));
             Ok::<(), EngineError>(())
         })?;

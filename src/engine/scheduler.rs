@@ -26,7 +26,7 @@ use crate::engine::metrics::CycleMetrics;
 use crate::engine::rollout::TrialRules;
 use crate::experiment::Experiment;
 
-/// A learner at the end of one of its cycles, as [`train`] hands it to its caller.
+/// A learner at the end of one of its cycles, as [`run_engines`] hands it to its caller.
 pub struct Boundary<'a> {
     /// The engine among those trained, and the learner's index in its `runs`.
     pub engine: usize,
@@ -47,7 +47,7 @@ pub struct Boundary<'a> {
 /// that reached it. The first error it or the engine returns is returned once every other
 /// learner has reached its next boundary (marked `last`): only the learners of a group
 /// whose engine failed are left inside a cycle.
-pub fn train<E, F>(engines: &mut [Engine], cycles: Option<u32>, stop: &AtomicBool, on_cycle: F) -> Result<(), E>
+pub fn run_engines<E, F>(engines: &mut [Engine], cycles: Option<u32>, stop: &AtomicBool, on_cycle: F) -> Result<(), E>
 where
     E: From<EngineError> + Send,
     F: Fn(Boundary<'_>) -> Result<(), E> + Sync,

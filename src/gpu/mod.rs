@@ -1,8 +1,9 @@
 //! The GPU path (SPEC §8, cargo feature `gpu`): the WGSL kernel `kernels/q_values.wgsl`
 //! evaluates the Q-values of a batch of states for every module, joint and action through
 //! wgpu, from the same weight layout as the CPU path (uploaded once, updated by cell range).
-//! `cmac::CpuQ` is the CPU implementation behind the same interface ([`QSource`]); the two agree to 1e-5 relative (in practice bit for bit: the
-//! same f32 operations in the same order, `tests/it/gpu.rs`).
+//! `cmac::CpuQ` is the CPU implementation behind the same interface ([`QSource`]); the two agree to 1e-5 relative, and bit for
+//! bit on a software adapter, which runs the same f32 additions in the same order
+//! (`tests/it/gpu.rs` asserts both).
 //!
 //! Without an adapter, [`GpuQ::new`] fails with one line that names the adapters tried.
 

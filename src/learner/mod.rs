@@ -265,16 +265,6 @@ impl Learner {
         draws.push(q, beta, u);
     }
 
-    /// argmax_a q_{module, j}(x, a) for each joint.
-    #[inline(always)]
-    pub fn greedy_actions(&self, module: usize, x: &Cells) -> [usize; JOINTS] {
-        let mut a = [0; JOINTS];
-        for (j, a) in a.iter_mut().enumerate() {
-            *a = argmax(&self.q.q_all(module, j, x));
-        }
-        a
-    }
-
     /// Which parts learn from a step of a composite or elemental task that changes augm or
     /// keeps it (SPEC §4 step 6: the paper's §3.2 and §6.3, each a switch of `Rules`). In a
     /// composite task the Q-modules learn only in steps that keep augm and the bias only in

@@ -23,6 +23,9 @@ pub struct Figures {
     pub fig5: Vec<(String, String)>,
     /// Per group: Figures 7 and 8 and the seed they show (or why they are missing).
     pub fig7: PerVariant,
+    /// Per group: the action Figure 7 shows, Δθ2 in rad (the one nearest the paper's
+    /// −0.025 in the experiment's action set).
+    pub fig7_action: Vec<(String, f32)>,
     pub fig8: PerVariant,
 }
 
@@ -311,9 +314,10 @@ pub fn report_md(
     for (name, f) in &figures.fig7 {
         match f {
             Ok((file, seed)) => {
+                let action = figures.fig7_action.iter().find(|(n, _)| n == name).map_or("?".to_string(), |(_, a)| a.to_string());
                 let _ = writeln!(
                     w,
-                    "Figure 7 ({name}, seed {seed}) — joint 2's Q-value of Δθ2 = −0.025 rad over (θ1, θ2) at θ̇1 = θ̇2 = 0.5 rad/s, per module; crosses: each destination's collision-free inverse-kinematic solutions.\n\n![Figure 7 {name}]({file})\n"
+                    "Figure 7 ({name}, seed {seed}) — joint 2's Q-value of Δθ2 = {action} rad over (θ1, θ2) at θ̇1 = θ̇2 = 0.5 rad/s, per module; crosses: each destination's collision-free inverse-kinematic solutions.\n\n![Figure 7 {name}]({file})\n"
                 );
             }
             Err(why) => {

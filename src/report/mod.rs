@@ -137,6 +137,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         export::npy(&path, &s.values)?;
         arrays.push(path);
         figs.fig7.push((g.name.clone(), Ok((f7, seed))));
+        figs.fig7_action.push((g.name.clone(), s.action.1));
         let t = surfaces::trajectories(run, &learner, options.starts)?;
         let title = format!("Figure 8 — {}, seed {seed}: greedy trajectories from the first {} held-out starts of each task", g.name, options.starts);
         let rows = t.tasks.len().div_ceil(3) as u32;

@@ -1,5 +1,5 @@
 //! Running a plan: one [`Engine`] per variant, the groups of every engine on the worker
-//! threads together ([`crate::engine::train`]: no learner waits for another's cycle); every
+//! threads together ([`crate::engine::run_engines`]: no learner waits for another's cycle); every
 //! K cycles of a learner, at its end and where a stop leaves it, its metrics and checkpoint
 //! are written; at the end every learner is evaluated and `summary.csv` written. With
 //! `resume`, every learner continues from its checkpoint.
@@ -170,7 +170,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     let io_nanos = AtomicU64::new(0);
     // The counts and the report under one lock, so that the reports come in order.
     let progress = Mutex::new((cycles_before, 0u64, progress));
-    crate::engine::train(&mut engines, None, stop, |b| -> Result<(), SweepError> {
+    crate::engine::run_engines(&mut engines, None, stop, |b| -> Result<(), SweepError> {
         let io_start = Instant::now();
         let cycle_steps = b.metrics.steps;
         let mut slot = slots[offsets[b.engine] + b.index].lock().expect("no worker panics holding it");

@@ -3,7 +3,7 @@
 
 use std::process::Output;
 
-use crate::common::{cqlarm, one_line_failure};
+use crate::common::{cqlarm, ok, one_line_failure};
 use cqlarm::arm::{reference, ArmParams};
 
 fn scratch(name: &str) -> crate::common::Scratch {
@@ -315,6 +315,21 @@ fn report_draws_figures_for_a_folder_of_runs() {
 }
 
 #[cfg(not(feature = "gpu"))]
+/// Figure 7 shows the action of the run's set nearest the paper's −0.025 rad, and its caption
+/// says which.
+#[test]
+fn figure_7_names_the_action_it_shows() {
+    let dir = scratch("fig7-action");
+    let run = dir.join("runs/seed1");
+    let set = "actions=[-0.4,-0.2,-0.1,-0.05,-0.03,0,0.025,0.05,0.1,0.2,0.4]";
+    ok(&tiny_train(&run, &["--seed", "1", "--set", set]));
+    let out = dir.join("report");
+    ok(&cqlarm(&["report", dir.join("runs").to_str().unwrap(), "--out", out.to_str().unwrap()]));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("joint 2's Q-value of Δθ2 = -0.03 rad"), "{md}");
+    assert!(!md.contains("Δθ2 = -0.025") && !md.contains("Δθ2 = −0.025"), "{md}");
+}
+
 #[test]
 fn backend_gpu_without_the_feature_is_one_line() {
     let dir = scratch("nogpu");

@@ -38,16 +38,22 @@ fn states(n: usize, seed: u64) -> Vec<[f32; 4]> {
     out
 }
 
-fn assert_agree(gpu: &[f32], cpu: &[f32], what: &str) {
+/// The contract (SPEC §8): every value within 1e-5 relative of the CPU's. On a software
+/// adapter (Mesa's llvmpipe / lavapipe, wgpu's device type `Cpu`), which runs the kernel's
+/// f32 additions in the order written, the values are the CPU's bit for bit, and that is
+/// asserted too; a hardware GPU may reorder or fuse them.
+fn assert_agree(gpu: &[f32], cpu: &[f32], adapter: &str, what: &str) {
     assert_eq!(gpu.len(), cpu.len());
+    let software = adapter.contains("Cpu");
     let mut worst = 0.0f64;
     for (i, (&g, &c)) in gpu.iter().zip(cpu).enumerate() {
         assert!(g.is_finite(), "{what}: element {i} not written (poison survived) or not finite: {g}");
         let rel = (g as f64 - c as f64).abs() / (c.abs() as f64).max(1e-3);
         worst = worst.max(rel);
         assert!(rel <= 1e-5, "{what}: element {i}: GPU {g} vs CPU {c}");
+        assert!(!software || g.to_bits() == c.to_bits(), "{what} on the software adapter {adapter}: element {i}: GPU {g:e} vs CPU {c:e}, not bit for bit");
     }
-    eprintln!("{what}: {} values, worst relative difference {worst:e}", gpu.len());
+    eprintln!("{what} on {adapter}: {} values, worst relative difference {worst:e}{}", gpu.len(), if software { ", every one bit for bit" } else { "" });
 }
 
 #[test]
@@ -61,7 +67,7 @@ fn gpu_q_values_agree_with_the_cpu_for_3_and_6_modules() {
         eprintln!("adapter: {}", gpu.adapter());
         let xs = states(20_000, 40 + modules as u64);
         let cpu = cpu_q_values(&encoder, &table, &xs);
-        assert_agree(&gpu.q_values(&xs).unwrap(), &cpu, &format!("{modules} modules"));
+        assert_agree(&gpu.q_values(&xs).unwrap(), &cpu, gpu.adapter(), &format!("{modules} modules"));
         // The padding of every (state, module, joint) is zero.
         assert!(cpu.chunks(OUT_STRIDE).all(|c| c[11..].iter().all(|&v| v == 0.0)));
         // Learning changes some cells; uploading just those keeps the two in step.
@@ -80,7 +86,7 @@ fn gpu_q_values_agree_with_the_cpu_for_3_and_6_modules() {
             let i = (((modules - 1) * 2 + 1) * 4 + k) * cqlarm::cmac::CELLS + c as usize;
             gpu.update(&table, i..i + 1);
         }
-        assert_agree(&gpu.q_values(&xs[..500]).unwrap(), &cpu_q_values(&encoder, &table, &xs[..500]), "after a partial upload");
+        assert_agree(&gpu.q_values(&xs[..500]).unwrap(), &cpu_q_values(&encoder, &table, &xs[..500]), gpu.adapter(), "after a partial upload");
     }
 }
 
@@ -93,7 +99,7 @@ fn a_batch_larger_than_one_dispatch_is_split_and_complete() {
     let encoder = Encoder::new(w.theta1_range, w.theta2_range).lanes();
     // 6 modules × 2 joints × 64 bytes = 768 bytes per state: 100,000 states need two dispatches.
     let xs = states(100_000, 77);
-    assert_agree(&gpu.q_values(&xs).unwrap(), &cpu_q_values(&encoder, &table, &xs), "100k states");
+    assert_agree(&gpu.q_values(&xs).unwrap(), &cpu_q_values(&encoder, &table, &xs), gpu.adapter(), "100k states");
 }
 
 #[test]

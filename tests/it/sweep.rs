@@ -66,7 +66,7 @@ fn a_sweep_learner_equals_train_at_any_thread_count() {
 #[test]
 fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
     let dir = scratch("resume");
-    let learners = ["--seeds", "3", "--ablation", "baseline", "--ablation", "noise"];
+    let learners = ["--seeds", "3", "--preset", "baseline", "--ablation", "noise"];
     let whole = dir.join("whole");
     ok(&cqlarm(&sweep_args(&whole, &LONG, &learners)));
     // The same sweep, killed once a checkpoint exists, then resumed.

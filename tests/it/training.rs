@@ -245,7 +245,7 @@ fn metrics_are_written_with_each_checkpoint_and_agree_with_it() {
     assert_eq!(rows.len(), 5);
 }
 
-/// Every learner's boundaries as `engine::train` hands them over: per (engine, learner),
+/// Every learner's boundaries as `engine::run_engines` hands them over: per (engine, learner),
 /// its cycles' metrics and whether each was its last in the call.
 type Boundaries = std::collections::BTreeMap<(usize, usize), Vec<(cqlarm::engine::CycleMetrics, bool)>>;
 
@@ -254,7 +254,7 @@ fn train_without_barrier(engines: &mut [Engine], stop_after: Option<usize>) -> B
     let stop = AtomicBool::new(false);
     let seen = AtomicUsize::new(0);
     let out = std::sync::Mutex::new(Boundaries::new());
-    cqlarm::engine::train(engines, None, &stop, |b| {
+    cqlarm::engine::run_engines(engines, None, &stop, |b| {
         assert_eq!(b.run.cycles_done, b.metrics.cycle, "a boundary is at the end of the cycle its metrics count");
         out.lock().unwrap().entry((b.engine, b.index)).or_default().push((b.metrics, b.last));
         if stop_after.is_some_and(|n| seen.fetch_add(1, Ordering::SeqCst) + 1 >= n) {
@@ -338,7 +338,7 @@ impl From<cqlarm::engine::EngineError> for Refused {
 }
 
 /// Property: when recording a boundary fails (learner 2's second cycle here, as a full disk
-/// would), `engine::train` returns that error, and only after every other learner has
+/// would), `engine::run_engines` returns that error, and only after every other learner has
 /// reached a boundary of its own, marked `last` (where a sweep checkpoints it): no learner
 /// is left inside a cycle, none begins one after the failure, and each is at the cycle it
 /// reported last.
@@ -352,7 +352,7 @@ fn a_failed_boundary_is_returned_after_every_other_learner_reaches_its_own() {
     engine.set_group(2);
     let seen = std::sync::Mutex::new(Boundaries::new());
     let result = pool.install(|| {
-        cqlarm::engine::train(std::slice::from_mut(&mut engine), None, &AtomicBool::new(false), |b| {
+        cqlarm::engine::run_engines(std::slice::from_mut(&mut engine), None, &AtomicBool::new(false), |b| {
             seen.lock().unwrap().entry((b.engine, b.index)).or_default().push((b.metrics, b.last));
             if b.index == 2 && b.run.cycles_done == 2 {
                 return Err(Refused::Write);
