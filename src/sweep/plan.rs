@@ -133,7 +133,7 @@ impl Plan {
         for e in &self.experiments {
             e.validate().map_err(|err| format!("variant {}: {err}", crate::experiment::shown(&e.variant)))?;
         }
-        let n = (self.seeds.len() as u64).checked_mul(self.experiments.len() as u64).unwrap_or(u64::MAX);
+        let n = (self.seeds.len() as u64).saturating_mul(self.experiments.len() as u64);
         if n > MAX_LEARNERS {
             return Err(format!("{n} learners, more than the limit of {MAX_LEARNERS}"));
         }

@@ -314,7 +314,6 @@ fn report_draws_figures_for_a_folder_of_runs() {
     assert!(e.contains("no run directories"), "{e}");
 }
 
-#[cfg(not(feature = "gpu"))]
 /// Figure 7 shows the action of the run's set nearest the paper's −0.025 rad, and its caption
 /// says which.
 #[test]
@@ -330,6 +329,7 @@ fn figure_7_names_the_action_it_shows() {
     assert!(!md.contains("Δθ2 = -0.025") && !md.contains("Δθ2 = −0.025"), "{md}");
 }
 
+#[cfg(not(feature = "gpu"))]
 #[test]
 fn backend_gpu_without_the_feature_is_one_line() {
     let dir = scratch("nogpu");

@@ -100,7 +100,8 @@ fn violations(files: &[(String, String)]) -> (usize, Vec<String>) {
         }
         let own = layer(&first).unwrap_or_else(|| panic!("src/{rel} belongs to module {first}, which is in no layer: add it to LAYERS and docs/design.md"));
         // Comments out, lines kept, so that offsets still give line numbers.
-        let code: String = text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
+        let code: String =
+            text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
         for (used, at) in crate_paths(&code) {
             let used = module_of_path(&used).to_string();
             if used == first {
@@ -137,7 +138,8 @@ fn the_scan_refuses_an_upward_import_plain_or_grouped() {
     assert_eq!(grouped, ["arm", "cmac", "rng"]);
     // A file of `arm` (layer 1) that reaches `engine` (layer 7) through a grouped import on
     // its third line, and `simd` (layer 0) legitimately; a comment naming `report` is not code.
-    let files = vec![("arm/mod.rs".to_string(), "//! uses crate::report in a comment only\nuse crate::{\n    engine::Engine,\n    simd::F32s,\n};\n".to_string())];
+    let files =
+        vec![("arm/mod.rs".to_string(), "//! uses crate::report in a comment only\nuse crate::{\n    engine::Engine,\n    simd::F32s,\n};\n".to_string())];
     let (checked, found) = violations(&files);
     assert_eq!(checked, 2);
     assert_eq!(found, ["src/arm/mod.rs:3: arm (layer 1) uses engine (layer 7)"]);
