@@ -77,8 +77,8 @@ enum Command {
     /// `--resume` continue a killed sweep to the same result.
     Sweep {
         /// Number of seeds: learners get seeds first-seed .. first-seed + N − 1.
-        #[arg(long)]
-        seeds: u64,
+        #[arg(long, required_unless_present = "from_plan")]
+        seeds: Option<u64>,
         /// The first seed.
         #[arg(long, default_value_t = 0)]
         first_seed: u64,
@@ -89,6 +89,11 @@ enum Command {
         /// A plan file (TOML) listing the variants: [[variant]] name, preset, set = {...}.
         #[arg(long)]
         plan: Option<PathBuf>,
+        /// Run the whole plan that `sweep --slurm` wrote (DIR/job-plan.json: its experiments,
+        /// seeds and checkpoint interval exactly), or a shard of it with --shard: what the job
+        /// array's tasks run.
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["seeds", "first_seed", "presets", "plan", "checkpoint_every", "scale", "trials_per_cycle", "cycles_elemental", "cycles_composite", "arms", "eval_starts", "world", "sets", "slurm"])]
+        from_plan: Option<PathBuf>,
         /// The sweep directory. Default: runs/sweep.
         #[arg(long, default_value = "runs/sweep")]
         out: PathBuf,
@@ -200,26 +205,6 @@ struct SlurmArgs {
     submit: bool,
 }
 
-/// The command line's `sweep` arguments that every task of a job array repeats: all but the
-/// output, the shard, resuming, threads, the progress bar and the Slurm options themselves.
-fn sweep_args_for_tasks() -> Vec<String> {
-    const WITH_VALUE: [&str; 7] = ["--out", "--shard", "--threads", "--array-size", "--partition", "--time", "--cpus-per-task"];
-    const FLAGS: [&str; 5] = ["--slurm", "--submit", "--resume", "--quiet", "--dry-run"];
-    let mut out = vec!["sweep".to_string()];
-    let mut args = std::env::args().skip(1).skip_while(|a| a != "sweep").skip(1);
-    while let Some(a) = args.next() {
-        let name = a.split('=').next().unwrap_or("");
-        if WITH_VALUE.contains(&name) {
-            if !a.contains('=') {
-                args.next();
-            }
-        } else if !FLAGS.contains(&a.as_str()) {
-            out.push(a);
-        }
-    }
-    out
-}
-
 /// The experiment a `train` or `sweep` runs: a scale and overrides.
 #[derive(clap::Args, Clone)]
 struct ExperimentArgs {
@@ -317,20 +302,47 @@ fn run(cli: Cli) -> Result<(), Error> {
             eprintln!("wrote {}", out.display());
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
-        Command::Sweep { seeds, first_seed, presets: chosen, plan, out, threads, resume, shard, dry_run, checkpoint_every, backend, config, slurm, quiet } => {
-            let mut variants = match &plan {
-                Some(path) => PlanFile::load(path)?.variants,
-                None => Vec::new(),
-            };
-            let asked = if chosen.is_empty() && plan.is_none() { vec!["baseline".to_string()] } else { chosen };
-            for name in asked {
-                let names = if name == "all" { presets::names() } else { vec![name.as_str()] };
-                for n in names {
-                    variants.push(Variant::preset(n)?);
+        Command::Sweep {
+            seeds,
+            first_seed,
+            presets: chosen,
+            plan,
+            from_plan,
+            out,
+            threads,
+            resume,
+            shard,
+            dry_run,
+            checkpoint_every,
+            backend,
+            config,
+            slurm,
+            quiet,
+        } => {
+            let (plan, baseline) = match &from_plan {
+                Some(path) => {
+                    let plan = cqlarm::sweep::Plan::from_job_file(path, shard)?;
+                    let baseline = Experiment::baseline(plan.scale);
+                    (plan, baseline)
                 }
-            }
-            let request = cqlarm::sweep::Request { seeds, first_seed, variants, scale: config.scale, overrides: config.overrides(), shard, checkpoint_every };
-            let plan = cqlarm::sweep::Plan::build(&request)?;
+                None => {
+                    let mut variants = match &plan {
+                        Some(path) => PlanFile::load(path)?.variants,
+                        None => Vec::new(),
+                    };
+                    let asked = if chosen.is_empty() && plan.is_none() { vec!["baseline".to_string()] } else { chosen };
+                    for name in asked {
+                        let names = if name == "all" { presets::names() } else { vec![name.as_str()] };
+                        for n in names {
+                            variants.push(Variant::preset(n)?);
+                        }
+                    }
+                    let seeds = seeds.expect("clap requires --seeds without --from-plan");
+                    let request =
+                        cqlarm::sweep::Request { seeds, first_seed, variants, scale: config.scale, overrides: config.overrides(), shard, checkpoint_every };
+                    (cqlarm::sweep::Plan::build(&request)?, request.baseline()?)
+                }
+            };
             if let Some(t) = threads {
                 if t == 0 {
                     return Err(Error::Usage("--threads must be at least 1".into()));
@@ -339,7 +351,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if dry_run {
                 let rate = cqlarm::sweep::plan::probe_rate(&plan)?;
-                return emit(&plan.describe(&out, &request.baseline()?, rate, rayon::current_num_threads()));
+                return emit(&plan.describe(&out, &baseline, rate, rayon::current_num_threads()));
             }
             if slurm.slurm {
                 if shard.is_some() || resume {
@@ -353,7 +365,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 };
                 let binary = std::env::current_exe().map_err(|e| Error::Usage(format!("cannot find this program's path: {e}")))?;
                 let out = std::path::absolute(&out).map_err(|e| Error::Usage(format!("--out: {e}")))?;
-                let script = cqlarm::sweep::slurm::write(&binary, &sweep_args_for_tasks(), &out, &job)?;
+                let script = cqlarm::sweep::slurm::write(&binary, &plan, &out, &job)?;
                 let mut lines = vec![format!(
                     "wrote {} ({} tasks: shard k of {} learners into {}/shard-k)",
                     script.display(),

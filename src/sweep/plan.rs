@@ -42,6 +42,10 @@ pub struct PlanLearner {
     pub dir: String,
 }
 
+/// The whole plan of a `sweep --slurm` job, beside its script: what every task runs its
+/// shard of ([`Plan::from_job_file`]).
+pub const JOB_PLAN: &str = "job-plan.json";
+
 /// Most learners one sweep may hold (before sharding).
 pub const MAX_LEARNERS: u64 = 100_000;
 
@@ -123,6 +127,22 @@ impl Plan {
             })
             .collect::<Result<Vec<_>, crate::experiment::ExperimentError>>()?;
         Ok(Plan::new(request.scale, experiments, (request.first_seed..=last).collect(), request.shard, request.checkpoint_every))
+    }
+
+    /// The plan of one task of a `sweep --slurm` job array: the whole plan that `--slurm`
+    /// wrote into [`JOB_PLAN`] (its experiments resolved, world files included, so no path of
+    /// the submitting command line is read again), checked, with this task's `shard`.
+    pub fn from_job_file(path: &std::path::Path, shard: Option<Shard>) -> Result<Plan, SweepError> {
+        let shown = crate::rundir::shown_path(path);
+        let invalid = |message: String| SweepError::Output(crate::rundir::OutputError::Invalid { path: shown.clone(), message });
+        let text =
+            std::fs::read_to_string(path).map_err(|e| SweepError::Output(crate::rundir::OutputError::Read { path: shown.clone(), message: e.to_string() }))?;
+        let whole: Plan = serde_json::from_str(&text).map_err(|e| invalid(e.to_string()))?;
+        whole.check().map_err(invalid)?;
+        if whole.shard.is_some() {
+            return Err(invalid("holds a shard's plan, not the whole sweep's".into()));
+        }
+        Ok(Plan::new(whole.scale, whole.experiments, whole.seeds, shard, whole.checkpoint_every))
     }
 
     /// Checks a plan read back from a file (a sweep's `manifest.json`) as strictly as one

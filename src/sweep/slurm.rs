@@ -1,12 +1,15 @@
 //! `sweep --slurm`: the sweep as a Slurm job array (SPEC §9). Task k of an N-task array runs
 //! the same sweep with `--shard k/N` into `<out>/shard-k`, starting it the first time and
-//! resuming it from its checkpoints after a requeue or a restart. The sweep's arguments are
-//! written into the script once, each shell-quoted, so nothing is re-parsed differently;
-//! every task appends to its own log. Nothing here schedules work: Slurm does.
+//! resuming it from its checkpoints after a requeue or a restart. The whole plan is written
+//! once beside the script (`job-plan.json`: every experiment resolved, world files
+//! included), and every task runs its shard of that file, so no task re-reads a path of the
+//! submitting command line from another directory or at another time; every task appends
+//! to its own log. Nothing here schedules work: Slurm does.
 
 use std::path::{Path, PathBuf};
 
-use super::SweepError;
+use super::plan::JOB_PLAN;
+use super::{Plan, SweepError};
 use crate::rundir::{shown_path, write_atomic, OutputError};
 
 /// What the job array asks of Slurm.
@@ -28,9 +31,9 @@ pub fn quote(word: &str) -> String {
     format!("'{}'", word.replace('\'', "'\\''"))
 }
 
-/// The batch script of `job` running `binary` with the sweep's own arguments `args` (every
-/// option but `--out`, `--shard`, `--resume`, `--threads` and the Slurm ones), into `out`.
-pub fn script(binary: &Path, args: &[String], out: &Path, job: &Job) -> String {
+/// The batch script of `job`: task k runs `binary` on shard k of the plan in
+/// `out/job-plan.json`, into `out/shard-k`.
+pub fn script(binary: &Path, out: &Path, job: &Job) -> String {
     let out = out.display().to_string();
     let mut s = String::from("#!/bin/bash\n");
     s += "# Written by `cqlarm sweep --slurm`: task k runs shard k of the sweep; a requeued or\n";
@@ -53,28 +56,34 @@ pub fn script(binary: &Path, args: &[String], out: &Path, job: &Job) -> String {
     s += &format!("dir={}/shard-$SLURM_ARRAY_TASK_ID\n", quote(&out));
     s += "resume=\"\"\n";
     s += "[ -f \"$dir/manifest.json\" ] && resume=--resume\n";
-    let words: Vec<String> = args.iter().map(|a| quote(a)).collect();
     s += &format!(
-        "exec {} {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" --out \"$dir\" --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet $resume\n",
+        "exec {} sweep --from-plan {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" --out \"$dir\" --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet $resume\n",
         quote(&binary.display().to_string()),
-        words.join(" "),
+        quote(&format!("{out}/{JOB_PLAN}")),
         job.tasks,
         job.cpus_per_task
     );
     s
 }
 
-/// Writes `<out>/sweep.sbatch` (and the shard directories its logs go to); returns its path.
-pub fn write(binary: &Path, args: &[String], out: &Path, job: &Job) -> Result<PathBuf, SweepError> {
+/// Writes `<out>/job-plan.json` (the whole `plan`), `<out>/sweep.sbatch` and the shard
+/// directories its logs go to; returns the script's path.
+pub fn write(binary: &Path, plan: &Plan, out: &Path, job: &Job) -> Result<PathBuf, SweepError> {
     if job.tasks == 0 || job.cpus_per_task == 0 {
         return Err(SweepError::Request("--array-size and --cpus-per-task must be at least 1".into()));
+    }
+    if plan.shard.is_some() {
+        return Err(SweepError::Request("--slurm shards the sweep itself: drop --shard".into()));
     }
     for k in 0..job.tasks {
         let d = out.join(format!("shard-{k}"));
         std::fs::create_dir_all(&d).map_err(|e| OutputError::Write { path: shown_path(&d), message: e.to_string() })?;
     }
+    let mut text = serde_json::to_string_pretty(plan).expect("serialisable");
+    text.push('\n');
+    write_atomic(&out.join(JOB_PLAN), text.as_bytes())?;
     let path = out.join("sweep.sbatch");
-    write_atomic(&path, script(binary, args, out, job).as_bytes())?;
+    write_atomic(&path, script(binary, out, job).as_bytes())?;
     Ok(path)
 }
 
@@ -115,8 +124,7 @@ mod tests {
     #[test]
     fn the_script_names_every_option_once() {
         let job = Job { tasks: 4, partition: Some("short".into()), time: Some("01:00:00".into()), cpus_per_task: 2 };
-        let args: Vec<String> = ["sweep", "--seeds", "8", "--set", "world.tolerance=0.05"].map(String::from).to_vec();
-        let s = script(Path::new("/opt/cqlarm"), &args, Path::new("/runs/x"), &job);
+        let s = script(Path::new("/opt/cqlarm"), Path::new("/runs/my x"), &job);
         for line in [
             "#SBATCH --array=0-3",
             "#SBATCH --requeue",
@@ -127,7 +135,7 @@ mod tests {
         ] {
             assert!(s.lines().any(|l| l == line), "{line} in\n{s}");
         }
-        assert_eq!(s.matches("--seeds 8").count(), 1);
-        assert!(s.contains("exec /opt/cqlarm sweep --seeds 8 --set world.tolerance=0.05 --shard \"$SLURM_ARRAY_TASK_ID/4\""), "{s}");
+        assert!(s.contains("exec /opt/cqlarm sweep --from-plan '/runs/my x/job-plan.json' --shard \"$SLURM_ARRAY_TASK_ID/4\""), "{s}");
+        assert!(s.contains("dir='/runs/my x'/shard-$SLURM_ARRAY_TASK_ID"), "{s}");
     }
 }

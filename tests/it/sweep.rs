@@ -350,10 +350,18 @@ fn slurm_writes_the_job_array_and_submit_needs_sbatch() {
     for line in ["#SBATCH --array=0-2", "#SBATCH --requeue", "#SBATCH --open-mode=append", "#SBATCH --time=00:30:00"] {
         assert!(script.lines().any(|l| l == line), "{line}:\n{script}");
     }
+    // Every task runs its shard of the whole plan written beside the script, not the
+    // submitting command line again.
     let exec = script.lines().find(|l| l.starts_with("exec ")).unwrap();
-    assert_eq!(exec.matches("--seeds 6").count(), 1, "{exec}");
-    assert_eq!(exec.matches("world.tolerance=0.05").count(), 1, "{exec}");
-    assert!(exec.contains("--shard \"$SLURM_ARRAY_TASK_ID/3\"") && !exec.contains("--slurm") && !exec.contains("--time"), "{exec}");
+    assert!(exec.contains(&format!("--from-plan {}/job-plan.json", out.display())), "{exec}");
+    assert!(
+        exec.contains("--shard \"$SLURM_ARRAY_TASK_ID/3\"") && !exec.contains("--slurm") && !exec.contains("--time") && !exec.contains("--seeds"),
+        "{exec}"
+    );
+    let job: serde_json::Value = serde_json::from_slice(&read(&out.join("job-plan.json"))).unwrap();
+    assert_eq!(job["seeds"].as_array().unwrap().len(), 6);
+    assert_eq!(job["experiments"][0]["world"]["tolerance"], 0.05);
+    assert!(job["shard"].is_null());
     assert!(!out.join("manifest.json").exists(), "--slurm writes the script, not a sweep");
     let o = Command::new(env!("CARGO_BIN_EXE_cqlarm"))
         .args(["sweep", "--seeds", "1", "--scale", "quick", "--out", dir.join("t").to_str().unwrap(), "--slurm", "--submit"])
@@ -363,4 +371,29 @@ fn slurm_writes_the_job_array_and_submit_needs_sbatch() {
     assert_eq!(o.status.code(), Some(1));
     let e = one_line_failure(&o);
     assert!(e.contains("sbatch is not installed"), "{e}");
+}
+
+/// A job array's task runs from wherever Slurm starts it: a sweep submitted with relative
+/// `--plan` and `--world` paths still runs, because the task reads the plan `--slurm` wrote
+/// (every experiment resolved), not those paths again.
+#[test]
+fn a_slurm_task_runs_from_another_directory_with_relative_paths() {
+    let dir = scratch("slurm-cwd");
+    std::fs::create_dir_all(dir.join("rel")).unwrap();
+    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/world.toml"), dir.join("rel/w.toml")).unwrap();
+    std::fs::write(dir.join("rel/plan.toml"), "[[variant]]\nname = \"b\"\npreset = \"baseline\"\n").unwrap();
+    let mut args = vec!["sweep", "--seeds", "2", "--plan", "rel/plan.toml", "--world", "rel/w.toml", "--out", "out", "--slurm", "--array-size", "2"];
+    args.extend_from_slice(&TINY);
+    ok(&Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(&args).current_dir(&*dir).output().unwrap());
+    let elsewhere = scratch("slurm-cwd-elsewhere");
+    let task = Command::new("bash")
+        .arg(dir.join("out/sweep.sbatch"))
+        .current_dir(&*elsewhere)
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_CPUS_PER_TASK", "1")
+        .output()
+        .unwrap();
+    ok(&task);
+    assert!(dir.join("out/shard-1/b/seed-1/summary.json").is_file(), "shard 1 holds seed 1");
+    assert!(!dir.join("out/shard-1/b/seed-0").exists(), "seed 0 is shard 0's");
 }
