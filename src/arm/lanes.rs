@@ -647,15 +647,18 @@ mod tests {
     /// A period of many random arms, with the kernel as built (link 1 tested against the
     /// circles it can reach) and with link 1 tested against every circle: the same states,
     /// events and substeps, bit for bit, under every choice this CPU can run. One world whose
-    /// circles link 1 cannot reach (the default), one with a circle it can.
+    /// circles link 1 cannot reach (the default), one with a circle it can — and there link 1
+    /// must be seen to hit that circle (a collision of link 1 whose final pose puts its
+    /// capsule on the added circle), or the comparison would not exercise it.
     #[test]
     fn skipping_the_circles_link1_cannot_reach_changes_no_bit() {
         let arm = ArmParams::default();
         let mut near = World::default();
-        near.circles.push(Circle { center: [0.3, -0.1], radius: 0.1 });
+        let added = Circle { center: [0.3, -0.1], radius: 0.1 };
+        near.circles.push(added.clone());
         let mut rng = crate::rng::stream(0x11CC, &[]);
         let mut u = |lo: f32, hi: f32| lo + (hi - lo) * crate::rng::uniform(&mut rng) as f32;
-        for (world, skipped) in [(World::default(), 2), (near, 2)] {
+        for (world, skipped, probe) in [(World::default(), 2, None), (near, 2, Some(added))] {
             let built = LaneKernel::with_choice_of(&arm, Some(&world), chosen().choice);
             let g = built.geometry.as_ref().unwrap();
             assert_eq!(g.circles.len() - g.link1_circles.len(), skipped, "circles link 1 cannot reach");
@@ -670,7 +673,7 @@ mod tests {
                 batch.cmd2[i] = u(-0.3, 0.3);
                 batch.arrival_mask[i] = (u(0.0, 8.0) as u8).min(7);
             }
-            let mut hits = 0;
+            let (mut hits, mut link1_on_added) = (0, 0);
             for choice in Choice::available() {
                 let (mut a, mut b) = (batch.clone(), batch.clone());
                 built.clone().with_choice(choice).step(&mut a);
@@ -679,8 +682,16 @@ mod tests {
                 assert_eq!(bits(&a), bits(&b), "{choice}: states");
                 assert_eq!((&a.event, &a.substep), (&b.event, &b.substep), "{choice}: events");
                 hits = a.event.iter().filter(|&&e| e & (code::LINK1 | code::LINK2) != 0).count();
+                if let Some(c) = &probe {
+                    let touches = |i: usize| {
+                        let (p1, _) = crate::arm::world::forward_kinematics(&arm, a.th1[i] as f64, a.th2[i] as f64);
+                        crate::arm::world::segment_point_distance_sq(&[0.0, 0.0], &p1, &c.center).sqrt() <= c.radius + world.link_radius + 1e-3
+                    };
+                    link1_on_added = (0..n).filter(|&i| a.event[i] & code::LINK1 != 0 && touches(i)).count();
+                }
             }
             assert!(hits > n / 20, "collisions exercised: {hits} of {n}");
+            assert!(probe.is_none() || link1_on_added >= 20, "link 1 on the added circle: {link1_on_added} of {n}");
         }
     }
 }
