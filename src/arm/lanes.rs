@@ -171,7 +171,8 @@ fn link1_can_reach(l1: f64, center: [f64; 2], reach: f64) -> bool {
 /// The kernel's constants, precomputed in f32 from [`ArmParams`] and an optional [`World`].
 #[derive(Clone, Debug)]
 pub struct LaneKernel {
-    /// M11 = a + 2 b cos θ2, M12 = d + b cos θ2, M22 = d, h = b sin θ2 (SPEC §1.2).
+    /// [`ArmParams::coefficients`] in f32: M11 = a + 2 b cos θ2, M12 = d + b cos θ2, M22 = d,
+    /// h = b sin θ2 (SPEC §1.2).
     a: f32,
     b: f32,
     d: f32,
@@ -214,12 +215,13 @@ impl LaneKernel {
                 tolerance_sq: (w.tolerance * w.tolerance) as f32,
             }
         });
+        let k = p.coefficients();
         Self {
-            a: (p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2) + p.i1 + p.i2) as f32,
-            b: (p.m2 * p.l1 * p.lc2) as f32,
-            d: (p.m2 * p.lc2 * p.lc2 + p.i2) as f32,
-            ga: ((p.m1 * p.lc1 + p.m2 * p.l1) * p.g) as f32,
-            gb: (p.m2 * p.lc2 * p.g) as f32,
+            a: k.a as f32,
+            b: k.b as f32,
+            d: k.d as f32,
+            ga: k.ga as f32,
+            gb: k.gb as f32,
             k1: p.k1.map(|v| v as f32),
             k2: p.k2.map(|v| v as f32),
             h: p.substep as f32,

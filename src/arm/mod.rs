@@ -16,7 +16,7 @@ pub mod reference;
 pub mod sampler;
 pub mod world;
 
-pub use params::{ArmParams, ParamError};
+pub use params::{ArmParams, Coefficients, ParamError};
 pub use world::World;
 
 /// Which links a collision involves (a joint out of range counts for its own link).

@@ -118,6 +118,17 @@ pub enum ParamError {
     TooManySubsteps(u64),
 }
 
+/// The arm's constant coefficients: M11 = a + 2 b cos θ2, M12 = d + b cos θ2, M22 = d, the
+/// Coriolis factor h = b sin θ2, gravity G1 = ga sin θ1 + gb sin(θ1+θ2), G2 = gb sin(θ1+θ2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    pub a: f64,
+    pub b: f64,
+    pub d: f64,
+    pub ga: f64,
+    pub gb: f64,
+}
+
 impl ArmParams {
     /// Checks every field; the first problem found is returned.
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -161,6 +172,18 @@ impl ArmParams {
             return Err(ParamError::TooManySubsteps(n as u64));
         }
         Ok(())
+    }
+
+    /// The constant parts of the dynamics (SPEC §1.2), computed once for both twins — the f64
+    /// reference and the f32 lane kernel — so that neither writes the formulas again.
+    pub fn coefficients(&self) -> Coefficients {
+        Coefficients {
+            a: self.m1 * self.lc1 * self.lc1 + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2) + self.i1 + self.i2,
+            b: self.m2 * self.l1 * self.lc2,
+            d: self.m2 * self.lc2 * self.lc2 + self.i2,
+            ga: (self.m1 * self.lc1 + self.m2 * self.l1) * self.g,
+            gb: self.m2 * self.lc2 * self.g,
+        }
     }
 
     /// RK4 substeps per control period, T_c / h (25 by default). Assumes a validated set.

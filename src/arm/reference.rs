@@ -16,10 +16,11 @@ pub type State = [f64; 4];
 pub fn derivative(p: &ArmParams, z: &State, th_ref: [f64; 2]) -> State {
     let [th1, thd1, th2, thd2] = *z;
     let (m11, m12, m22) = p.mass_matrix(th2);
-    let h = p.m2 * p.l1 * p.lc2 * th2.sin();
+    let k = p.coefficients();
+    let h = k.b * th2.sin();
     let c = [-h * (2.0 * thd1 * thd2 + thd2 * thd2), h * thd1 * thd1];
     let s12 = (th1 + th2).sin();
-    let gravity = [(p.m1 * p.lc1 + p.m2 * p.l1) * p.g * th1.sin() + p.m2 * p.lc2 * p.g * s12, p.m2 * p.lc2 * p.g * s12];
+    let gravity = [k.ga * th1.sin() + k.gb * s12, k.gb * s12];
     let tau = [p.k1[0] * (th_ref[0] - th1) - p.k2[0] * thd1, p.k1[1] * (th_ref[1] - th2) - p.k2[1] * thd2];
     let rhs = [tau[0] - c[0] - gravity[0], tau[1] - c[1] - gravity[1]];
     let det = m11 * m22 - m12 * m12;
