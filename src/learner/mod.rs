@@ -3,12 +3,13 @@
 //!
 //! [`Learner::update`] is the whole learning rule of one control step, top to bottom with
 //! the paper's equation numbers ([`Learner::prepare`], the normalisation of Eq. 5,
-//! [`Learner::apply`]); [`Learner::draw_module`] and [`Learner::draw_actions`] are the
+//! [`Learner::apply`]); [`Learner::draw_module`] and [`reference::draw_actions`] are the
 //! stochastic switch and the Boltzmann action selector, one arm at a time. The engine takes
 //! the draws and softmaxes of up to W arms together, an arm to a vector lane
 //! ([`ActionDraws`], [`softmax_lanes`], [`draw_lanes`]), with the same bits.
 
 pub mod config;
+pub mod reference;
 
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
@@ -235,27 +236,7 @@ impl Learner {
         argmax(self.gating_outputs(task, augm))
     }
 
-    /// a_j drawn from P(a) ∝ exp(β q_{module, j}(x, a)) for each joint (Eq. 2), for one arm
-    /// (the reference of [`ActionDraws`], which the engine uses).
-    #[inline(always)]
-    pub fn draw_actions<R: Rng>(&self, module: usize, x: &Cells, beta: f32, rng: &mut R) -> [usize; JOINTS] {
-        // Both joints' distributions side by side (their chains overlap), then the draws in
-        // joint order.
-        let mut q = [[0.0; ACTIONS]; JOINTS];
-        let mut rows: [&[f32]; JOINTS] = [&[]; JOINTS];
-        for (j, (q, row)) in q.iter_mut().zip(&mut rows).enumerate() {
-            *q = self.q.q_all(module, j, x);
-            *row = q;
-        }
-        let p = softmax_each::<JOINTS, ACTIONS>(rows, beta);
-        let mut a = [0; JOINTS];
-        for (a, p) in a.iter_mut().zip(&p) {
-            *a = draw(p, rng);
-        }
-        a
-    }
-
-    /// [`Learner::draw_actions`] deferred: the Q-values it reads and the uniforms it draws
+    /// [`reference::draw_actions`] deferred: the Q-values it reads and the uniforms it draws
     /// (from `rng`, now, in the same order) go into a free slot of `draws`, whose
     /// [`ActionDraws::draw`] then gives the same actions.
     #[inline(always)]
@@ -499,7 +480,7 @@ fn softmax_rows<const R: usize, const B: usize>(z: [[F32s<W>; B]; R], beta: f32)
 /// vector, and the maximum, the exponentials, the sum in action order, the division and the
 /// draw's partial sums are each one lane-wise operation for all of them.
 ///
-/// Each lane does the operations of [`Learner::draw_actions`] in the same order, so gives its
+/// Each lane does the operations of [`reference::draw_actions`] in the same order, so gives its
 /// index bit for bit (the maximum is exact in any order; it ignores NaN, as `f32::max`
 /// does). One arm at a time, those operations are one chain of dependent steps that the
 /// control step waits on; here the chains of W arms run side by side.

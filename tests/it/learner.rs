@@ -417,7 +417,7 @@ fn draw_actions_equals_the_scalar_boltzmann_draw() {
         }
         let (module, beta) = (case % 3, 10f32.powf(-1.0 + 3.0 * uniform(&mut rng) as f32));
         let mut reference = rng.clone();
-        let got = l.draw_actions(module, &x, beta, &mut rng);
+        let got = cqlarm::learner::reference::draw_actions(&l, module, &x, beta, &mut rng);
         for (j, &a) in got.iter().enumerate() {
             let p = softmax_scalar(&l.q.q_all_scalar(module, j, &x), beta);
             let u = uniform(&mut reference) as f32;
@@ -445,7 +445,7 @@ fn action_draws_of_many_arms_at_once_give_each_arms_own_draw() {
             }
             let (module, beta) = ((case + arm) % 3, 10f32.powf(-1.0 + 3.0 * uniform(&mut rng) as f32));
             let mut own = stream(case as u64, &[arm as u64]);
-            want.push(l.draw_actions(module, &x, beta, &mut own.clone()));
+            want.push(cqlarm::learner::reference::draw_actions(&l, module, &x, beta, &mut own.clone()));
             l.push_actions(&mut draws, module, &x, beta, &mut own);
         }
         assert_eq!(draws.len(), arms);
