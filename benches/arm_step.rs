@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
-use cqlarm::arm::lanes::chosen;
+use cqlarm::arm::choice::chosen;
 use cqlarm::arm::lanes::{ArmBatch, LaneKernel};
 use cqlarm::arm::{reference, sampler, ArmParams, World};
 use cqlarm::rng::{stream, uniform};

@@ -5,11 +5,13 @@
 //! - [`world`]: [`World`], obstacles, joint ranges and destinations, as data (SPEC §1.4);
 //! - [`reference`](mod@reference): the f64 scalar derivative, RK4 substep and control period;
 //! - [`lanes`]: the f32 kernel stepping B arms in lockstep, events per substep and lane;
+//! - [`choice`]: the instruction set and lane width of the hot loops, chosen at start-up;
 //! - [`sampler`]: start states of a trial (SPEC §1.4), with a bounded number of draws;
 //! - [`analysis`]: what is known before training — inverse kinematics per destination,
 //!   blocked paths, free starts, the closed loop's eigenvalues and RK4's margin.
 
 pub mod analysis;
+pub mod choice;
 pub mod lanes;
 pub mod params;
 pub mod reference;

@@ -203,9 +203,9 @@ impl LaneEncoder {
     }
 
     /// Cells of every observation `x` into `out`, compiled for this machine's chosen
-    /// instruction set and lane width ([`crate::arm::lanes::chosen`]).
+    /// instruction set and lane width ([`crate::arm::choice::chosen`]).
     pub fn cells_batch(&self, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {
-        self.cells_batch_with(crate::arm::lanes::chosen().choice, x, out);
+        self.cells_batch_with(crate::arm::choice::chosen().choice, x, out);
     }
 
     /// [`LaneEncoder::cells_batch`] with instruction set and lane width `choice` (for tests:

@@ -330,12 +330,12 @@ pub struct Engine {
 impl Engine {
     /// An engine for the learners of `seeds`, all of experiment `exp` (validated).
     pub fn new(exp: Experiment, seeds: &[u64]) -> Self {
-        Self::with_choice(exp, seeds, crate::arm::lanes::chosen().choice)
+        Self::with_choice(exp, seeds, crate::arm::choice::chosen().choice)
     }
 
     /// An engine over learners already part-way through training (from checkpoints).
     pub fn with_runs(exp: Experiment, runs: Vec<Run>) -> Self {
-        Self::with_runs_and_choice(exp, runs, crate::arm::lanes::chosen().choice)
+        Self::with_runs_and_choice(exp, runs, crate::arm::choice::chosen().choice)
     }
 
     /// An engine whose hot loops run instruction set and lane width `choice` (for tests and

@@ -60,7 +60,7 @@ pub struct Manifest {
     pub cqlarm_version: String,
     pub git_commit: String,
     /// The instruction set and lane width of the hot loops in the process that created the
-    /// run (`avx512x16`, …; [`crate::arm::lanes::chosen`]): speed only, never results.
+    /// run (`avx512x16`, …; [`crate::arm::choice::chosen`]): speed only, never results.
     #[serde(default)]
     pub simd: String,
     pub seed: u64,
@@ -73,7 +73,7 @@ impl Manifest {
         Self {
             cqlarm_version: VERSION.into(),
             git_commit: GIT_COMMIT.into(),
-            simd: crate::arm::lanes::chosen().choice.to_string(),
+            simd: crate::arm::choice::chosen().choice.to_string(),
             seed,
             architecture: Architecture::of(exp),
             experiment: exp.clone(),

@@ -5,7 +5,7 @@
 //! every operation is a fixed-length loop that LLVM turns into vector instructions. The same
 //! source is compiled several times (plain x86-64, AVX2, AVX-512; 8 and 16 lanes) and a
 //! [`Choice`] of instruction set and lane width, measured at start-up
-//! (`arm::lanes::chosen`), picks one at run time (stable Rust has no `std::simd`). No
+//! (`arm::choice::chosen`), picks one at run time (stable Rust has no `std::simd`). No
 //! operation is fused (Rust never contracts `a * b + c` into an FMA) and every lane function
 //! used here is exactly rounded IEEE arithmetic, so every choice gives bit-identical results
 //! — tested in `tests/it/physics.rs`, `tests/it/learner.rs` and `tests/it/training.rs`.

@@ -288,7 +288,7 @@ impl Plan {
             bytes as f64 / 1e6,
             Plan::learner_bytes(exp0) as f64 / 1e6 * 3.0 / exp0.modules() as f64
         ));
-        lines.push(format!("simd: {}", crate::arm::lanes::chosen()));
+        lines.push(format!("simd: {}", crate::arm::choice::chosen()));
         let steps = self.estimated_agent_steps();
         lines.push(format!(
             "estimated agent steps: {steps:.2e}; at {:.0}k agent steps/s (measured now on {threads} thread(s)) ≈ {:.1} min",
