@@ -95,11 +95,19 @@ fn a_resume_restores_a_damaged_learner_manifest_from_the_plan() {
     let s = dir.join("s");
     ok(&sweep(&s, &[]));
     let manifest = s.join("baseline/seed-0/manifest.json");
-    let good = read(&manifest);
+    // The manifest without `simd`, the instruction set its writer chose at start-up: on a
+    // CPU where two choices measure the same, another process may choose the other (speed
+    // only, never results).
+    let without_simd = |bytes: &[u8]| {
+        let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+        v.as_object_mut().unwrap().remove("simd").expect("a manifest records its simd choice");
+        v
+    };
+    let good = without_simd(&read(&manifest));
     std::fs::write(&manifest, b"{ not json").unwrap();
     // Before: exit 0 with the garbage left in place, and `report` failing on it afterwards.
     ok(&sweep(&s, &["--resume"]));
-    assert_eq!(read(&manifest), good, "the manifest is the plan's again, byte for byte");
+    assert_eq!(without_simd(&read(&manifest)), good, "the manifest is the plan's again");
     let sessions = String::from_utf8(read(&s.join("sessions.jsonl"))).unwrap();
     let last: serde_json::Value = serde_json::from_str(sessions.lines().last().unwrap()).unwrap();
     assert_eq!(last["restored_manifests"], serde_json::json!(["baseline/seed-0"]), "{sessions}");
