@@ -326,6 +326,8 @@ def evaluate(trial, args, binary: Path) -> float:
                 drop_checkpoints(out)
                 print(f"[{time.strftime('%H:%M:%S')}] trial {trial.number} pruned at cycle {cycle} (claim-1 estimate {value:.2f})", flush=True)
                 raise optuna.TrialPruned()
+    except optuna.TrialPruned:
+        raise
     except BaseException:
         trial.set_user_attr("interrupted", True)
         if proc.poll() is None:
@@ -376,7 +378,14 @@ def open_study(storage_url: str, create: bool):
     storage = RDBStorage(storage_url, heartbeat_interval=60, grace_period=180, heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=2))
     if not create:
         return optuna.load_study(study_name=STUDY, storage=storage)
-    sampler = optuna.samplers.TPESampler(seed=20261218, n_startup_trials=6, multivariate=True)
+    # The sampler's seed moves on with the study: one fixed seed made every new worker (a
+    # restart, or each task of an array) draw the same start-up points again (trials 6 and 7
+    # of the first session repeated trial 5's).
+    try:
+        done = len(optuna.load_study(study_name=STUDY, storage=storage).trials)
+    except KeyError:
+        done = 0
+    sampler = optuna.samplers.TPESampler(seed=20261218 + done + os.getpid(), n_startup_trials=6, multivariate=True)
     pruner = optuna.pruners.ThresholdPruner(upper=PRUNE_ABOVE, n_warmup_steps=PRUNE_FROM - 1)
     study = optuna.create_study(study_name=STUDY, storage=storage, sampler=sampler, pruner=pruner, direction="minimize", load_if_exists=True)
     if not study.trials:
