@@ -319,12 +319,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             slurm,
             quiet,
         } => {
-            let (plan, baseline) = match &from_plan {
-                Some(path) => {
-                    let plan = cqlarm::sweep::Plan::from_job_file(path, shard)?;
-                    let baseline = Experiment::baseline(plan.scale);
-                    (plan, baseline)
-                }
+            // The request, when the plan comes from the command line: `--dry-run` describes
+            // each variant against its baseline.
+            let (plan, request) = match &from_plan {
+                Some(path) => (cqlarm::sweep::Plan::from_job_file(path, shard)?, None),
                 None => {
                     let mut variants = match &plan {
                         Some(path) => PlanFile::load(path)?.variants,
@@ -340,7 +338,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     let seeds = seeds.expect("clap requires --seeds without --from-plan");
                     let request =
                         cqlarm::sweep::Request { seeds, first_seed, variants, scale: config.scale, overrides: config.overrides(), shard, checkpoint_every };
-                    (cqlarm::sweep::Plan::build(&request)?, request.baseline()?)
+                    (cqlarm::sweep::Plan::build(&request)?, Some(request))
                 }
             };
             if let Some(t) = threads {
@@ -351,6 +349,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if dry_run {
                 let rate = cqlarm::sweep::plan::probe_rate(&plan)?;
+                let baseline = match &request {
+                    Some(r) => r.baseline()?,
+                    None => Experiment::baseline(plan.scale),
+                };
                 return emit(&plan.describe(&out, &baseline, rate, rayon::current_num_threads()));
             }
             if slurm.slurm {
