@@ -19,13 +19,15 @@
 //! 8. [`measures`]: the timing measures of a learner from its per-cycle metrics;
 //! 9. [`summary`]: the summary of a learner's run;
 //! 10. [`rundir`]: the run directory's files, written atomically;
-//! 11. [`train`], [`sweep`], [`simulate`]: the commands' logic;
+//! 11. [`train`], [`sweep`], [`simulate`]: the commands' logic; [`env`]: the arm and its tasks
+//!     as a batched environment for outside learners (the Python face);
 //! 12. [`report`]: tables, statistics, claims and figures from run and sweep directories;
 //! 13. [`error`]: the crate-level error the command line prints.
 
 pub mod arm;
 pub mod cmac;
 pub mod engine;
+pub mod env;
 pub mod error;
 pub mod experiment;
 #[cfg(feature = "gpu")]

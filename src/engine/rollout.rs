@@ -59,6 +59,11 @@ impl TrialRules {
         TrialRules { tasks: exp.tasks(), limits: exp.step_limits.clone(), rewards: exp.rewards.clone(), actions: exp.actions }
     }
 
+    /// The action set of each joint (rad).
+    pub fn actions(&self) -> [f32; ACTIONS] {
+        self.actions
+    }
+
     /// Writes `trial`'s commands into lane `lane`: the position changes of its actions, and
     /// an arrival mask with only the current subtask's destination (reaching another does
     /// nothing).

@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["measures"],
     &["summary"],
     &["rundir"],
-    &["train", "sweep", "simulate"],
+    &["train", "sweep", "simulate", "env"],
     &["report"],
     &["error"],
 ];

@@ -5,6 +5,7 @@ mod checkpoint;
 mod cli;
 mod common;
 mod dynamics;
+mod env;
 mod found;
 mod fuzz;
 #[cfg(feature = "gpu")]
