@@ -32,7 +32,7 @@ use crate::simd::W16;
 use crate::tasks::{self, Task};
 
 /// The stream id of a lane under its seed.
-const LANE: u64 = 0x656e_76;
+const LANE: u64 = 0x0065_6e76;
 
 /// The tasks an environment knows, in the order of the observation's one-hot: T1–T3, then
 /// the twelve composites (C1, C2, C3 first, as `tasks::all_composites`).
