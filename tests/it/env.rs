@@ -59,6 +59,9 @@ impl Policy for Replay {
     }
 }
 
+/// A step as logged: the payoff, terminated, truncated and the state after it.
+type Logged = (f32, bool, bool, [f32; 4]);
+
 #[test]
 fn the_same_actions_give_the_rollouts_states_payoffs_and_ends_bit_for_bit() {
     let exp = experiment(0.0);
@@ -71,7 +74,7 @@ fn the_same_actions_give_the_rollouts_states_payoffs_and_ends_bit_for_bit() {
     env.reset(Some(&seeds), None, b.out()).unwrap();
     let starts: Vec<[f32; 4]> = (0..n).map(|i| env.state(i)).collect();
     let acts = actions(n, 400, 1);
-    let mut logs: Vec<Vec<(f32, bool, bool, [f32; 4])>> = vec![Vec::new(); n];
+    let mut logs: Vec<Vec<Logged>> = vec![Vec::new(); n];
     let mut live = vec![true; n];
     for a in &acts {
         if !live.iter().any(|&l| l) {
