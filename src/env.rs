@@ -240,6 +240,7 @@ struct Shard {
 
 /// The rules and constants every shard reads.
 struct Rules {
+    experiment: Experiment,
     trial: TrialRules,
     kernel: LaneKernel,
     arm: ArmParams,
@@ -286,7 +287,8 @@ impl VecEnv {
                 Shard { batch: ArmBatch::new(n), lanes: vec![lane.clone(); n] }
             })
             .collect();
-        let rules = Rules { trial, kernel, arm: exp.arm.clone(), world: exp.world.clone(), noise: exp.learner.sensor_noise, autoreset };
+        let rules =
+            Rules { experiment: exp.clone(), trial, kernel, arm: exp.arm.clone(), world: exp.world.clone(), noise: exp.learner.sensor_noise, autoreset };
         Ok(VecEnv { rules, shards, shard_len, len: num_envs })
     }
 
@@ -300,6 +302,12 @@ impl VecEnv {
 
     pub fn autoreset(&self) -> Autoreset {
         self.rules.autoreset
+    }
+
+    /// The experiment whose arm, world, rewards, step limits, actions and sensor noise the
+    /// lanes run (its composites the twelve of [`task_list`]).
+    pub fn experiment(&self) -> &Experiment {
+        &self.rules.experiment
     }
 
     /// The action set of each joint (rad): action index k commands `actions()[k]`.

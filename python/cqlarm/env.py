@@ -1,0 +1,51 @@
+"""`ArmEnv` (`gymnasium.make("cqlarm/Arm-v0", task="C1")`): one arm, a `gymnasium.Env` over a
+one-lane `ArmVectorEnv` (the same core, spaces, rewards and ends; see `cqlarm.vector`).
+`gymnasium.make_vec("cqlarm/Arm-v0", num_envs=n)` picks the native `ArmVectorEnv`."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector.vector_env import AutoresetMode
+
+from .vector import INFO_KEYS, ArmVectorEnv
+
+
+class ArmEnv(gym.Env):
+    metadata = {"render_modes": []}
+
+    def __init__(self, task="C1", world=None, sensor_noise=0.0, set=None, render_mode=None):
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r}: ArmEnv does not render (plot with `cqlarm report`)")
+        self._vec = ArmVectorEnv(1, task=task, world=world, sensor_noise=sensor_noise, set=set, threads=1, autoreset_mode=AutoresetMode.DISABLED, copy=True)
+        self.observation_space = self._vec.single_observation_space
+        self.action_space = self._vec.single_action_space
+        self.joint_actions = self._vec.joint_actions
+        self.render_mode = None
+        self._started = False
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if seed is None and not self._started:
+            # The first reset without a seed: one from the env's np_random (seeded from the OS).
+            seed = int(self.np_random.integers(0, 2**63 - 1))
+        obs, info = self._vec.reset(seed=None if seed is None else [seed], options=options)
+        self._started = True
+        return obs[0], self._one(info)
+
+    def step(self, action):
+        a = np.asarray(action)
+        if a.dtype.kind not in "iu":
+            raise TypeError(f"action must be integer action indices (MultiDiscrete), got dtype {a.dtype}")
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        obs, reward, terminated, truncated, info = self._vec.step(a.reshape(1, 2))
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._one(info)
+
+    def close(self):
+        self._vec.close()
+        super().close()
+
+    @staticmethod
+    def _one(info):
+        return {k: info[k][0].item() for k in INFO_KEYS}

@@ -1,0 +1,234 @@
+"""`ArmVectorEnv`: the batched arm as a gymnasium `VectorEnv` (gymnasium 1.x).
+
+Observation (float32, `OBS` = 22 values a lane): the sensed [θ1, θ̇1, θ2, θ̇2] (rad, rad/s;
+under sensor noise the true state plus N(0, σ²) per component), the task one-hot over `TASKS`
+(T1, T2, T3, then the twelve composites, C1 = T1T3, C2 = T2T3, C3 = T1T2T3 first), and the
+augmenting bits u (bit 0 first: which subtasks are done). The agent is told the task and u,
+never the decomposition. Action: `MultiDiscrete([11, 11])`, an index into the paper's position
+changes per joint (`env.joint_actions`, rad).
+
+Rewards are the paper's (arrival 0.5 + 0.5·exp(-(|θ̇1|+|θ̇2|)), collision penalty, over-speed
+penalty, minus 0.025 a step). `terminations`: a collision or the final arrival; `truncations`:
+the step limit (100, 250, 400 steps by the number of subtasks); an arrival at the current
+subtask's destination sets its bit and the next subtask begins. `infos` hold per env the
+event code (`EVENTS`), the stage (subtasks done), the task index and success, each with its
+gymnasium `_key` mask.
+
+Outputs are persistent numpy buffers written in place by every `step` and `reset` (no copy a
+step): an array you keep across steps must be copied (`obs.copy()`), or construct with
+`copy=True` for fresh arrays every step, as gymnasium's `SyncVectorEnv` gives.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import VectorEnv
+from gymnasium.vector.utils import batch_space
+from gymnasium.vector.vector_env import AutoresetMode
+
+from . import _cqlarm
+
+TASKS: tuple[str, ...] = tuple(_cqlarm.TASKS)
+"""The tasks in the observation's one-hot order."""
+
+EVENTS: dict[int, str] = {
+    0: "none",
+    1: "collision_link1",
+    2: "collision_link2",
+    3: "collision_both",
+    0x10: "arrival_D1",
+    0x11: "arrival_D2",
+    0x12: "arrival_D3",
+    0xFF: "non_finite",
+}
+"""The event codes of `infos["event"]`."""
+
+INFO_KEYS = ("event", "stage", "task", "success")
+
+
+def _observation_space() -> spaces.Box:
+    a, s = np.float32(_cqlarm.ANGLE_BOUND), np.float32(_cqlarm.SPEED_BOUND)
+    n_flags = _cqlarm.OBS - 4
+    low = np.array([-a, -s, -a, -s] + [0.0] * n_flags, dtype=np.float32)
+    high = np.array([a, s, a, s] + [1.0] * n_flags, dtype=np.float32)
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+def _task_spec(task, num_envs: int) -> dict:
+    """The core's task choice of `task`: a name (every env), a sequence of names (one per env),
+    or a dict {name: weight} (a sampler, drawn at every reset and autoreset)."""
+    if isinstance(task, str):
+        return {"task": np.array([_cqlarm.task_index(task)], dtype=np.uint8)}
+    if isinstance(task, dict):
+        if not task:
+            raise ValueError("task weights: an empty dict")
+        weights = [0.0] * len(TASKS)
+        for name, w in task.items():
+            weights[_cqlarm.task_index(str(name))] += float(w)
+        return {"weights": weights}
+    names = list(task)
+    if len(names) != num_envs:
+        raise ValueError(f"task: {len(names)} names for {num_envs} envs")
+    return {"task": np.array([_cqlarm.task_index(str(n)) for n in names], dtype=np.uint8)}
+
+
+class ArmVectorEnv(VectorEnv):
+    """`num_envs` two-link arms, each in a trial of its task, stepped in lockstep by the Rust
+    core on `threads` threads with the GIL released.
+
+    task: a name ("T1".."T3", "C1".."C3", a sequence such as "T2T1"), one name per env, or a
+        dict {name: weight} drawn from at every reset (a sampler; curriculum: change it with
+        `set_task` or `reset(options={"task": ...})`).
+    world: a world file (TOML); the paper's world without one.
+    sensor_noise: σ of the Gaussian noise on each sensed component (0: none).
+    threads: the rayon pool's size (default: every core).
+    autoreset_mode: gymnasium's NEXT_STEP (default), SAME_STEP or DISABLED.
+    set: {"rewards.step_cost": 0.05, ...}: any experiment parameter (`cqlarm sweep --set`).
+    copy: return fresh arrays each step instead of the persistent buffers.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int,
+        task: Any = "C1",
+        world: str | None = None,
+        sensor_noise: float = 0.0,
+        threads: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        set: dict | None = None,
+        copy: bool = False,
+        render_mode: str | None = None,
+    ):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise TypeError(f"num_envs must be an int, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r}: ArmVectorEnv does not render (plot with `cqlarm report`)")
+        mode = AutoresetMode(autoreset_mode)
+        spec = _task_spec(task, int(num_envs)) if int(num_envs) > 0 else {}
+        sets = [f"{k}={v}" for k, v in (set or {}).items()]
+        first = {"task": int(spec["task"][0])} if "task" in spec else {"weights": spec.get("weights")}
+        self._core = _cqlarm.VecEnv(
+            int(num_envs),
+            autoreset=mode.value,
+            sensor_noise=float(sensor_noise),
+            world=None if world is None else str(world),
+            sets=sets,
+            threads=threads,
+            **first,
+        )
+        if "task" in spec and len(spec["task"]) > 1:
+            self._core.set_task(task=spec["task"])
+        self.num_envs = int(num_envs)
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.render_mode = None
+        self.copy = copy
+        self.single_observation_space = _observation_space()
+        self.single_action_space = spaces.MultiDiscrete([len(self._core.actions)] * 2)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.joint_actions = np.array(self._core.actions, dtype=np.float32)
+        import json
+
+        self.experiment = json.loads(self._core.experiment_json)
+        """The arm, world, rewards, step limits and noise the envs run (as a manifest's experiment)."""
+        self._buf = self._core.buffers()
+        self._all = np.ones(self.num_envs, dtype=bool)
+        self._seeded = False
+
+    # -- gymnasium's API ---------------------------------------------------------------------
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        """Starts a trial on every env (or those of `options["reset_mask"]`). `seed`: an int
+        (env i gets seed + i), or one int per env; without one a lane's stream goes on (the first
+        reset draws seeds from the OS). `options["task"]`: as the constructor's `task`, for the
+        envs reset."""
+        seeds = self._seeds(seed)
+        super().reset(seed=seed if isinstance(seed, int) else None)
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        task = options.pop("task", None)
+        if options:
+            raise ValueError(f"unknown reset options {sorted(options)}: reset_mask and task")
+        if mask is not None:
+            mask = np.asarray(mask)
+            if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
+                raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},), got {mask.dtype} {mask.shape}")
+            mask = np.ascontiguousarray(mask)
+        if task is not None:
+            self.set_task(task, mask)
+        self._core.reset(seeds=seeds, mask=mask)
+        self._seeded = True
+        b = self._buf
+        which = self._all if mask is None else mask
+        info = {}
+        for k in INFO_KEYS:
+            info[k] = self._out(b[k])
+            info["_" + k] = which.copy() if mask is not None else self._out(self._all)
+        return self._out(b["obs"]), info
+
+    def step(self, actions):
+        """One control period (0.05 s, 25 RK4 substeps) of every env; `actions` an integer
+        array of shape (num_envs, 2)."""
+        a = np.asarray(actions)
+        if a.dtype.kind not in "iu":
+            raise TypeError(f"actions must be integer action indices (MultiDiscrete), got dtype {a.dtype}")
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        self._core.step(np.ascontiguousarray(a, dtype=np.int64))
+        b = self._buf
+        info = {}
+        for k in INFO_KEYS:
+            info[k] = self._out(b[k])
+            info["_" + k] = self._out(self._all)
+        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
+            m = self._out(b["final_mask"])
+            info["final_obs"] = self._out(b["final_obs"])
+            info["_final_obs"] = m
+            final = {}
+            for k in INFO_KEYS:
+                final[k] = self._out(b["final_" + k])
+                final["_" + k] = m
+            info["final_info"] = final
+            info["_final_info"] = m
+        return self._out(b["obs"]), self._out(b["reward"]), self._out(b["terminated"]), self._out(b["truncated"]), info
+
+    def close_extras(self, **kwargs):
+        self._core = None
+
+    # -- beyond gymnasium --------------------------------------------------------------------
+
+    def set_task(self, task, mask=None):
+        """Sets the task choice (a name, one name per env, or {name: weight}) of the envs in
+        `mask` (every env without one), from their next reset or autoreset."""
+        spec = _task_spec(task, self.num_envs)
+        if mask is not None:
+            mask = np.ascontiguousarray(np.asarray(mask, dtype=bool))
+        self._core.set_task(mask=mask, **spec)
+
+    def states(self) -> np.ndarray:
+        """The true (noise-free) [θ1, θ̇1, θ2, θ̇2] of every env, a new (num_envs, 4) array."""
+        return self._core.states()
+
+    def _seeds(self, seed):
+        if seed is None:
+            if self._seeded:
+                return None
+            seed = int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            if seed < 0:
+                raise ValueError(f"seed must be non-negative, got {seed}")
+            seeds = np.arange(self.num_envs, dtype=np.uint64) + np.uint64(seed)
+        else:
+            seeds = np.asarray(list(seed))
+            if seeds.shape != (self.num_envs,) or seeds.dtype.kind not in "iu" or (seeds < 0).any():
+                raise ValueError(f"seed must be an int or {self.num_envs} non-negative ints, got {seed!r}")
+            seeds = seeds.astype(np.uint64)
+        return np.ascontiguousarray(seeds)
+
+    def _out(self, a):
+        return a.copy() if self.copy else a

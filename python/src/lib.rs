@@ -1,0 +1,400 @@
+//! `cqlarm._cqlarm`: the Rust core seen from Python. It only converts: the environment is
+//! `cqlarm::env`, the physics case `cqlarm::simulate`, the sweep `cqlarm::sweep`, the code the
+//! command line runs. The Python package `cqlarm` (beside this crate) puts gymnasium's face on it.
+//!
+//! The environment's outputs are numpy arrays allocated once, at construction, and written in
+//! place by every `reset` and `step` (no copy a step): a caller that keeps one across steps
+//! must copy it. Every step runs with the GIL released, on the environment's own rayon pool.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use cqlarm::env::{self, Autoreset, EnvError, Info, Out, TaskChoice, OBS, TASKS};
+use cqlarm::experiment::{Experiment, Overrides, Scale};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn env_error(e: EnvError) -> PyErr {
+    match e {
+        EnvError::Finished { .. } | EnvError::NotReset { .. } => PyRuntimeError::new_err(e.to_string()),
+        other => value_error(other),
+    }
+}
+
+/// The experiment an environment takes its arm, world, rewards, step limits, action set and
+/// sensor noise from: the paper's baseline with a world file and `KEY=VALUE` overrides.
+fn experiment(world: Option<PathBuf>, sensor_noise: f32, sets: Vec<String>) -> Result<Experiment, PyErr> {
+    let mut exp = Experiment::baseline(Scale::Paper);
+    let mut sets = sets;
+    sets.insert(0, format!("learner.sensor_noise={sensor_noise}"));
+    Overrides { world, sets, ..Default::default() }.apply(&mut exp).map_err(value_error)?;
+    Ok(exp)
+}
+
+/// The per-lane info arrays of one kind (the step's or the final one).
+struct InfoArrays {
+    event: Py<PyArray1<u8>>,
+    stage: Py<PyArray1<u8>>,
+    task: Py<PyArray1<u8>>,
+    success: Py<PyArray1<bool>>,
+}
+
+impl InfoArrays {
+    fn new(py: Python<'_>, n: usize) -> Self {
+        InfoArrays {
+            event: PyArray1::zeros(py, n, false).unbind(),
+            stage: PyArray1::zeros(py, n, false).unbind(),
+            task: PyArray1::zeros(py, n, false).unbind(),
+            success: PyArray1::zeros(py, n, false).unbind(),
+        }
+    }
+}
+
+/// A write borrow of a persistent output array, for the length of a call.
+macro_rules! borrow {
+    ($py:expr, $array:expr) => {
+        $array.bind($py).try_readwrite().map_err(|e| PyRuntimeError::new_err(format!("an output array is borrowed elsewhere: {e}")))?
+    };
+}
+
+/// The batched arm: `num_envs` lanes of the Rust core's `cqlarm::env::VecEnv`.
+#[pyclass(module = "cqlarm._cqlarm", name = "VecEnv")]
+struct VecEnv {
+    env: env::VecEnv,
+    pool: rayon::ThreadPool,
+    obs: Py<PyArray2<f32>>,
+    reward: Py<PyArray1<f32>>,
+    terminated: Py<PyArray1<bool>>,
+    truncated: Py<PyArray1<bool>>,
+    info: InfoArrays,
+    final_obs: Py<PyArray2<f32>>,
+    final_mask: Py<PyArray1<bool>>,
+    final_info: InfoArrays,
+}
+
+fn autoreset(mode: &str) -> PyResult<Autoreset> {
+    match mode {
+        "NextStep" | "next_step" | "NEXT_STEP" => Ok(Autoreset::NextStep),
+        "SameStep" | "same_step" | "SAME_STEP" => Ok(Autoreset::SameStep),
+        "Disabled" | "disabled" | "DISABLED" => Ok(Autoreset::Disabled),
+        other => Err(value_error(format!("unknown autoreset mode {other:?}: NextStep, SameStep or Disabled"))),
+    }
+}
+
+fn choice(task: Option<u8>, weights: Option<Vec<f64>>) -> PyResult<TaskChoice> {
+    match (task, weights) {
+        (Some(t), None) if (t as usize) < TASKS => Ok(TaskChoice::Fixed(t)),
+        (Some(t), None) => Err(value_error(format!("task index {t} out of range (there are {TASKS} tasks)"))),
+        (None, Some(w)) => TaskChoice::sampled(&w).map_err(env_error),
+        _ => Err(value_error("give either a task index or task weights")),
+    }
+}
+
+impl VecEnv {
+    /// Runs `f` on the environment and the output slices, with the GIL released and on the pool.
+    fn with_out<R: Send>(&mut self, py: Python<'_>, f: impl FnOnce(&mut env::VecEnv, Out<'_>) -> R + Send) -> PyResult<R> {
+        let (mut obs, mut reward, mut terminated, mut truncated) =
+            (borrow!(py, self.obs), borrow!(py, self.reward), borrow!(py, self.terminated), borrow!(py, self.truncated));
+        let (mut event, mut stage, mut task, mut success) =
+            (borrow!(py, self.info.event), borrow!(py, self.info.stage), borrow!(py, self.info.task), borrow!(py, self.info.success));
+        let (mut final_obs, mut final_mask) = (borrow!(py, self.final_obs), borrow!(py, self.final_mask));
+        let fi = &self.final_info;
+        let (mut f_event, mut f_stage, mut f_task, mut f_success) =
+            (borrow!(py, fi.event), borrow!(py, fi.stage), borrow!(py, fi.task), borrow!(py, fi.success));
+        let out = Out {
+            obs: obs.as_slice_mut().map_err(value_error)?,
+            reward: reward.as_slice_mut().map_err(value_error)?,
+            terminated: terminated.as_slice_mut().map_err(value_error)?,
+            truncated: truncated.as_slice_mut().map_err(value_error)?,
+            info: Info {
+                event: event.as_slice_mut().map_err(value_error)?,
+                stage: stage.as_slice_mut().map_err(value_error)?,
+                task: task.as_slice_mut().map_err(value_error)?,
+                success: success.as_slice_mut().map_err(value_error)?,
+            },
+            final_obs: final_obs.as_slice_mut().map_err(value_error)?,
+            final_mask: final_mask.as_slice_mut().map_err(value_error)?,
+            final_info: Info {
+                event: f_event.as_slice_mut().map_err(value_error)?,
+                stage: f_stage.as_slice_mut().map_err(value_error)?,
+                task: f_task.as_slice_mut().map_err(value_error)?,
+                success: f_success.as_slice_mut().map_err(value_error)?,
+            },
+        };
+        let (env, pool) = (&mut self.env, &self.pool);
+        Ok(py.detach(move || pool.install(move || f(env, out))))
+    }
+}
+
+#[pymethods]
+impl VecEnv {
+    /// VecEnv(num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=0.0,
+    /// world=None, sets=[], threads=None)
+    #[new]
+    #[pyo3(signature = (num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=0.0, world=None, sets=Vec::new(), threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        num_envs: i64,
+        task: Option<u8>,
+        weights: Option<Vec<f64>>,
+        autoreset: &str,
+        sensor_noise: f32,
+        world: Option<PathBuf>,
+        sets: Vec<String>,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        if num_envs < 1 {
+            return Err(value_error(format!("num_envs must be at least 1, got {num_envs}")));
+        }
+        let n = num_envs as usize;
+        if n > 1 << 24 {
+            return Err(value_error(format!("num_envs {n} is more than the limit of {}", 1 << 24)));
+        }
+        let threads = match threads {
+            Some(0) => return Err(value_error("threads must be at least 1")),
+            Some(t) => t,
+            None => std::thread::available_parallelism().map_or(1, |t| t.get()),
+        };
+        let mode = self::autoreset(autoreset)?;
+        let choice = choice(task, weights)?;
+        let exp = experiment(world, sensor_noise, sets)?;
+        let env = env::VecEnv::new(&exp, n, choice, mode, threads).map_err(env_error)?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start {threads} threads: {e}")))?;
+        Ok(VecEnv {
+            env,
+            pool,
+            obs: PyArray2::zeros(py, [n, OBS], false).unbind(),
+            reward: PyArray1::zeros(py, n, false).unbind(),
+            terminated: PyArray1::zeros(py, n, false).unbind(),
+            truncated: PyArray1::zeros(py, n, false).unbind(),
+            info: InfoArrays::new(py, n),
+            final_obs: PyArray2::zeros(py, [n, OBS], false).unbind(),
+            final_mask: PyArray1::zeros(py, n, false).unbind(),
+            final_info: InfoArrays::new(py, n),
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.env.len()
+    }
+
+    /// reset(seeds=None, mask=None): seeds (uint64, one per env) reseed the lanes reset.
+    #[pyo3(signature = (seeds=None, mask=None))]
+    fn reset(&mut self, py: Python<'_>, seeds: Option<PyReadonlyArray1<u64>>, mask: Option<PyReadonlyArray1<bool>>) -> PyResult<()> {
+        let seeds: Option<Vec<u64>> = seeds.map(|s| s.as_array().to_vec());
+        let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
+        self.with_out(py, move |env, out| env.reset(seeds.as_deref(), mask.as_deref(), out))?.map_err(env_error)
+    }
+
+    /// step(actions): actions an int64 array of shape (num_envs, 2), C-contiguous.
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<i64>) -> PyResult<()> {
+        let n = self.env.len();
+        if actions.shape() != [n, 2] {
+            return Err(value_error(format!("actions must have shape ({n}, 2), got {:?}", actions.shape())));
+        }
+        let actions = actions.as_slice().map_err(|_| value_error("actions must be C-contiguous"))?;
+        self.with_out(py, move |env, out| env.step(actions, out))?.map_err(env_error)
+    }
+
+    /// set_task(mask=None, task=None, weights=None): the task choice of the lanes in mask (all
+    /// without one) from their next reset: a task index (an int, or one per env) or weights.
+    #[pyo3(signature = (mask=None, task=None, weights=None))]
+    fn set_task(&mut self, mask: Option<PyReadonlyArray1<bool>>, task: Option<PyReadonlyArray1<u8>>, weights: Option<Vec<f64>>) -> PyResult<()> {
+        let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
+        match (task, weights) {
+            (Some(t), None) => {
+                let t = t.as_array().to_vec();
+                if t.len() != 1 && t.len() != self.env.len() {
+                    return Err(value_error(format!("{} tasks for {} envs", t.len(), self.env.len())));
+                }
+                self.env.set_task(mask.as_deref(), |i| TaskChoice::Fixed(t[if t.len() == 1 { 0 } else { i }])).map_err(env_error)
+            }
+            (None, Some(w)) => {
+                let c = TaskChoice::sampled(&w).map_err(env_error)?;
+                self.env.set_task(mask.as_deref(), |_| c.clone()).map_err(env_error)
+            }
+            _ => Err(value_error("give either task indices or task weights")),
+        }
+    }
+
+    /// The true (not sensed) state [θ1, θ̇1, θ2, θ̇2] of every lane, a new (num_envs, 4) array.
+    fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let rows: Vec<Vec<f32>> = (0..self.env.len()).map(|i| self.env.state(i).to_vec()).collect();
+        PyArray2::from_vec2(py, &rows).expect("rows of 4")
+    }
+
+    /// The experiment the environment takes its arm, world, rewards, limits and noise from, as
+    /// JSON (the `experiment` of a run's manifest.json).
+    #[getter]
+    fn experiment_json(&self) -> String {
+        serde_json::to_string(self.env.experiment()).expect("serialisable")
+    }
+
+    #[getter]
+    fn actions(&self) -> Vec<f32> {
+        self.env.actions().to_vec()
+    }
+
+    /// The persistent output arrays, written in place by every reset and step.
+    fn buffers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("obs", self.obs.bind(py))?;
+        d.set_item("reward", self.reward.bind(py))?;
+        d.set_item("terminated", self.terminated.bind(py))?;
+        d.set_item("truncated", self.truncated.bind(py))?;
+        for (prefix, info) in [("", &self.info), ("final_", &self.final_info)] {
+            d.set_item(format!("{prefix}event"), info.event.bind(py))?;
+            d.set_item(format!("{prefix}stage"), info.stage.bind(py))?;
+            d.set_item(format!("{prefix}task"), info.task.bind(py))?;
+            d.set_item(format!("{prefix}success"), info.success.bind(py))?;
+        }
+        d.set_item("final_obs", self.final_obs.bind(py))?;
+        d.set_item("final_mask", self.final_mask.bind(py))?;
+        Ok(d)
+    }
+}
+
+/// simulate(case_json, precision="f64") -> list of JSON lines: `cqlarm simulate`'s output
+/// for a case (the same code).
+#[pyfunction]
+#[pyo3(signature = (case_json, precision="f64"))]
+fn simulate(case_json: &str, precision: &str) -> PyResult<Vec<String>> {
+    let precision = match precision {
+        "f64" => cqlarm::simulate::Precision::F64,
+        "f32" => cqlarm::simulate::Precision::F32,
+        other => return Err(value_error(format!("precision {other:?}: f64 or f32"))),
+    };
+    let case = cqlarm::simulate::parse(case_json, "<case>", None).map_err(value_error)?;
+    let mut lines = Vec::new();
+    cqlarm::simulate::run(&case, precision, |l| lines.push(serde_json::to_string(l).expect("serialisable")));
+    Ok(lines)
+}
+
+/// sweep(out, presets, plan, seeds, first_seed, scale, sets, resume, checkpoint_every,
+/// progress): runs a sweep as `cqlarm sweep` does, with the GIL released; `progress(done,
+/// total, agent_steps_per_s)` is called about five times a second. Ctrl-C stops it at the end
+/// of every learner's current cycle, checkpointed (continue with resume=True).
+#[pyfunction]
+#[pyo3(signature = (out, presets=Vec::new(), plan=None, seeds=4, first_seed=0, scale="quick", sets=Vec::new(), resume=false, checkpoint_every=10, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    py: Python<'_>,
+    out: PathBuf,
+    presets: Vec<String>,
+    plan: Option<PathBuf>,
+    seeds: u64,
+    first_seed: u64,
+    scale: &str,
+    sets: Vec<String>,
+    resume: bool,
+    checkpoint_every: u32,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<String> {
+    use cqlarm::experiment::{presets as known, Variant};
+    let scale = match scale {
+        "quick" => Scale::Quick,
+        "paper" => Scale::Paper,
+        other => return Err(value_error(format!("scale {other:?}: quick or paper"))),
+    };
+    let mut variants = match &plan {
+        Some(path) => cqlarm::experiment::PlanFile::load(path).map_err(value_error)?.variants,
+        None => Vec::new(),
+    };
+    let asked = if presets.is_empty() && plan.is_none() { vec!["baseline".to_string()] } else { presets };
+    for name in asked {
+        let names = if name == "all" { known::names() } else { vec![name.as_str()] };
+        for n in names {
+            variants.push(Variant::preset(n).map_err(value_error)?);
+        }
+    }
+    let overrides = Overrides { sets, ..Default::default() };
+    let request = cqlarm::sweep::Request { seeds, first_seed, variants, scale, overrides, shard: None, checkpoint_every };
+    let plan = cqlarm::sweep::Plan::build(&request).map_err(value_error)?;
+    let total = plan.learner_cycles();
+    let stop = Arc::new(AtomicBool::new(false));
+    let done = Arc::new(AtomicU64::new(0));
+    let rate = Arc::new(AtomicU64::new(0));
+    let worker = {
+        let (stop, done, rate, out) = (stop.clone(), done.clone(), rate.clone(), out.clone());
+        std::thread::spawn(move || {
+            cqlarm::sweep::run(&plan, &out, resume, cqlarm::engine::eval::Backend::Cpu, &stop, |p| {
+                done.store(p.learner_cycles_done, Ordering::Relaxed);
+                rate.store((p.agent_steps as f64 / p.seconds.max(1e-9)) as u64, Ordering::Relaxed);
+            })
+        })
+    };
+    let mut interrupted = None;
+    while !worker.is_finished() {
+        py.detach(|| std::thread::sleep(Duration::from_millis(200)));
+        if let Err(e) = py.check_signals() {
+            stop.store(true, Ordering::Relaxed);
+            interrupted.get_or_insert(e);
+        }
+        if let Some(cb) = &progress {
+            if let Err(e) = cb.call1(py, (done.load(Ordering::Relaxed), total, rate.load(Ordering::Relaxed))) {
+                stop.store(true, Ordering::Relaxed);
+                interrupted.get_or_insert(e);
+            }
+        }
+    }
+    let finish = py.detach(|| worker.join()).map_err(|_| PyRuntimeError::new_err("the sweep panicked"))?.map_err(value_error)?;
+    match finish {
+        cqlarm::sweep::Finish::Done(s) => {
+            if let Some(cb) = &progress {
+                cb.call1(py, (total, total, rate.load(Ordering::Relaxed)))?;
+            }
+            Ok(format!("{} learners done: {}", s.len(), out.join("summary.csv").display()))
+        }
+        cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
+            let why = format!("stopped at the end of every learner's cycle ({learner_cycles_done} of {learner_cycles} learner-cycles done), checkpointed: continue with resume=True");
+            Err(match interrupted {
+                Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => PyKeyboardInterrupt::new_err(why),
+                Some(e) => e,
+                None => PyRuntimeError::new_err(why),
+            })
+        }
+    }
+}
+
+/// report(dirs, out): `cqlarm report` over run and sweep directories, into `out`; returns the
+/// files written.
+#[pyfunction]
+fn report(py: Python<'_>, dirs: Vec<PathBuf>, out: PathBuf) -> PyResult<Vec<PathBuf>> {
+    let options = cqlarm::report::Options::default();
+    py.detach(|| cqlarm::report::report(&dirs, &out, &options)).map_err(value_error)
+}
+
+/// task_index(name) -> int: the task's index in TASKS (the observation's one-hot); any name
+/// `cqlarm` reads (T1, C3, T2T1, ...).
+#[pyfunction]
+fn task_index(name: &str) -> PyResult<u8> {
+    let task = cqlarm::tasks::Task::parse(name).map_err(value_error)?;
+    Ok(env::task_list().iter().position(|t| t.stages == task.stages).expect("every task of one to three distinct subtasks is listed") as u8)
+}
+
+#[pymodule]
+fn _cqlarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<VecEnv>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(task_index, m)?)?;
+    m.add_function(wrap_pyfunction!(report, m)?)?;
+    m.add("OBS", OBS)?;
+    m.add("TASKS", env::task_list().into_iter().map(|t| t.name).collect::<Vec<_>>())?;
+    m.add("ANGLE_BOUND", env::ANGLE_BOUND)?;
+    m.add("SPEED_BOUND", env::SPEED_BOUND)?;
+    m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,73 @@
+"""The single env (`gymnasium.make("cqlarm/Arm-v0")`, gymnasium's `check_env`), `make_vec`
+picking the native vector env, and results from Python (`cqlarm.sweep`, `report`, `load`)."""
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+from gymnasium.utils.env_checker import check_env
+
+import cqlarm
+
+
+def test_single_env_passes_check_env():
+    env = gym.make("cqlarm/Arm-v0", task="C1")
+    check_env(env.unwrapped)
+    obs, info = env.reset(seed=4)
+    assert obs.shape == (22,) and info["stage"] == 0 and info["task"] == cqlarm.TASKS.index("C1")
+    obs, r, term, trunc, info = env.step(np.array([5, 5]))
+    assert isinstance(r, float) and isinstance(term, bool)
+
+
+def test_single_env_matches_the_vector_env():
+    env = gym.make("cqlarm/Arm-v0", task="T3", sensor_noise=0.125)
+    envs = cqlarm.ArmVectorEnv(1, task="T3", sensor_noise=0.125, autoreset_mode="Disabled")
+    o1, _ = env.reset(seed=21)
+    o2, _ = envs.reset(seed=21)
+    np.testing.assert_array_equal(o1, o2[0])
+    for a in np.random.default_rng(0).integers(0, 11, size=(40, 2)):
+        o1, r1, t1, u1, _ = env.step(a)
+        o2, r2, t2, u2, _ = envs.step(a[None])
+        np.testing.assert_array_equal(o1, o2[0])
+        assert (r1, t1, u1) == (float(r2[0]), bool(t2[0]), bool(u2[0]))
+        if t1 or u1:
+            break
+
+
+def test_make_vec_uses_the_native_vector_env():
+    envs = gym.make_vec("cqlarm/Arm-v0", num_envs=5, task="T2")
+    assert isinstance(envs, cqlarm.ArmVectorEnv) and envs.num_envs == 5
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (5, 22)
+
+
+def test_sweep_report_and_load(tmp_path):
+    small = {"schedule.trials_per_cycle": 40, "schedule.cycles_elemental": 3, "schedule.cycles_composite": 2, "eval_starts": 5}
+    res = cqlarm.sweep(out=tmp_path / "sw", presets=["baseline"], seeds=2, set=small, progress=False)
+    assert res.kind == "sweep"
+    assert isinstance(res.summary, pd.DataFrame) and len(res.summary) == 2
+    assert sorted(res.summary["seed"]) == [0, 1]
+    assert len(res.runs) == 2 and len(res.metrics) == 2 * 5
+    assert set(res.metrics["variant"]) == {"baseline"}
+    assert res.manifest["plan"]["seeds"] == [0, 1]
+    run = cqlarm.load(next(iter(res.runs.values())).path)
+    assert run.kind == "run" and len(run.metrics) == 5 and run.summary["seed"] in (0, 1)
+    rep = cqlarm.report(tmp_path / "sw")
+    assert rep.kind == "report"
+    # per_seed.csv is long: a row per (variant, seed, measure).
+    assert rep.per_seed.groupby(["variant", "seed"]).ngroups == 2 and len(rep.tidy) == 2 * 5
+    assert "agent_steps" in set(rep.per_seed["measure"])
+    curves = rep.arrays["baseline_curves"]
+    assert curves.shape == (2, 5, 6)
+    np.testing.assert_array_equal(curves[:, :, 0], 40)
+    # A resumed sweep that is already done changes nothing.
+    again = cqlarm.sweep(out=tmp_path / "sw", presets=["baseline"], seeds=2, set=small, resume=True, progress=False)
+    pd.testing.assert_frame_equal(again.summary.drop(columns=["seconds"]), res.summary.drop(columns=["seconds"]))
+
+
+def test_load_refuses_what_is_not_results(tmp_path):
+    import pytest
+
+    with pytest.raises(FileNotFoundError):
+        cqlarm.load(tmp_path / "missing")
+    with pytest.raises(ValueError, match="not a run, sweep or report"):
+        cqlarm.load(tmp_path)

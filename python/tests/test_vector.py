@@ -1,0 +1,340 @@
+"""The contract of `cqlarm.ArmVectorEnv` (gymnasium has no checker for vector envs): each
+autoreset mode, reset masks, seeds, spaces, the three ends of a trial, the per-env task,
+bit-identity with `cqlarm simulate`, and clear errors for bad arguments. Fixed seeds throughout."""
+
+import json
+import subprocess
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector.vector_env import AutoresetMode
+
+import cqlarm
+from cqlarm import TASKS, ArmVectorEnv
+
+
+def random_actions(n, steps, seed):
+    return np.random.default_rng(seed).integers(0, 11, size=(steps, n, 2))
+
+
+def ended(term, trunc):
+    return np.logical_or(term, trunc)
+
+
+def test_spaces_and_metadata():
+    envs = ArmVectorEnv(4, task="C1")
+    assert envs.single_observation_space.shape == (22,)
+    assert envs.single_observation_space.dtype == np.float32
+    assert envs.observation_space.shape == (4, 22)
+    assert isinstance(envs.single_action_space, gym.spaces.MultiDiscrete)
+    assert list(envs.single_action_space.nvec) == [11, 11]
+    assert envs.action_space.shape == (4, 2)
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    np.testing.assert_allclose(envs.joint_actions, [-0.4, -0.2, -0.1, -0.05, -0.025, 0.0, 0.025, 0.05, 0.1, 0.2, 0.4])
+    for mode in AutoresetMode:
+        assert ArmVectorEnv(2, autoreset_mode=mode).metadata["autoreset_mode"] == mode
+        assert ArmVectorEnv(2, autoreset_mode=mode.value).metadata["autoreset_mode"] == mode
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.125])
+def test_observations_stay_in_the_space_and_encode_task_and_bits(noise):
+    envs = ArmVectorEnv(64, task={"T1": 1, "C1": 1, "C3": 1}, sensor_noise=noise, autoreset_mode="SameStep")
+    obs, _ = envs.reset(seed=3)
+    assert obs in envs.observation_space
+    stages = set()
+    for a in random_actions(64, 200, 1):
+        obs, _, _, _, info = envs.step(a)
+        assert obs in envs.observation_space
+        for row in info["final_obs"][info["_final_obs"]]:
+            assert row in envs.single_observation_space
+        onehot = obs[:, 4 : 4 + len(TASKS)]
+        assert (onehot.sum(axis=1) == 1).all()
+        np.testing.assert_array_equal(onehot.argmax(axis=1), info["task"])
+        assert set(np.unique(info["task"])) <= {TASKS.index("T1"), TASKS.index("C1"), TASKS.index("C3")}
+        bits = obs[:, 4 + len(TASKS) :]
+        np.testing.assert_array_equal(bits.sum(axis=1), info["stage"])
+        stages |= set(info["stage"].tolist())
+    assert not noise or not np.array_equal(obs[:, :4], envs.states()), "noise changes the sensed state"
+
+
+def test_next_step_autoreset():
+    envs = ArmVectorEnv(32, task="T2", autoreset_mode=AutoresetMode.NEXT_STEP)
+    envs.reset(seed=0)
+    pending = np.zeros(32, bool)
+    resets = 0
+    for a in random_actions(32, 150, 2):
+        before = envs.states()
+        obs, rew, term, trunc, info = envs.step(a)
+        after = envs.states()
+        if pending.any():
+            resets += pending.sum()
+            # The step after an end: a new trial, the action ignored, reward 0, no end, no event.
+            assert (rew[pending] == 0).all() and not term[pending].any() and not trunc[pending].any()
+            assert (info["event"][pending] == 0).all() and (info["stage"][pending] == 0).all()
+            assert (after[pending, 1] == 0).all() and (after[pending, 3] == 0).all(), "a start state is at rest"
+            assert not np.array_equal(before[pending], after[pending])
+        pending = ended(term, trunc)
+    assert resets > 10
+
+
+def test_same_step_autoreset():
+    envs = ArmVectorEnv(32, task="C2", autoreset_mode=AutoresetMode.SAME_STEP)
+    envs.reset(seed=0)
+    finals = 0
+    for a in random_actions(32, 150, 3):
+        obs, rew, term, trunc, info = envs.step(a)
+        done = ended(term, trunc)
+        np.testing.assert_array_equal(info["_final_obs"], done)
+        np.testing.assert_array_equal(info["_final_info"], done)
+        for k in ("event", "stage", "task", "success"):
+            np.testing.assert_array_equal(info["final_info"]["_" + k], done)
+        # A finished env's returned observation is its new trial's start (at rest, stage 0).
+        assert (obs[done, 1] == 0).all() and (obs[done, 3] == 0).all() and (info["stage"][done] == 0).all()
+        assert (info["final_obs"][~done] == 0).all()
+        assert (info["final_info"]["event"][done & term] != 0).all(), "a termination has an event"
+        finals += done.sum()
+    assert finals > 10
+
+
+def test_disabled_autoreset_and_reset_mask():
+    envs = ArmVectorEnv(16, task="T3", autoreset_mode=AutoresetMode.DISABLED)
+    obs, _ = envs.reset(seed=5)
+    acts = random_actions(16, 300, 4)
+    k = 0
+    while True:
+        obs, rew, term, trunc, info = envs.step(acts[k])
+        k += 1
+        done = ended(term, trunc)
+        if done.any():
+            break
+    kept_obs, kept_states = obs.copy(), envs.states()
+    with pytest.raises(RuntimeError, match="DISABLED"):
+        envs.step(acts[k])
+    np.testing.assert_array_equal(envs.states(), kept_states, "a refused step moves nothing")
+    obs, info = envs.reset(options={"reset_mask": done})
+    np.testing.assert_array_equal(info["_stage"], done)
+    np.testing.assert_array_equal(obs[~done], kept_obs[~done], "envs outside the mask keep their observation")
+    np.testing.assert_array_equal(envs.states()[~done], kept_states[~done])
+    assert (obs[done, 1] == 0).all()
+    envs.step(acts[k])
+
+
+def run(envs, seeds, acts):
+    obs, _ = envs.reset(seed=seeds)
+    out = [obs.copy()]
+    for a in acts:
+        obs, rew, term, trunc, info = envs.step(a)
+        out += [obs.copy(), rew.copy(), term.copy(), trunc.copy(), info["event"].copy()]
+    return out
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.125])
+def test_seeds_determine_trajectories(noise):
+    acts = random_actions(8, 120, 6)
+    make = lambda threads=2: ArmVectorEnv(8, task={"T1": 1, "C3": 2}, sensor_noise=noise, threads=threads)
+    a = run(make(), 10, acts)
+    b = run(make(1), list(range(10, 18)), acts)
+    c = run(make(), 11, acts)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b)), "seed=10 and seeds 10..17 on another pool give the same trajectories"
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c)), "another seed gives other trajectories"
+    # An env's trajectory does not depend on the others: env 3 alone with seed 13.
+    alone = run(ArmVectorEnv(1, task={"T1": 1, "C3": 2}, sensor_noise=noise), [13], acts[:, 3:4])
+    assert all(np.array_equal(x[3:4], y) for x, y in zip(a, alone))
+
+
+def test_reset_without_a_seed_continues_the_streams():
+    envs = ArmVectorEnv(4, task="T1")
+    first, _ = envs.reset(seed=1)
+    first = first.copy()
+    second, _ = envs.reset()
+    assert not np.array_equal(first, second)
+    again, _ = envs.reset(seed=1)
+    np.testing.assert_array_equal(first, again)
+
+
+def test_per_env_task_and_sampler():
+    names = ["T1", "C1", "T3T1T2", "T2"]
+    envs = ArmVectorEnv(4, task=names)
+    obs, info = envs.reset(seed=0)
+    np.testing.assert_array_equal(info["task"], [TASKS.index(n) for n in names])
+    # A task option at reset, for the envs reset only.
+    mask = np.array([True, False, True, False])
+    obs, info = envs.reset(options={"reset_mask": mask, "task": "C2"})
+    np.testing.assert_array_equal(info["task"], [TASKS.index(t) for t in ["C2", "C1", "C2", "T2"]])
+    # A sampler drawn at every autoreset: every task with weight appears, the others never.
+    envs = ArmVectorEnv(64, task={"T2": 1, "C3": 3})
+    envs.reset(seed=0)
+    seen = set()
+    for a in random_actions(64, 100, 7):
+        _, _, _, _, info = envs.step(a)
+        seen |= set(info["task"].tolist())
+    assert seen == {TASKS.index("T2"), TASKS.index("C3")}
+    # set_task: a curriculum switch, effective from the next reset.
+    envs.set_task("T1")
+    _, info = envs.reset()
+    assert (info["task"] == TASKS.index("T1")).all()
+
+
+def test_timeout_truncates_without_terminating():
+    # T1's step limit set to 5: arms held still (action 5, no change) time out at step 5.
+    envs = ArmVectorEnv(32, task="T1", set={"step_limits.one": 5})
+    envs.reset(seed=2)
+    ended_early = np.zeros(32, bool)
+    for k in range(5):
+        obs, rew, term, trunc, info = envs.step(np.full((32, 2), 5))
+        assert not (term & trunc).any()
+        if k < 4:
+            assert not trunc.any(), "no truncation before the limit"
+            ended_early |= term
+    running = ~ended_early
+    # Every trial that ran all five steps ends at the fifth: truncated unless an event ended it.
+    assert ((trunc | term)[running]).all()
+    assert trunc.sum() >= 24
+    assert (info["event"][trunc] == 0).all() and not info["success"][trunc].any()
+
+
+def test_collision_terminates():
+    envs = ArmVectorEnv(8, task="T1", autoreset_mode="Disabled")
+    envs.reset(seed=3)
+    # Joint 2 driven at +0.4 rad a period leaves its range within 100 periods.
+    for _ in range(100):
+        obs, rew, term, trunc, info = envs.step(np.tile([5, 10], (8, 1)))
+        if term.any():
+            break
+    assert term.any() and not trunc[term].any()
+    ev = info["event"][term]
+    assert ((ev & 0x10) == 0).all() and (ev != 0).all(), "the termination is a collision"
+    assert (rew[term] < -0.025).all(), "a collision costs more than a step"
+    assert not info["success"][term].any()
+
+
+def test_arrival_advances_the_stage_and_the_final_arrival_terminates():
+    """A feedback controller (the nearest action to the joint error of an inverse-kinematics
+    solution) reaches destinations; for C1 the first arrival sets bit 0 and the trial goes on,
+    the second terminates with success."""
+    envs = ArmVectorEnv(64, task="C1", autoreset_mode="Disabled")
+    exp = envs.experiment
+    l1, l2 = exp["arm"]["l1"], exp["arm"]["l2"]
+    dests = exp["world"]["destinations"]
+    acts = envs.joint_actions
+
+    def target(x, y, elbow):
+        c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+        t2 = elbow * np.arccos(np.clip(c2, -1, 1))
+        t1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
+        return np.mod(t1, 2 * np.pi), t2
+
+    envs.reset(seed=0)
+    elbow = np.where(np.arange(64) % 2 == 0, 1.0, -1.0)
+    stage_seen = np.zeros(64, bool)
+    done = np.zeros(64, bool)
+    success = np.zeros(64, bool)
+    stage = np.zeros(64, int)
+    for _ in range(250):
+        s = envs.states()
+        d = np.array(dests)[np.where(stage == 0, 0, 2)]
+        t1, t2 = target(d[:, 0], d[:, 1], elbow)
+        err = np.stack([t1 - s[:, 0], t2 - s[:, 2]], axis=1)
+        a = np.abs(err[..., None] - acts).argmin(axis=-1)
+        a[done] = 5
+        if done.all():
+            break
+        live = ~done
+        obs, rew, term, trunc, info = envs.step(a) if live.all() else (None,) * 5
+        if obs is None:
+            break
+        stage = info["stage"].astype(int)
+        stage_seen |= (stage == 1) & ~term
+        arrived = (info["event"] & 0x10) != 0
+        assert (rew[arrived] > 0.4).all(), "an arrival pays at least 0.5 - 0.025"
+        success |= info["success"]
+        done |= term | trunc
+        if done.any():
+            break
+    assert stage_seen.any(), "some arm reached D1 and went on to its second subtask"
+    first = np.flatnonzero(stage_seen)
+    assert not term[first].all() or success.any()
+
+
+def test_bit_identical_to_simulate(cli):
+    envs = ArmVectorEnv(6, task="T2", autoreset_mode="Disabled")
+    envs.reset(seed=9)
+    start = envs.states().astype(np.float64)
+    acts = random_actions(6, 60, 8)
+    states, events = [], []
+    for a in acts:
+        _, _, term, trunc, info = envs.step(a)
+        states.append(envs.states())
+        events.append(info["event"].copy())
+        if (term | trunc).any():
+            break
+    compared = 0
+    for i in range(6):
+        case = {"initial": start[i].tolist(), "commands": [[float(envs.joint_actions[a[i, 0]]), float(envs.joint_actions[a[i, 1]])] for a in acts[: len(states)]], "world": True}
+        lib = cqlarm.simulate(case, precision="f32")
+        out = subprocess.run([cli, "simulate", "--precision", "f32", "--case", "-"], input=json.dumps(case), capture_output=True, text=True, check=True)
+        lines = [json.loads(l) for l in out.stdout.splitlines()]
+        assert lines == lib, "the binding's simulate is the command's"
+        for k, line in enumerate(lines[1:]):
+            got = np.array(line["state"], dtype=np.float32)
+            np.testing.assert_array_equal(got.view(np.uint32), states[k][i].view(np.uint32), err_msg=f"env {i} period {k + 1}")
+            compared += 1
+            if line["event"] is not None or events[k][i] != 0:
+                break
+    assert compared >= 6
+
+
+def test_bad_arguments_raise_clear_errors():
+    with pytest.raises(ValueError, match="num_envs"):
+        ArmVectorEnv(0)
+    with pytest.raises(TypeError, match="num_envs"):
+        ArmVectorEnv(2.5)
+    with pytest.raises(ValueError, match="T4"):
+        ArmVectorEnv(2, task="T4")
+    with pytest.raises(ValueError, match="3 names for 2 envs"):
+        ArmVectorEnv(2, task=["T1", "T2", "T3"])
+    with pytest.raises(ValueError):
+        ArmVectorEnv(2, task={"T1": -1.0})
+    with pytest.raises(ValueError, match="no such parameter"):
+        ArmVectorEnv(2, set={"rewards.nope": 1})
+    with pytest.raises(ValueError):
+        ArmVectorEnv(2, autoreset_mode="Sometimes")
+    with pytest.raises(ValueError, match="cannot read|world"):
+        ArmVectorEnv(2, world="/nonexistent/world.toml")
+    envs = ArmVectorEnv(3, task="T1")
+    with pytest.raises(RuntimeError, match="reset"):
+        envs.step(np.zeros((3, 2), int))
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(3, 2\)"):
+        envs.step(np.zeros((3,), int))
+    with pytest.raises(TypeError, match="dtype float64"):
+        envs.step(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="out of range"):
+        envs.step(np.full((3, 2), 11))
+    with pytest.raises(ValueError, match="out of range"):
+        envs.step(np.full((3, 2), -1))
+    with pytest.raises(ValueError, match="reset_mask"):
+        envs.reset(options={"reset_mask": np.ones(2, bool)})
+    with pytest.raises(ValueError, match="unknown reset options"):
+        envs.reset(options={"bogus": 1})
+    with pytest.raises(ValueError, match="seed"):
+        envs.reset(seed=-1)
+    with pytest.raises(ValueError, match="seed"):
+        envs.reset(seed=[1, 2])
+    # Nothing above broke the env.
+    envs.reset(seed=0)
+    envs.step(np.zeros((3, 2), np.int32))
+
+
+def test_copy_false_returns_persistent_buffers_and_copy_true_fresh_ones():
+    envs = ArmVectorEnv(4, task="T1")
+    obs0, _ = envs.reset(seed=0)
+    obs1, *_ = envs.step(np.full((4, 2), 10))
+    assert obs0 is obs1, "persistent: the same array, written in place"
+    envs = ArmVectorEnv(4, task="T1", copy=True)
+    obs0, _ = envs.reset(seed=0)
+    keep = obs0.copy()
+    obs1, *_ = envs.step(np.full((4, 2), 10))
+    assert obs0 is not obs1
+    np.testing.assert_array_equal(obs0, keep)
