@@ -13,4 +13,6 @@ mkdir -p "$OUT_DIR"
 echo "== $(date -u +%FT%TZ) $(lscpu | sed -n 's/^Model name:\s*//p') nproc=$(nproc) load $(cut -d' ' -f1-3 /proc/loadavg)" | tee "$OUT_DIR/machine.txt"
 OUT_DIR="$OUT_DIR" bash "$HERE/run_all.sh"
 (cd "$ROOT" && cargo bench --bench arm_step 2>&1 | tee "$OUT_DIR/arm_step.txt" | grep -E '^(reference|lanes)|thrpt' || true)
+# The Python face's Rust core alone (cqlarm::env), between the kernel and the Python loop.
+(cd "$ROOT" && cargo bench --bench env_step 2>&1 | tee "$OUT_DIR/env_step.txt" | grep -E '^env_step|thrpt' || true)
 python3 "$HERE/compare.py" "$OUT_DIR/results.jsonl" "$ROOT/target/criterion" | tee "$OUT_DIR/compare.md"

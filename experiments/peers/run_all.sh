@@ -141,6 +141,8 @@ LOCKEOF
 "$PY" -m pip install -q -r "$LOCK"
 rm -f "$LOCK"
 "$PY" -m pip install -q "${PINS[@]}"
+# cqlarm's own Python face (python/, built by maturin from this checkout) beside the peers.
+"$PY" -m pip install -q "$HERE/../../python"
 if [ "${INSTALL_ONLY:-0}" = 1 ]; then
   "$PY" -m pip list 2>/dev/null | grep -iE '^(numpy|gymnasium|envpool|jax|jaxlib|flax|gymnax|mujoco|mujoco-core|six) '
   exit 0
@@ -157,7 +159,7 @@ RES="$OUT_DIR/results.jsonl"
   echo "== loadavg at start: $(cut -d' ' -f1-3 /proc/loadavg)"
 } >&2
 
-for b in gymnasium envpool gymnax mujoco; do
+for b in gymnasium envpool gymnax mujoco cqlarm; do
   echo "== bench_$b.py (loadavg $(cut -d' ' -f1-3 /proc/loadavg))" >&2
   "$PY" "$HERE/bench_$b.py" --seconds "$SECS" 2> >(grep -v -iE 'warn|precision' >&2) | tee -a "$RES"
 done
