@@ -19,7 +19,7 @@
 //! 8. [`measures`]: the timing measures of a learner from its per-cycle metrics;
 //! 9. [`summary`]: the summary of a learner's run;
 //! 10. [`rundir`]: the run directory's files, written atomically;
-//! 11. [`train`], [`sweep`], [`simulate`]: the commands' logic; [`env`]: the arm and its tasks
+//! 11. [`train`], [`sweep`], [`simulate`]: the commands' logic; [`env`](mod@env): the arm and its tasks
 //!     as a batched environment for outside learners (the Python face);
 //! 12. [`report`]: tables, statistics, claims and figures from run and sweep directories;
 //! 13. [`error`]: the crate-level error the command line prints.
