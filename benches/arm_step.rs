@@ -53,6 +53,28 @@ fn arm_step(c: &mut Criterion) {
 
     // The machine's chosen instruction set and lane width; every one it can run with
     // CQLARM_BENCH_ALL_ISAS=1 (groups lanes_f32_<choice>).
+    // A lone arm (issue 29): the width-1 build against the chosen chunk with one lane in use,
+    // and the f64 reference above, side by side in one run.
+    let mut group = c.benchmark_group("lone_arm");
+    group.throughput(Throughput::Elements(substeps));
+    for (name, solo) in [("width_1", usize::MAX), ("chunk", 0)] {
+        let kernel = LaneKernel::new(&arm, Some(&world)).with_solo(solo);
+        let mut batch = ArmBatch::new(1);
+        group.bench_function(name, |b| {
+            let mut k = 0;
+            b.iter(|| {
+                let (z, cmd) = &cases[k % cases.len()];
+                k += 1;
+                batch.set_state(0, z.map(|v| v as f32));
+                batch.cmd1[0] = cmd[0] as f32;
+                batch.cmd2[0] = cmd[1] as f32;
+                batch.arrival_mask[0] = 0b111;
+                kernel.step(black_box(&mut batch));
+            })
+        });
+    }
+    group.finish();
+
     let all = std::env::var("CQLARM_BENCH_ALL_ISAS").is_ok();
     eprintln!("chosen: {}", chosen());
     for choice in Choice::available().into_iter().filter(|&c| all || c == chosen().choice) {

@@ -18,6 +18,10 @@ pub struct Chosen {
     pub how: &'static str,
     /// Substeps per second of every candidate in the measurement (empty when set).
     pub measured: Vec<(Choice, f64)>,
+    /// A batch with at most this many lanes in use runs them one at a time in the width-1
+    /// build ([`LaneKernel::step_some`]): as many as one lane alone takes to cost what a whole
+    /// chunk of `choice` does, measured at start-up (below the chunk's width).
+    pub solo: usize,
 }
 
 impl std::fmt::Display for Chosen {
@@ -27,7 +31,7 @@ impl std::fmt::Display for Chosen {
             let all: Vec<String> = self.measured.iter().map(|(c, r)| format!("{c} {:.0}M", r / 1e6)).collect();
             write!(f, ": {} substeps/s on one core", all.join(", "))?;
         }
-        write!(f, ")")
+        write!(f, "; up to {} lanes in use run alone)", self.solo)
     }
 }
 
@@ -37,7 +41,7 @@ impl std::fmt::Display for Chosen {
 pub fn chosen() -> &'static Chosen {
     static CHOSEN: OnceLock<Chosen> = OnceLock::new();
     CHOSEN.get_or_init(|| match Choice::from_env() {
-        Some(Ok(choice)) => Chosen { choice, how: crate::simd::CHOICE_VAR, measured: Vec::new() },
+        Some(Ok(choice)) => Chosen { choice, how: crate::simd::CHOICE_VAR, measured: Vec::new(), solo: calibrate_solo(choice) },
         _ => calibrate(),
     })
 }
@@ -75,5 +79,42 @@ pub fn calibrate() -> Chosen {
     let substeps = (ARMS * PERIODS) as f64 * arm.substeps() as f64;
     let measured: Vec<(Choice, f64)> = candidates.iter().zip(&best).map(|(&c, t)| (c, substeps / t.as_secs_f64().max(1e-9))).collect();
     let choice = measured.iter().max_by(|a, b| a.1.total_cmp(&b.1)).expect("Generic is always a candidate").0;
-    Chosen { choice, how: "measured", measured }
+    Chosen { choice, how: "measured", measured, solo: calibrate_solo(choice) }
+}
+
+/// How many lanes in use `choice` runs one at a time: the whole chunk's time over one lane's
+/// alone in the width-1 build (best of 7 rounds, the same start states), below the chunk's width.
+pub fn calibrate_solo(choice: Choice) -> usize {
+    const PERIODS: usize = 8;
+    let (arm, world) = (ArmParams::default(), World::default());
+    let mut rng = crate::rng::stream(0x5010, &[]);
+    let n = choice.lanes;
+    let mut chunk = ArmBatch::new(n);
+    for i in 0..n {
+        let z = super::sampler::start_state(&mut rng, &arm, &world, 0).expect("the default world has free start states");
+        chunk.set_state(i, z.map(|v| v as f32));
+        chunk.cmd1[i] = 0.05;
+        chunk.arrival_mask[i] = 0b001;
+    }
+    let mut one = ArmBatch::new(1);
+    one.set_state(0, chunk.state(0));
+    one.cmd1[0] = 0.05;
+    one.arrival_mask[0] = 0b001;
+    let wide = LaneKernel::with_choice_of(&arm, Some(&world), choice);
+    let alone = wide.clone().with_solo(usize::MAX);
+    let time = |kernel: &LaneKernel, template: &ArmBatch| {
+        let mut batch = template.clone();
+        let t = Instant::now();
+        for _ in 0..PERIODS {
+            batch.clone_from(template);
+            kernel.step(&mut batch);
+        }
+        t.elapsed()
+    };
+    let (mut t_chunk, mut t_one) = (Duration::MAX, Duration::MAX);
+    for _ in 0..7 {
+        t_chunk = t_chunk.min(time(&wide, &chunk));
+        t_one = t_one.min(time(&alone, &one));
+    }
+    ((t_chunk.as_secs_f64() / t_one.as_secs_f64().max(1e-12)) as usize).min(n - 1)
 }

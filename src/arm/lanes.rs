@@ -122,6 +122,22 @@ impl<'a> View<'a> {
         self.th1.len()
     }
 
+    /// Lane `i` alone.
+    fn lane(&mut self, i: usize) -> View<'_> {
+        let r = i..i + 1;
+        View {
+            th1: &mut self.th1[r.clone()],
+            thd1: &mut self.thd1[r.clone()],
+            th2: &mut self.th2[r.clone()],
+            thd2: &mut self.thd2[r.clone()],
+            cmd1: &self.cmd1[r.clone()],
+            cmd2: &self.cmd2[r.clone()],
+            arrival_mask: &self.arrival_mask[r.clone()],
+            event: &mut self.event[r.clone()],
+            substep: &mut self.substep[r],
+        }
+    }
+
     fn split_at(self, mid: usize) -> (View<'a>, View<'a>) {
         let (th1a, th1b) = self.th1.split_at_mut(mid);
         let (thd1a, thd1b) = self.thd1.split_at_mut(mid);
@@ -185,6 +201,10 @@ pub struct LaneKernel {
     l2: f32,
     geometry: Option<Geometry>,
     choice: Choice,
+    /// A batch (or the lanes in use of [`LaneKernel::step_some`]) of at most this many lanes
+    /// runs them one at a time in the width-1 build: a lone arm need not pay for a chunk's
+    /// other lanes. Measured at start-up ([`super::choice::Chosen::solo`]).
+    solo: usize,
 }
 
 /// Smallest number of arms worth handing to another thread.
@@ -195,7 +215,8 @@ impl LaneKernel {
     /// `arm` must be validated ([`ArmParams::validate`]). It runs this machine's [`chosen`](super::choice::chosen)
     /// instruction set and lane width.
     pub fn new(arm: &ArmParams, world: Option<&World>) -> Self {
-        Self::with_choice_of(arm, world, super::choice::chosen().choice)
+        let chosen = super::choice::chosen();
+        Self::with_choice_of(arm, world, chosen.choice).with_solo(chosen.solo)
     }
 
     /// The kernel for this arm, run with `choice` (one this CPU can run).
@@ -229,7 +250,20 @@ impl LaneKernel {
             l2: p.l2 as f32,
             geometry,
             choice,
+            solo: 0,
         }
+    }
+
+    /// The same kernel with another bound for the width-1 path (for tests and benchmarks:
+    /// 0 never takes it, `usize::MAX` always). Results are bit-identical.
+    pub fn with_solo(mut self, solo: usize) -> Self {
+        self.solo = solo;
+        self
+    }
+
+    /// The bound for the width-1 path.
+    pub fn solo(&self) -> usize {
+        self.solo
     }
 
     /// The same kernel with another instruction set and lane width (for tests and
@@ -252,8 +286,33 @@ impl LaneKernel {
 
     /// One control period for every arm of the batch, on the calling thread.
     pub fn step(&self, batch: &mut ArmBatch) {
-        let view = batch.view();
-        period_dispatch(self, view);
+        self.period(batch.view());
+    }
+
+    /// A view's period: lane by lane in the width-1 build when it is small, else in chunks.
+    fn period(&self, view: View<'_>) {
+        if view.len() <= self.solo {
+            period_x1(self.choice.isa, self, view);
+        } else {
+            period_dispatch(self, view);
+        }
+    }
+
+    /// One control period for the arms with `in_use[i]` set, on the calling thread; the other
+    /// lanes' outputs are unspecified (their state may or may not move). With few lanes in use
+    /// (at most [`LaneKernel::solo`]) each runs alone in the width-1 build and the others are
+    /// skipped; otherwise the whole batch runs in chunks. A lane's result is the same bits
+    /// either way.
+    pub fn step_some(&self, batch: &mut ArmBatch, in_use: impl Fn(usize) -> bool) {
+        let n = batch.len();
+        let used = (0..n).filter(|&i| in_use(i)).count();
+        if used > self.solo || used == n {
+            return self.step(batch);
+        }
+        let mut view = batch.view();
+        for i in (0..n).filter(|&i| in_use(i)) {
+            period_x1(self.choice.isa, self, view.lane(i));
+        }
     }
 
     /// One control period for every arm of the batch, split over rayon's current pool.
@@ -263,7 +322,7 @@ impl LaneKernel {
 
     fn step_split(&self, view: View<'_>) {
         if view.len() < 2 * MIN_SPLIT {
-            period_dispatch(self, view);
+            self.period(view);
         } else {
             // Split on a chunk boundary; the split points do not change any lane's result.
             let mid = (view.len() / 2).div_ceil(W16) * W16;
@@ -287,8 +346,16 @@ fn period_dispatch(kernel: &LaneKernel, view: View<'_>) {
     }
 }
 
+multiversion!(fn period_x1(kernel: &LaneKernel, view: View<'_>) => period_all1);
 multiversion!(fn period_x8(kernel: &LaneKernel, view: View<'_>) => period_all8);
 multiversion!(fn period_x16(kernel: &LaneKernel, view: View<'_>) => period_all16);
+
+/// The width-1 build: the same source on one lane, the lone arm's path (its operations those
+/// of every lane of a chunk, so its bits too).
+#[inline(always)]
+fn period_all1(kernel: &LaneKernel, view: View<'_>) {
+    period_all::<1, F32s<1>>(kernel, view)
+}
 
 #[inline(always)]
 fn period_all8(kernel: &LaneKernel, view: View<'_>) {

@@ -171,7 +171,8 @@ pub fn period<P: Policy>(rules: &TrialRules, kernel: &LaneKernel, batch: &mut Ar
             None => park(batch, lane),
         }
     }
-    kernel.step(batch);
+    // Idle lanes are parked; with few trials left only theirs run (the width-1 path).
+    kernel.step_some(batch, |lane| lanes.trials[lane].is_some());
     for (lane, (trial, step)) in lanes.trials.iter_mut().zip(&mut lanes.steps).enumerate() {
         *step = trial.as_mut().map(|t| rules.step(batch, lane, t));
     }

@@ -105,7 +105,7 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
 fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64, io_seconds: f64, restored: &[String]) -> Result<(), SweepError> {
     let path = top.file("sessions.jsonl");
     let mut text = std::fs::read_to_string(&path).unwrap_or_default();
-    let mut line = serde_json::json!({"pid": std::process::id(), "simd": crate::arm::choice::chosen().choice.to_string(), "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds, "io_seconds": io_seconds});
+    let mut line = serde_json::json!({"pid": std::process::id(), "simd": crate::arm::choice::chosen().choice.to_string(), "solo": crate::arm::choice::chosen().solo, "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds, "io_seconds": io_seconds});
     if !restored.is_empty() {
         line["restored_manifests"] = serde_json::json!(restored);
     }

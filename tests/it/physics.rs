@@ -257,9 +257,14 @@ fn non_finite_state_is_an_event_never_propagated() {
 /// batch of `size` random arms, stepped on `threads` threads with instruction set and lane
 /// width `choice`.
 fn trajectory(who: u64, lane: usize, size: usize, threads: usize, choice: Choice) -> Vec<([u32; 4], u8, u8)> {
+    trajectory_solo(who, lane, size, threads, choice, 0)
+}
+
+/// [`trajectory`] with batches of at most `solo` arms run one at a time in the width-1 build.
+fn trajectory_solo(who: u64, lane: usize, size: usize, threads: usize, choice: Choice, solo: usize) -> Vec<([u32; 4], u8, u8)> {
     let arm = ArmParams::default();
     let world = World::default();
-    let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice);
+    let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice).with_solo(solo);
     // Arm ids: `who` at `lane`, the others get ids that differ from it.
     let ids: Vec<u64> = (0..size).map(|i| if i == lane { who } else { 1_000_000 + i as u64 * 7 + size as u64 }).collect();
     let mut rngs: Vec<_> = ids.iter().map(|&id| stream(5, &[id])).collect();
@@ -290,6 +295,11 @@ fn trajectory(who: u64, lane: usize, size: usize, threads: usize, choice: Choice
 fn arm_trajectory_is_bitwise_identical_across_lanes_batch_sizes_threads_isas_and_lane_widths() {
     let alone = trajectory(42, 0, 1, 1, Choice { isa: Isa::Generic, lanes: 8 });
     assert!(alone.iter().any(|t| t.1 != 0), "the trajectory should include events");
+    // The width-1 build, alone and for a small batch, under every instruction set.
+    for &choice in &Choice::available() {
+        assert_eq!(trajectory_solo(42, 0, 1, 1, choice, usize::MAX), alone, "width 1, {choice}");
+        assert_eq!(trajectory_solo(42, 3, 7, 1, choice, usize::MAX), alone, "width 1, lane 3 of 7, {choice}");
+    }
     let choices = Choice::available();
     assert_eq!(choices.len(), 2 * Isa::available().len(), "every instruction set at 8 and 16 lanes");
     for (lane, size) in [(3, 7), (37, 64), (500, 1000), (999, 1000)] {
@@ -333,6 +343,62 @@ fn every_lane_of_a_batch_is_bitwise_identical_across_isas_and_lane_widths() {
     assert!(events > 100, "the periods should include many events ({events})");
     for choice in Choice::available() {
         assert!(run(choice) == want, "{choice} differs from genericx8");
+    }
+    // Every lane alone in the width-1 build: the same bits.
+    let solo = |choice: Choice| {
+        let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice).with_solo(usize::MAX);
+        let mut rng = stream(11, &[]);
+        let mut batch = ArmBatch::new(37);
+        let mut out = Vec::new();
+        for period in 0..60 {
+            for i in 0..batch.len() {
+                if period == 0 || batch.event[i] != 0 {
+                    let z = sampler::start_state(&mut rng, &arm, &world, 0).unwrap();
+                    batch.set_state(i, z.map(|v| v as f32));
+                    batch.arrival_mask[i] = (i % 8) as u8;
+                }
+                batch.cmd1[i] = random_action(&mut rng) as f32;
+                batch.cmd2[i] = random_action(&mut rng) as f32;
+            }
+            kernel.step(&mut batch);
+            out.push((0..batch.len()).map(|i| (batch.state(i).map(f32::to_bits), batch.event[i], batch.substep[i])).collect::<Vec<_>>());
+        }
+        out
+    };
+    for choice in Choice::available() {
+        assert!(solo(choice) == want, "width 1 under {choice} differs from genericx8");
+    }
+}
+
+/// `step_some` with few lanes in use steps only those, each alone in the width-1 build, and
+/// gives them the bits of a whole-batch step; with many in use it steps the batch.
+#[test]
+fn step_some_gives_the_lanes_in_use_the_bits_of_a_whole_step() {
+    let arm = ArmParams::default();
+    let world = World::default();
+    let mut rng = stream(12, &[]);
+    let mut template = ArmBatch::new(16);
+    for i in 0..16 {
+        let z = sampler::start_state(&mut rng, &arm, &world, 0).unwrap();
+        template.set_state(i, z.map(|v| v as f32));
+        template.cmd1[i] = random_action(&mut rng) as f32;
+        template.cmd2[i] = random_action(&mut rng) as f32;
+        template.arrival_mask[i] = 0b111;
+    }
+    let kernel = LaneKernel::new(&arm, Some(&world)).with_solo(2);
+    let mut whole = template.clone();
+    kernel.step(&mut whole);
+    for used in [vec![5], vec![0, 15], vec![1, 2, 3, 9]] {
+        let mut some = template.clone();
+        kernel.step_some(&mut some, |i| used.contains(&i));
+        for &i in &used {
+            assert_eq!(some.state(i).map(f32::to_bits), whole.state(i).map(f32::to_bits), "lane {i} of {used:?}");
+            assert_eq!((some.event[i], some.substep[i]), (whole.event[i], whole.substep[i]));
+        }
+        if used.len() <= 2 {
+            let idle = (0..16).find(|i| !used.contains(i)).unwrap();
+            assert_eq!(some.state(idle), template.state(idle), "a lane not in use is skipped");
+        }
     }
 }
 
