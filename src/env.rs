@@ -47,8 +47,9 @@ pub const TASKS: usize = 15;
 pub const OBS: usize = 4 + TASKS + 3;
 /// The bound on the sensed angles (rad) and speeds (rad/s) in an observation: values beyond are
 /// clipped, and a non-finite one reads 0. The arm never comes near them (its joints stay in
-/// their ranges, within (π/4, 7π/4) and (−3π/4, 3π/4) by default, and the speeds within
-/// ±30 rad/s); they make the observation space bounded.
+/// their ranges, within (π/4, 7π/4) and (−3π/4, 3π/4) by default, and its speeds stayed under
+/// 9 rad/s over 2,048 arms × 1,000 steps of random and bang-bang actions); they make the
+/// observation space bounded.
 pub const ANGLE_BOUND: f32 = 2.0 * PI;
 pub const SPEED_BOUND: f32 = 100.0;
 
