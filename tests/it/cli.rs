@@ -437,7 +437,8 @@ fn cqlarm_simd_sets_the_choice_and_a_bad_value_is_refused_in_one_line() {
     let set = run(Some("genericx16"));
     assert!(set.status.success(), "{}", String::from_utf8_lossy(&set.stderr));
     let text = String::from_utf8(set.stdout).unwrap();
-    assert!(text.lines().any(|l| l == "simd: genericx16 (CQLARM_SIMD)"), "{text}");
+    // The choice as set, and the width-1 bound measured for it.
+    assert!(text.lines().any(|l| l.starts_with("simd: genericx16 (CQLARM_SIMD; up to ") && l.ends_with(" lanes in use run alone)")), "{text}");
     assert!(!out.join("sweep").exists(), "a dry run writes nothing");
     let measured = String::from_utf8(run(None).stdout).unwrap();
     let line = measured.lines().find(|l| l.starts_with("simd: ")).expect("a simd line");
