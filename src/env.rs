@@ -99,6 +99,14 @@ impl TaskChoice {
         Ok(TaskChoice::Sampled(cumulative.into()))
     }
 
+    /// A fixed task must be one of [`task_list`]'s.
+    fn check(&self) -> Result<(), EnvError> {
+        match self {
+            TaskChoice::Fixed(t) if *t as usize >= TASKS => Err(EnvError::Argument(format!("task index {t} out of range (there are {TASKS} tasks)"))),
+            _ => Ok(()),
+        }
+    }
+
     fn draw(&self, rng: &mut Xoshiro256PlusPlus) -> u8 {
         match self {
             TaskChoice::Fixed(t) => *t,
@@ -266,11 +274,7 @@ impl VecEnv {
         if num_envs == 0 {
             return Err(EnvError::Argument("num_envs must be at least 1".into()));
         }
-        if let TaskChoice::Fixed(t) = choice {
-            if t as usize >= TASKS {
-                return Err(EnvError::Argument(format!("task index {t} out of range (there are {TASKS} tasks)")));
-            }
-        }
+        choice.check()?;
         let mut exp = exp.clone();
         exp.composite = tasks::all_composites();
         exp.validate()?;
@@ -337,11 +341,7 @@ impl VecEnv {
         for i in 0..self.len {
             if mask.is_none_or(|m| m[i]) {
                 let c = choice(i);
-                if let TaskChoice::Fixed(t) = c {
-                    if t as usize >= TASKS {
-                        return Err(EnvError::Argument(format!("task index {t} out of range (there are {TASKS} tasks)")));
-                    }
-                }
+                c.check()?;
                 self.shards[i / self.shard_len].lanes[i % self.shard_len].choice = c;
             }
         }

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use cqlarm::env::{self, Autoreset, EnvError, Info, Out, TaskChoice, OBS, TASKS};
+use cqlarm::env::{self, Autoreset, EnvError, Info, Out, TaskChoice, OBS};
 use cqlarm::experiment::{Experiment, Overrides, Scale};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
@@ -90,8 +90,8 @@ fn autoreset(mode: &str) -> PyResult<Autoreset> {
 
 fn choice(task: Option<u8>, weights: Option<Vec<f64>>) -> PyResult<TaskChoice> {
     match (task, weights) {
-        (Some(t), None) if (t as usize) < TASKS => Ok(TaskChoice::Fixed(t)),
-        (Some(t), None) => Err(value_error(format!("task index {t} out of range (there are {TASKS} tasks)"))),
+        // The core checks the index (cqlarm::env::VecEnv::new).
+        (Some(t), None) => Ok(TaskChoice::Fixed(t)),
         (None, Some(w)) => TaskChoice::sampled(&w).map_err(env_error),
         _ => Err(value_error("give either a task index or task weights")),
     }

@@ -318,8 +318,9 @@ fn arm_trajectory_is_bitwise_identical_across_lanes_batch_sizes_threads_isas_and
 fn every_lane_of_a_batch_is_bitwise_identical_across_isas_and_lane_widths() {
     let arm = ArmParams::default();
     let world = World::default();
-    let run = |choice: Choice| {
-        let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice);
+    // Batches of at most `solo` lanes run them one at a time in the width-1 build.
+    let run_solo = |choice: Choice, solo: usize| {
+        let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice).with_solo(solo);
         let mut rng = stream(11, &[]);
         let mut batch = ArmBatch::new(37);
         let mut out = Vec::new();
@@ -338,6 +339,7 @@ fn every_lane_of_a_batch_is_bitwise_identical_across_isas_and_lane_widths() {
         }
         out
     };
+    let run = |choice: Choice| run_solo(choice, 0);
     let want = run(Choice { isa: Isa::Generic, lanes: 8 });
     let events: usize = want.iter().flatten().filter(|l| l.1 != 0).count();
     assert!(events > 100, "the periods should include many events ({events})");
@@ -345,28 +347,8 @@ fn every_lane_of_a_batch_is_bitwise_identical_across_isas_and_lane_widths() {
         assert!(run(choice) == want, "{choice} differs from genericx8");
     }
     // Every lane alone in the width-1 build: the same bits.
-    let solo = |choice: Choice| {
-        let kernel = LaneKernel::new(&arm, Some(&world)).with_choice(choice).with_solo(usize::MAX);
-        let mut rng = stream(11, &[]);
-        let mut batch = ArmBatch::new(37);
-        let mut out = Vec::new();
-        for period in 0..60 {
-            for i in 0..batch.len() {
-                if period == 0 || batch.event[i] != 0 {
-                    let z = sampler::start_state(&mut rng, &arm, &world, 0).unwrap();
-                    batch.set_state(i, z.map(|v| v as f32));
-                    batch.arrival_mask[i] = (i % 8) as u8;
-                }
-                batch.cmd1[i] = random_action(&mut rng) as f32;
-                batch.cmd2[i] = random_action(&mut rng) as f32;
-            }
-            kernel.step(&mut batch);
-            out.push((0..batch.len()).map(|i| (batch.state(i).map(f32::to_bits), batch.event[i], batch.substep[i])).collect::<Vec<_>>());
-        }
-        out
-    };
     for choice in Choice::available() {
-        assert!(solo(choice) == want, "width 1 under {choice} differs from genericx8");
+        assert!(run_solo(choice, usize::MAX) == want, "width 1 under {choice} differs from genericx8");
     }
 }
 
