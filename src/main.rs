@@ -392,7 +392,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             })?;
             bar.finish_and_clear();
             let summaries = match finish {
-                cqlarm::sweep::Finish::Done(s) => s,
+                cqlarm::sweep::Finish::Done { summaries, floor } => {
+                    if let Some(f) = floor {
+                        eprintln!("{}", f.line());
+                    }
+                    summaries
+                }
                 cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
                     eprintln!("stopped: every learner at the end of a cycle ({learner_cycles_done} of {learner_cycles} learner-cycles done), checkpointed there: continue with --resume");
                     // 128 + SIGTERM: the status a scheduler expects of a job it asked to stop.

@@ -351,11 +351,12 @@ fn sweep(
     }
     let finish = py.detach(|| worker.join()).map_err(|_| PyRuntimeError::new_err("the sweep panicked"))?.map_err(value_error)?;
     match finish {
-        cqlarm::sweep::Finish::Done(s) => {
+        cqlarm::sweep::Finish::Done { summaries, floor } => {
             if let Some(cb) = &progress {
                 cb.call1(py, (total, total, rate.load(Ordering::Relaxed)))?;
             }
-            Ok(format!("{} learners done: {}", s.len(), out.join("summary.csv").display()))
+            let floor = floor.map(|f| format!("; {}", f.line())).unwrap_or_default();
+            Ok(format!("{} learners done: {}{floor}", summaries.len(), out.join("summary.csv").display()))
         }
         cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
             let why = format!("stopped at the end of every learner's cycle ({learner_cycles_done} of {learner_cycles} learner-cycles done), checkpointed: continue with resume=True");

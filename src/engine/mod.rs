@@ -36,7 +36,7 @@ use crate::tasks::Task;
 
 pub use metrics::{bias_columns, gating_columns, CycleMetrics, MetricsTable};
 use rollout::{Lanes, Policy, Step, Trial, TrialRules};
-pub use scheduler::{run_engines, Boundary};
+pub use scheduler::{run_engines, Alone, Boundary, Timing};
 
 /// Stream ids under a learner's seed.
 const TASK_ORDER: u64 = 1;

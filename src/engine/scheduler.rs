@@ -16,8 +16,9 @@
 //! A learner's results depend only on its own streams (the engine's header), so neither the
 //! order in which groups run nor the thread that runs them changes a bit.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
+use std::time::Instant;
 
 use super::{group_periods, Engine, EngineError, Group, Run};
 use crate::arm::lanes::LaneKernel;
@@ -41,18 +42,38 @@ pub struct Boundary<'a> {
     pub last: bool,
 }
 
+/// The time a learner spent as the only one inside a cycle in its group: the speed of a
+/// chunk that serves one learner, which sets a sweep's floor (`sweep::Floor`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Alone {
+    pub seconds: f64,
+    pub steps: u64,
+}
+
+/// Where the workers' time went in one [`run_engines`] call.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// Per engine, per learner (as in its `runs`): its time alone in its group.
+    pub alone: Vec<Vec<Alone>>,
+    /// The seconds the workers spent on groups (periods and `on_cycle`), summed over them:
+    /// the work a perfect schedule would share out over `threads`.
+    pub busy_seconds: f64,
+    pub threads: usize,
+}
+
 /// Trains the learners of `engines` without a barrier between their cycles: each learner
 /// runs at most `cycles` more cycles (all it has left with `None`), and none begins a cycle
 /// after `stop` is set. `on_cycle` sees every learner's every boundary, on the worker thread
 /// that reached it. The first error it or the engine returns is returned once every other
 /// learner has reached its next boundary (marked `last`): only the learners of a group
-/// whose engine failed are left inside a cycle.
-pub fn run_engines<E, F>(engines: &mut [Engine], cycles: Option<u32>, stop: &AtomicBool, on_cycle: F) -> Result<(), E>
+/// whose engine failed are left inside a cycle. Returns where the workers' time went.
+pub fn run_engines<E, F>(engines: &mut [Engine], cycles: Option<u32>, stop: &AtomicBool, on_cycle: F) -> Result<Timing, E>
 where
     E: From<EngineError> + Send,
     F: Fn(Boundary<'_>) -> Result<(), E> + Sync,
 {
-    let shared = Shared { stop, failed: AtomicBool::new(false), error: Mutex::new(None), on_cycle };
+    let alone = Mutex::new(engines.iter().map(|e| vec![Alone::default(); e.runs.len()]).collect());
+    let shared = Shared { stop, failed: AtomicBool::new(false), error: Mutex::new(None), on_cycle, alone, busy_nanos: AtomicU64::new(0) };
     let mut units = Vec::new();
     for (e, engine) in engines.iter_mut().enumerate() {
         let Engine { exp, rules, kernel, encoder, runs, group, groups } = engine;
@@ -80,17 +101,23 @@ where
     });
     match shared.error.into_inner().expect("no worker panicked holding it") {
         Some(e) => Err(e),
-        None => Ok(()),
+        None => Ok(Timing {
+            alone: shared.alone.into_inner().expect("no worker panicked holding it"),
+            busy_seconds: shared.busy_nanos.into_inner() as f64 * 1e-9,
+            threads: workers,
+        }),
     }
 }
 
 /// What every worker shares: the stop asked for, the first error and whether there is one,
-/// the caller's `on_cycle`.
+/// the caller's `on_cycle`, and the time accounts of [`Timing`].
 struct Shared<'s, E, F> {
     stop: &'s AtomicBool,
     failed: AtomicBool,
     error: Mutex<Option<E>>,
     on_cycle: F,
+    alone: Mutex<Vec<Vec<Alone>>>,
+    busy_nanos: AtomicU64,
 }
 
 impl<E, F> Shared<'_, E, F> {
@@ -130,7 +157,10 @@ where
                 (None, None) => return,
             };
         }
-        if let Err(e) = current.as_mut().expect("chosen above").run_to_boundary(shared) {
+        let busy = Instant::now();
+        let result = current.as_mut().expect("chosen above").run_to_boundary(shared);
+        shared.busy_nanos.fetch_add(busy.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        if let Err(e) = result {
             shared.fail(e.into());
             current = None;
         }
@@ -179,8 +209,21 @@ impl Unit<'_> {
         F: Fn(Boundary<'_>) -> Result<(), E>,
     {
         let exp = self.exp;
+        // A learner alone in its group (the others finished or paused) is timed: its
+        // periods are those of a chunk that serves one learner.
+        let mut inside = (0..self.runs.len()).filter(|&i| self.runs[i].in_cycle());
+        let lone = match (inside.next(), inside.next()) {
+            (Some(i), None) => Some((i, self.runs[i].agent_steps, Instant::now())),
+            _ => None,
+        };
         let (batch, lanes, mut policy) = self.group.training(exp, &self.rules.tasks, self.encoder, self.runs);
         group_periods(self.kernel.choice().isa, self.rules, self.kernel, batch, lanes, &mut policy, usize::MAX)?;
+        if let Some((i, steps, start)) = lone {
+            let mut alone = shared.alone.lock().expect("no worker panics holding it");
+            let account = &mut alone[self.engine][self.first + i];
+            account.seconds += start.elapsed().as_secs_f64();
+            account.steps += self.runs[i].agent_steps - steps;
+        }
         for i in 0..self.runs.len() {
             if !self.runs[i].cycle_ended(self.group.active[i]) {
                 continue;

@@ -4,7 +4,8 @@
 //!   any work, and described for `--dry-run`;
 //! - [`run`](mod@run): the orchestration — the engines' learners trained together without waiting for
 //!   each other, run directories, checkpoints and resume, the final evaluation;
-//! - [`summary`]: `summary.csv`, one row per learner.
+//! - [`summary`]: `summary.csv`, one row per learner;
+//! - [`floor`]: the bound under the wall time that the sweep states at its end.
 //!
 //! Checkpoints are written at cycle boundaries (atomically), so a killed sweep resumes with
 //! `--resume` and ends bit-identical to an uninterrupted one. A stop request (SIGTERM, SIGINT)
@@ -13,6 +14,7 @@
 //! subset of the learners, so shards can run on different machines (a Slurm job array) and
 //! `report` reads their directories together.
 
+pub mod floor;
 pub mod lock;
 pub mod plan;
 pub mod run;
@@ -20,6 +22,7 @@ pub mod slurm;
 pub mod status;
 pub mod summary;
 
+pub use floor::Floor;
 pub use plan::{Plan, PlanLearner, Request, Shard};
 pub use run::{run, Finish, Progress, SweepManifest};
 

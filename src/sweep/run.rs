@@ -12,6 +12,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::floor::Floor;
 use super::plan::Plan;
 use super::{lock, summary, SweepError};
 use crate::engine::eval::{Backend, Evaluator};
@@ -43,8 +44,9 @@ impl SweepManifest {
 /// How a sweep ended.
 #[derive(Debug)]
 pub enum Finish {
-    /// Every learner finished: the summaries in plan order (`summary.csv` written).
-    Done(Vec<Summary>),
+    /// Every learner finished: the summaries in plan order (`summary.csv` written), and the
+    /// floor under this process's wall time (none if it ran no step).
+    Done { summaries: Vec<Summary>, floor: Option<Floor> },
     /// A stop was requested: every learner's checkpoint is at the end of the cycle it was in.
     Stopped { learner_cycles_done: u64, learner_cycles: u64 },
 }
@@ -101,13 +103,27 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
 /// missing cycles — its training seconds, and `io_seconds`: the seconds the worker threads
 /// spent recording boundaries (metrics, checkpoints), summed over the threads; they overlap
 /// the other threads' training.
-/// `restored` lists the learners whose manifest a resume wrote again from the plan.
-fn log_session(top: &RunDir, resumed: bool, before: u64, ran: u64, seconds: f64, io_seconds: f64, restored: &[String]) -> Result<(), SweepError> {
+/// `restored` lists the learners whose manifest a resume wrote again from the plan; `floor`
+/// is the bound under its wall time.
+#[allow(clippy::too_many_arguments)]
+fn log_session(
+    top: &RunDir,
+    resumed: bool,
+    before: u64,
+    ran: u64,
+    seconds: f64,
+    io_seconds: f64,
+    restored: &[String],
+    floor: Option<&Floor>,
+) -> Result<(), SweepError> {
     let path = top.file("sessions.jsonl");
     let mut text = std::fs::read_to_string(&path).unwrap_or_default();
     let mut line = serde_json::json!({"pid": std::process::id(), "simd": crate::arm::choice::chosen().choice.to_string(), "solo": crate::arm::choice::chosen().solo, "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds, "io_seconds": io_seconds});
     if !restored.is_empty() {
         line["restored_manifests"] = serde_json::json!(restored);
+    }
+    if let Some(f) = floor {
+        line["floor"] = serde_json::to_value(f).expect("serialisable");
     }
     text.push_str(&line.to_string());
     text.push('\n');
@@ -132,8 +148,10 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     let mut engines: Vec<Engine> = Vec::new();
     let mut slots = Vec::new();
     let mut restored = Vec::new();
+    let mut names: Vec<Vec<String>> = Vec::new();
     for exp in &plan.experiments {
         let mut runs = Vec::new();
+        let mut named = Vec::new();
         for l in plan.learners.iter().filter(|l| l.variant == exp.variant) {
             let dir = RunDir::open(&out.join(&l.dir));
             let (run, rows) = if resume && dir.file("checkpoint.bin").exists() {
@@ -154,15 +172,18 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
             };
             slots.push(Slot { engine: engines.len(), index: runs.len(), dir, rows });
             runs.push(run);
+            named.push(l.dir.clone());
         }
         if !runs.is_empty() {
             engines.push(Engine::with_runs(exp.clone(), runs));
+            names.push(named);
         }
     }
 
     let start = Instant::now();
     let total = plan.learner_cycles();
     let cycles_before: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
+    let steps_before: Vec<Vec<u64>> = engines.iter().map(|e| e.runs.iter().map(|r| r.agent_steps).collect()).collect();
     // Each learner's boundary is recorded by the worker thread that reached it; the time
     // spent writing is summed over the workers.
     let offsets: Vec<usize> = engines.iter().scan(0, |n, e| Some(std::mem::replace(n, *n + e.runs.len()))).collect();
@@ -170,7 +191,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     let io_nanos = AtomicU64::new(0);
     // The counts and the report under one lock, so that the reports come in order.
     let progress = Mutex::new((cycles_before, 0u64, progress));
-    crate::engine::run_engines(&mut engines, None, stop, |b| -> Result<(), SweepError> {
+    let timing = crate::engine::run_engines(&mut engines, None, stop, |b| -> Result<(), SweepError> {
         let io_start = Instant::now();
         let cycle_steps = b.metrics.steps;
         let mut slot = slots[offsets[b.engine] + b.index].lock().expect("no worker panics holding it");
@@ -186,13 +207,16 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     })?;
     let slots: Vec<Slot> = slots.into_iter().map(|s| s.into_inner().expect("no worker panicked holding it")).collect();
     let io = std::time::Duration::from_nanos(io_nanos.into_inner());
+    let seconds = start.elapsed().as_secs_f64();
+    let steps: Vec<Vec<u64>> =
+        engines.iter().zip(&steps_before).map(|(e, before)| e.runs.iter().zip(before).map(|(r, b)| r.agent_steps - b).collect()).collect();
+    let floor = Floor::of(&names, &steps, &timing, seconds);
     if !engines.iter().all(Engine::finished) {
         // Stopped: every learner that has not finished was checkpointed at its boundary.
         let done: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-        log_session(&top, resume, cycles_before, done - cycles_before, start.elapsed().as_secs_f64(), io.as_secs_f64(), &restored)?;
+        log_session(&top, resume, cycles_before, done - cycles_before, seconds, io.as_secs_f64(), &restored, floor.as_ref())?;
         return Ok(Finish::Stopped { learner_cycles_done: done, learner_cycles: total });
     }
-    let seconds = start.elapsed().as_secs_f64();
 
     // Greedy evaluation of every learner: in parallel on the CPU, one after another on a GPU.
     let evaluate = |slot: &Slot, evaluator: &mut Evaluator| -> Result<Summary, SweepError> {
@@ -215,6 +239,6 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
     };
     summary::write_csv(&top.file("summary.csv"), plan, &summaries)?;
     let cycles_after: u64 = engines.iter().flat_map(|e| &e.runs).map(|r| r.cycles_done as u64).sum();
-    log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds, io.as_secs_f64(), &restored)?;
-    Ok(Finish::Done(summaries))
+    log_session(&top, resume, cycles_before, cycles_after - cycles_before, seconds, io.as_secs_f64(), &restored, floor.as_ref())?;
+    Ok(Finish::Done { summaries, floor })
 }

@@ -63,6 +63,45 @@ fn a_sweep_learner_equals_train_at_any_thread_count() {
     assert!(rows[0].starts_with("variant,seed,greedy_T1"));
 }
 
+/// Property (issue 29): the floor a sweep states holds for its own run. Its longest learner is
+/// the one with the most steps (summary.json), it ran no more of them alone than it ran, the
+/// work shared over the threads fits in the wall, and the bound is the larger of the two
+/// parts. A lone learner runs every step alone, within the wall.
+#[test]
+fn a_sweep_states_the_floor_under_its_wall() {
+    let dir = scratch("floor");
+    let floor = |out: &Path| -> serde_json::Value {
+        let sessions = String::from_utf8(read(&out.join("sessions.jsonl"))).unwrap();
+        let last: serde_json::Value = serde_json::from_str(sessions.lines().last().unwrap()).unwrap();
+        last["floor"].clone()
+    };
+    let many = dir.join("many");
+    let out = sweep(&many, &["--seeds", "5", "--threads", "2"]);
+    ok(&out);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("floor: the longest learner"), "no floor line: {}", String::from_utf8_lossy(&out.stderr));
+    let f = floor(&many);
+    let steps: Vec<(String, u64)> = (0..5)
+        .map(|s| {
+            let v: serde_json::Value = serde_json::from_slice(&read(&many.join(format!("baseline/seed-{s}/summary.json")))).unwrap();
+            (format!("baseline/seed-{s}"), v["agent_steps"].as_u64().unwrap())
+        })
+        .collect();
+    let most = steps.iter().map(|s| s.1).max().unwrap();
+    assert_eq!(f["steps"].as_u64().unwrap(), most, "{f}");
+    assert!(steps.iter().any(|(name, n)| *n == most && f["longest"] == name.as_str()), "{f}");
+    let x = |k: &str| f[k].as_f64().unwrap_or_else(|| panic!("no {k} in {f}"));
+    assert!(x("alone_steps") <= x("steps"), "{f}");
+    assert!(x("cpu_seconds") / x("threads") <= x("wall_seconds"), "{f}");
+    assert!(x("bound_seconds") >= x("cpu_seconds") / x("threads") && f["lone_seconds"].as_f64().is_none_or(|l| x("bound_seconds") >= l), "{f}");
+
+    let one = dir.join("one");
+    ok(&sweep(&one, &["--seeds", "1", "--threads", "1"]));
+    let f = floor(&one);
+    assert_eq!(f["alone_steps"], f["steps"], "a lone learner runs every step alone: {f}");
+    let x = |k: &str| f[k].as_f64().unwrap_or_else(|| panic!("no {k} in {f}"));
+    assert!(x("alone_seconds") <= x("wall_seconds") && x("lone_seconds") <= x("wall_seconds"), "{f}");
+}
+
 #[test]
 fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
     let dir = scratch("resume");
