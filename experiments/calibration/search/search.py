@@ -481,6 +481,27 @@ def cmd_best(args):
         print(json.dumps({"number": best.number, "set": best.user_attrs["set"], "measures": best.user_attrs["measures"]} if best else {}, indent=1))
 
 
+def cmd_enqueue(args):
+    """Put a hand-chosen point (a hypothesis) into the study: the next worker runs it first.
+    Unnamed parameters take the records' set (KNOWN[0])."""
+    study = open_study(args.storage, create=True)
+    point = dict(KNOWN[0])
+    for item in args.params:
+        name, sep, value = item.partition("=")
+        if not sep or name not in point:
+            sys.exit(f"error: {item!r} is not NAME=VALUE with NAME one of {', '.join(point)}")
+        try:
+            point[name] = float(value)
+        except ValueError:
+            sys.exit(f"error: {item!r}: {value!r} is not a number")
+    probe = {"sigma": (0.15, 0.5), "q_step": (0.1, 0.8), "gating_rate": (0.001, 0.03), "bias_ratio": (0.05, 0.5), "beta_start": (5.0, 40.0), "beta_end": (100.0, 400.0), "init_weight": (0.001, 0.05)}
+    for name, (lo, hi) in probe.items():
+        if not lo <= point[name] <= hi:
+            sys.exit(f"error: {name}={point[name]} is outside the search space [{lo}, {hi}]")
+    study.enqueue_trial(point)
+    print("enqueued: " + ", ".join(f"{k}={v:g}" for k, v in point.items()))
+
+
 def cmd_plot(args):
     import matplotlib
 
@@ -540,12 +561,14 @@ def main():
     b = sub.add_parser("best", help="print the best candidates (feasible first)")
     b.add_argument("--top", type=int, default=10)
     b.add_argument("--json", action="store_true", help="also print the best one's --set values as JSON")
+    e = sub.add_parser("enqueue", help="put a hand-chosen point into the study (run first by the next worker)")
+    e.add_argument("params", nargs="+", metavar="NAME=VALUE", help="e.g. gating_rate=0.0012 init_weight=0.03; the rest take the records' set")
     f = sub.add_parser("plot", help="the trade-off figure")
     f.add_argument("--out", default=str(HERE / "front.png"))
     args = p.parse_args()
     if args.first_seed < 1000 if hasattr(args, "first_seed") else False:
         sys.exit("error: --first-seed below 1000: the calibration seeds are 1000 and up (0-31 are the reported ones)")
-    {"run": cmd_run, "best": cmd_best, "plot": cmd_plot}[args.cmd](args)
+    {"run": cmd_run, "best": cmd_best, "enqueue": cmd_enqueue, "plot": cmd_plot}[args.cmd](args)
 
 
 if __name__ == "__main__":
