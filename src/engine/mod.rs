@@ -290,6 +290,7 @@ impl Group {
         tasks: &'a [Task],
         encoder: &'a LaneEncoder,
         runs: &'a mut [Run],
+        solo: usize,
     ) -> (&'a mut ArmBatch, &'a mut Lanes, Training<'a>) {
         let policy = Training {
             exp,
@@ -302,6 +303,7 @@ impl Group {
             next_cells: &mut self.next_cells,
             active: &mut self.active,
             boundary: false,
+            solo,
         };
         (&mut self.batch, &mut self.lanes, policy)
     }
@@ -356,6 +358,13 @@ impl Engine {
         engine
     }
 
+    /// Sets how many arms with a trial a group runs alone, one at a time at width 1 (the
+    /// physics, the coding, the draws, the updates); by default the start-up measurement's
+    /// [`LaneKernel::solo`]. For tests and benchmarks: results do not change, only speed.
+    pub fn set_solo(&mut self, solo: usize) {
+        self.kernel = self.kernel.clone().with_solo(solo);
+    }
+
     /// Sets the learners per group (at least 1), between cycles; results do not change, only
     /// speed.
     pub fn set_group(&mut self, learners: usize) {
@@ -392,7 +401,7 @@ impl Engine {
             for run in runs.iter_mut().filter(|r| !r.in_cycle()) {
                 run.begin_cycle(exp);
             }
-            let (batch, lanes, mut policy) = group.training(exp, &rules.tasks, encoder, runs);
+            let (batch, lanes, mut policy) = group.training(exp, &rules.tasks, encoder, runs, kernel.solo());
             // A learner whose cycle is over idles from there on (its cycle is not ended).
             let mut done = 0;
             while done < periods {
@@ -460,6 +469,9 @@ struct Training<'a> {
     active: &'a mut [u32],
     /// Set when a learner's last trial of its cycle has ended.
     boundary: bool,
+    /// Up to this many arms with a trial (the kernel's [`LaneKernel::solo`]) are coded,
+    /// drawn and learnt one at a time at width 1, not in W-lane blocks.
+    solo: usize,
 }
 
 impl Policy for Training<'_> {
@@ -487,11 +499,87 @@ impl Policy for Training<'_> {
 
     #[inline(always)]
     fn choose(&mut self, trials: &mut [Option<Trial>]) -> Result<(), EngineError> {
+        if trials.iter().filter(|t| t.is_some()).count() <= self.solo {
+            return self.choose_each::<1>(trials);
+        }
+        self.choose_each::<W>(trials)
+    }
+
+    #[inline(always)]
+    fn after(&mut self, trials: &mut [Option<Trial>], steps: &[Option<Step>], batch: &ArmBatch) -> Result<(), EngineError> {
+        let exp = self.exp;
+        let arms = exp.schedule.arms;
+        let alone = trials.iter().filter(|t| t.is_some()).count() <= self.solo;
+        // Every active arm's next observation (its sensor noise drawn in arm order), coded
+        // into CMAC cells W lanes at a time (a lane at a time when few arms are active).
+        for (lane, trial) in trials.iter().enumerate() {
+            self.observations[lane] = match trial {
+                Some(_) => observe(batch.state(lane), exp.learner.sensor_noise, &mut self.runs[lane / arms].arm_rngs[lane % arms]),
+                None => [0.0; 4],
+            };
+        }
+        if alone {
+            for (lane, trial) in trials.iter().enumerate() {
+                if trial.is_some() {
+                    self.next_cells[lane] = self.encoder.cells_one(self.observations[lane]);
+                }
+            }
+        } else {
+            self.encoder.cells_batch(self.observations, self.next_cells);
+        }
+        // The target's weights at y (of the likely next module) for every arm first, so that
+        // their misses overlap each other and the updates before them.
+        for (lane, (trial, step)) in trials.iter().zip(steps).enumerate() {
+            if let (Some(t), Some(step)) = (trial, step) {
+                self.prefetch_y(lane, t, step);
+            }
+        }
+        if exp.learner.architecture == Architecture::Monolithic {
+            // Learn, one arm after another.
+            for (lane, (trial, step)) in trials.iter_mut().zip(steps).enumerate() {
+                if let (Some(t), Some(step)) = (trial.as_mut(), step) {
+                    self.learn(lane, t, step);
+                }
+            }
+            return Ok(());
+        }
+        // Learn, W arms at a time, each of another learner: arm 0 of every learner, then
+        // arm 1, … . A learner's arms learn in their order, and any two arms of one batch
+        // read and write different tables. (Few arms: one at a time, at width 1.)
+        let mut lanes = [0usize; W];
+        for a in 0..arms {
+            let mut n = 0;
+            for lane in (a..trials.len()).step_by(arms) {
+                if trials[lane].is_some() && steps[lane].is_some() {
+                    lanes[n] = lane;
+                    n += 1;
+                }
+                if n == W {
+                    self.learn_arms::<W>(&lanes, trials, steps);
+                    n = 0;
+                }
+            }
+            if alone || n <= self.solo {
+                for &lane in &lanes[..n] {
+                    self.learn_arms::<1>(&[lane], trials, steps);
+                }
+            } else {
+                self.learn_arms::<W>(&lanes[..n], trials, steps);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Training<'_> {
+    /// [`Policy::choose`] with the action draws of N arms at a time, side by side (each
+    /// arm's uniforms drawn from its own stream as it comes: the same draws as one arm at a
+    /// time, at any N).
+    #[inline(always)]
+    fn choose_each<const N: usize>(&mut self, trials: &mut [Option<Trial>]) -> Result<(), EngineError> {
         let arms = self.exp.schedule.arms;
-        // The action draws of W arms at a time, side by side (each arm's uniforms drawn from
-        // its own stream as it comes: the same draws as one arm at a time).
-        let mut draws = ActionDraws::default();
-        let mut drawn = [0usize; W];
+        let mut draws = ActionDraws::<N>::default();
+        let mut drawn = [0usize; N];
         for lane in 0..trials.len() {
             let Some(t) = &trials[lane] else { continue };
             // The update after the physics reads every module at x: its misses are started
@@ -513,64 +601,12 @@ impl Policy for Training<'_> {
         }
         Ok(())
     }
-
-    #[inline(always)]
-    fn after(&mut self, trials: &mut [Option<Trial>], steps: &[Option<Step>], batch: &ArmBatch) -> Result<(), EngineError> {
-        let exp = self.exp;
-        let arms = exp.schedule.arms;
-        // Every active arm's next observation (its sensor noise drawn in arm order), coded
-        // into CMAC cells W lanes at a time.
-        for (lane, trial) in trials.iter().enumerate() {
-            self.observations[lane] = match trial {
-                Some(_) => observe(batch.state(lane), exp.learner.sensor_noise, &mut self.runs[lane / arms].arm_rngs[lane % arms]),
-                None => [0.0; 4],
-            };
-        }
-        self.encoder.cells_batch(self.observations, self.next_cells);
-        // The target's weights at y (of the likely next module) for every arm first, so that
-        // their misses overlap each other and the updates before them.
-        for (lane, (trial, step)) in trials.iter().zip(steps).enumerate() {
-            if let (Some(t), Some(step)) = (trial, step) {
-                self.prefetch_y(lane, t, step);
-            }
-        }
-        if exp.learner.architecture == Architecture::Monolithic {
-            // Learn, one arm after another.
-            for (lane, (trial, step)) in trials.iter_mut().zip(steps).enumerate() {
-                if let (Some(t), Some(step)) = (trial.as_mut(), step) {
-                    self.learn(lane, t, step);
-                }
-            }
-            return Ok(());
-        }
-        // Learn, W arms at a time, each of another learner: arm 0 of every learner, then
-        // arm 1, … . A learner's arms learn in their order, and any two arms of one batch
-        // read and write different tables.
-        let mut lanes = [0usize; W];
-        for a in 0..arms {
-            let mut n = 0;
-            for lane in (a..trials.len()).step_by(arms) {
-                if trials[lane].is_some() && steps[lane].is_some() {
-                    lanes[n] = lane;
-                    n += 1;
-                }
-                if n == W {
-                    self.learn_arms(&lanes, trials, steps);
-                    n = 0;
-                }
-            }
-            if n > 0 {
-                self.learn_arms(&lanes[..n], trials, steps);
-            }
-        }
-        Ok(())
-    }
 }
 
 /// The actions of the arms in `draws` (pushed from lanes `lanes`, in order) set on their
 /// trials.
 #[inline(always)]
-fn set_actions(trials: &mut [Option<Trial>], lanes: &[usize; W], draws: &mut ActionDraws) {
+fn set_actions<const N: usize>(trials: &mut [Option<Trial>], lanes: &[usize; N], draws: &mut ActionDraws<N>) {
     let n = draws.len();
     let actions = draws.draw();
     for (&lane, actions) in lanes[..n].iter().zip(actions) {
@@ -625,18 +661,18 @@ impl Training<'_> {
         self.end_step(lane, t, step, next_module);
     }
 
-    /// [`Training::learn`] of the arms in `lanes` (at most W, each of another learner),
+    /// [`Training::learn`] of the arms in `lanes` (at most N, each of another learner),
     /// stage by stage for all of them, so that their chains of dependent operations run side
     /// by side: every next module drawn (the priors' softmaxes and the draws lane-wise), every
     /// update prepared, every prior and posterior normalised lane-wise, every update
     /// applied. Each arm's update is `Learner::update`'s, bit for bit, and its draw the one
     /// `draw_module` makes from its stream.
     #[inline(always)]
-    fn learn_arms(&mut self, lanes: &[usize], trials: &mut [Option<Trial>], steps: &[Option<Step>]) {
+    fn learn_arms<const N: usize>(&mut self, lanes: &[usize], trials: &mut [Option<Trial>], steps: &[Option<Step>]) {
         let exp = self.exp;
         let (arms, m) = (exp.schedule.arms, exp.learner.modules);
-        debug_assert!(lanes.len() <= W && lanes.windows(2).all(|w| w[0] / arms < w[1] / arms), "W arms at most, of different learners");
-        let one = F32s::splat(1.0);
+        debug_assert!(lanes.len() <= N && lanes.windows(2).all(|w| w[0] / arms < w[1] / arms), "N arms at most, of different learners");
+        let one = F32s::<N>::splat(1.0);
         let arm = |lane: usize| (trials[lane].as_ref().expect("an arm with a trial"), steps[lane].as_ref().expect("and a step"));
         // sel(t+1) ~ g(τ, u') of every arm whose trial goes on.
         let mut g = [F32s::splat(0.0); MAX_MODULES];
@@ -657,7 +693,7 @@ impl Training<'_> {
         // Each update's target and predictions, the prior's and posterior's logits
         // transposed (a step that learns nothing skips its update, as in `learn`); kept with
         // the step's kind and phase for its application.
-        let mut prepared = [None; W];
+        let mut prepared = [None; N];
         let mut logits = [[F32s::splat(0.0); MAX_MODULES]; 2];
         for (s, &lane) in lanes.iter().enumerate() {
             let (t, step) = arm(lane);

@@ -216,7 +216,7 @@ impl Unit<'_> {
             (Some(i), None) => Some((i, self.runs[i].agent_steps, Instant::now())),
             _ => None,
         };
-        let (batch, lanes, mut policy) = self.group.training(exp, &self.rules.tasks, self.encoder, self.runs);
+        let (batch, lanes, mut policy) = self.group.training(exp, &self.rules.tasks, self.encoder, self.runs, self.kernel.solo());
         group_periods(self.kernel.choice().isa, self.rules, self.kernel, batch, lanes, &mut policy, usize::MAX)?;
         if let Some((i, steps, start)) = lone {
             let mut alone = shared.alone.lock().expect("no worker panics holding it");

@@ -6,7 +6,8 @@
 //! [`Learner::apply`]); [`Learner::draw_module`] and [`reference::draw_actions`] are the
 //! stochastic switch and the Boltzmann action selector, one arm at a time. The engine takes
 //! the draws and softmaxes of up to W arms together, an arm to a vector lane
-//! ([`ActionDraws`], [`softmax_lanes`], [`draw_lanes`]), with the same bits.
+//! ([`ActionDraws`], [`softmax_lanes`], [`draw_lanes`]), with the same bits; the same code at
+//! width 1 serves an arm alone, without a W-lane block.
 
 pub mod config;
 pub mod reference;
@@ -240,7 +241,7 @@ impl Learner {
     /// (from `rng`, now, in the same order) go into a free slot of `draws`, whose
     /// [`ActionDraws::draw`] then gives the same actions.
     #[inline(always)]
-    pub fn push_actions<R: Rng>(&self, draws: &mut ActionDraws, module: usize, x: &Cells, beta: f32, rng: &mut R) {
+    pub fn push_actions<const N: usize, R: Rng>(&self, draws: &mut ActionDraws<N>, module: usize, x: &Cells, beta: f32, rng: &mut R) {
         let q = [self.q.q_lanes(module, 0, x), self.q.q_lanes(module, 1, x)];
         let u = [uniform(rng) as f32, uniform(rng) as f32];
         draws.push(q, beta, u);
@@ -484,23 +485,24 @@ fn softmax_rows<const R: usize, const B: usize>(z: [[F32s<W>; B]; R], beta: f32)
 /// index bit for bit (the maximum is exact in any order; it ignores NaN, as `f32::max`
 /// does). One arm at a time, those operations are one chain of dependent steps that the
 /// control step waits on; here the chains of W arms run side by side.
+/// `N` is the lane width: W for a block of arms, 1 for an arm alone (the same operations).
 #[derive(Clone, Debug)]
-pub struct ActionDraws {
+pub struct ActionDraws<const N: usize = W> {
     /// q[j][a], lane s: arm s's q_{module, j}(x, a).
-    q: [[F32s<W>; ACTIONS]; JOINTS],
-    beta: F32s<W>,
+    q: [[F32s<N>; ACTIONS]; JOINTS],
+    beta: F32s<N>,
     /// The uniform of each joint's draw.
-    u: [F32s<W>; JOINTS],
+    u: [F32s<N>; JOINTS],
     len: usize,
 }
 
-impl Default for ActionDraws {
+impl<const N: usize> Default for ActionDraws<N> {
     fn default() -> Self {
         Self { q: [[F32s::splat(0.0); ACTIONS]; JOINTS], beta: F32s::splat(1.0), u: [F32s::splat(0.0); JOINTS], len: 0 }
     }
 }
 
-impl ActionDraws {
+impl<const N: usize> ActionDraws<N> {
     /// Arms pushed since the last draw.
     pub fn len(&self) -> usize {
         self.len
@@ -512,14 +514,14 @@ impl ActionDraws {
 
     /// Whether every lane holds an arm (the next push needs a draw first).
     pub fn is_full(&self) -> bool {
-        self.len == W
+        self.len == N
     }
 
     /// Adds an arm: the 16 sums of [`QTable::q_lanes`] of each joint (11 Q-values, then
     /// padding), β, and the uniform in [0, 1) of each joint's draw.
     #[inline(always)]
     pub fn push(&mut self, q: [F32s<{ crate::cmac::table::STRIDE }>; JOINTS], beta: f32, u: [f32; JOINTS]) {
-        assert!(self.len < W, "a full batch of action draws is drawn before the next push");
+        assert!(self.len < N, "a full batch of action draws is drawn before the next push");
         let s = self.len;
         for j in 0..JOINTS {
             for a in 0..ACTIONS {
@@ -534,8 +536,8 @@ impl ActionDraws {
     /// The actions of the arms pushed, in the order pushed (the entries after `len` are
     /// of lanes left over from earlier draws, computed and meaningless); empties the batch.
     #[inline(always)]
-    pub fn draw(&mut self) -> [[usize; JOINTS]; W] {
-        let mut out = [[0; JOINTS]; W];
+    pub fn draw(&mut self) -> [[usize; JOINTS]; N] {
+        let mut out = [[0; JOINTS]; N];
         for j in 0..JOINTS {
             let mut p = self.q[j];
             softmax_lanes(&mut p, self.beta);
@@ -551,9 +553,9 @@ impl ActionDraws {
 /// softmax(β z) over the entries of `z`, lane by lane (each lane one row, `z[i]` its entry i),
 /// in place: in each lane exactly the operations of [`softmax`] in the same order (the
 /// maximum as a fold that ignores NaN, which gives `f32::max`'s value; the sum in index
-/// order), so the same bits, for W rows at once.
+/// order), so the same bits, for N rows at once.
 #[inline(always)]
-pub fn softmax_lanes(z: &mut [F32s<W>], beta: F32s<W>) {
+pub fn softmax_lanes<const N: usize>(z: &mut [F32s<N>], beta: F32s<N>) {
     let mut m = F32s::splat(f32::NEG_INFINITY);
     for z in z.iter() {
         m = z.max(m);
@@ -571,7 +573,7 @@ pub fn softmax_lanes(z: &mut [F32s<W>], beta: F32s<W>) {
 /// [`draw`] lane by lane: lane s's index drawn with probabilities p[·] lane s at uniform u
 /// lane s, the same index as `draw` gives.
 #[inline(always)]
-pub fn draw_lanes(p: &[F32s<W>], u: F32s<W>) -> [usize; W] {
+pub fn draw_lanes<const N: usize>(p: &[F32s<N>], u: F32s<N>) -> [usize; N] {
     // The first index whose partial sum exceeds u (∞: none).
     let mut acc = F32s::splat(0.0);
     let mut first = F32s::splat(f32::INFINITY);
@@ -579,7 +581,7 @@ pub fn draw_lanes(p: &[F32s<W>], u: F32s<W>) -> [usize; W] {
         acc = acc + p;
         first = first.min(F32s::select(u.lt(acc), F32s::splat(i as f32), F32s::splat(f32::INFINITY)));
     }
-    let mut out = [0; W];
+    let mut out = [0; N];
     for (s, out) in out.iter_mut().enumerate() {
         *out = if first.0[s] < p.len() as f32 {
             first.0[s] as usize

@@ -428,15 +428,21 @@ fn draw_actions_equals_the_scalar_boltzmann_draw() {
 
 #[test]
 fn action_draws_of_many_arms_at_once_give_each_arms_own_draw() {
-    // `ActionDraws` (the engine's path: up to 8 arms' draws side by side, lane-wise) against
-    // `draw_actions` one arm at a time, each arm with its own stream: batches of every size
-    // from 1 to 8, the arms' modules, cells and β random, on a random table.
+    // `ActionDraws` (the engine's path: up to 8 arms' draws side by side, lane-wise; one arm
+    // alone at width 1) against `draw_actions` one arm at a time, each arm with its own
+    // stream: batches of every size from 1 to the width, the arms' modules, cells and β
+    // random, on a random table.
+    action_draws_at::<{ cqlarm::simd::W }>();
+    action_draws_at::<1>();
+}
+
+fn action_draws_at<const N: usize>() {
     use cqlarm::learner::ActionDraws;
     let mut rng = stream(13, &[5]);
     let l = Learner::with_table(config(), &tasks(), QTable::random(3, 0.5, &mut rng));
-    let mut draws = ActionDraws::default();
+    let mut draws = ActionDraws::<N>::default();
     for case in 0..1_000 {
-        let arms = 1 + case % cqlarm::simd::W;
+        let arms = 1 + case % N;
         let mut want = Vec::new();
         for arm in 0..arms {
             let mut x = [0u32; TILINGS];
@@ -456,7 +462,7 @@ fn action_draws_of_many_arms_at_once_give_each_arms_own_draw() {
     // that underflow to 0), against the scalar softmax and draw.
     for case in 0..5_000 {
         let mut want = Vec::new();
-        for arm in 0..cqlarm::simd::W {
+        for arm in 0..N {
             let beta = 10f32.powf(-2.0 + 5.0 * uniform(&mut rng) as f32);
             let rows = [random_row(11, case + arm, &mut rng), random_row(11, case / 3 + arm, &mut rng)];
             let u = [uniform(&mut rng) as f32, uniform(&mut rng) as f32];
@@ -471,10 +477,16 @@ fn action_draws_of_many_arms_at_once_give_each_arms_own_draw() {
 #[test]
 fn lane_wise_softmax_and_draw_equal_the_row_wise_ones_bit_for_bit() {
     // `softmax_lanes` / `draw_lanes` (W rows at once, a row to a lane: the engine's module
-    // draws, priors and posteriors of W arms) against `softmax` / `draw` row by row: rows of
-    // every length 1–11, some −∞ or tied, β from 0.01 to 1,000, every probability's bits.
+    // draws, priors and posteriors of W arms; one row at width 1 for an arm alone) against
+    // `softmax` / `draw` row by row: rows of every length 1–11, some −∞ or tied, β from 0.01
+    // to 1,000, every probability's bits.
+    lane_wise_at::<{ cqlarm::simd::W }>();
+    lane_wise_at::<1>();
+}
+
+fn lane_wise_at<const W: usize>() {
     use cqlarm::learner::{draw_lanes, softmax_lanes};
-    use cqlarm::simd::{F32s, W};
+    use cqlarm::simd::F32s;
     let mut rng = stream(14, &[6]);
     for case in 0..10_000 {
         let n = 1 + case % 11;

@@ -190,7 +190,9 @@ fn grouping_of_learners_does_not_change_results() {
 /// Property (SPEC §5, issue 10): every instruction set and lane width this CPU can run
 /// (`genericx8` … `avx512x16`) trains bit-identical learners — weights, gating, bias, random
 /// streams and every cycle's metrics — on 5 seeds (one repeated) of the six-module
-/// variant and the noisy one, with 2 threads; the choice changes speed only.
+/// variant and the noisy one, with 2 threads; the choice changes speed only. So does the
+/// width-1 path for arms alone (issue 29): every period at width 1, or never, or from the
+/// start-up bound, the same learners.
 #[test]
 fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
     let choices = cqlarm::simd::Choice::available();
@@ -199,9 +201,12 @@ fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
         let exp = tiny(preset);
         let seeds = [3, 1, 4, 1, 5];
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        let run = |choice| {
+        let run_solo = |choice, solo: Option<usize>| {
             pool.install(|| {
                 let mut engine = Engine::with_choice(exp.clone(), &seeds, choice);
+                if let Some(solo) = solo {
+                    engine.set_solo(solo);
+                }
                 let mut rows = Vec::new();
                 while !engine.finished() {
                     rows.extend(engine.run_cycle().unwrap());
@@ -209,10 +214,16 @@ fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
                 (engine.runs, rows)
             })
         };
+        let run = |choice| run_solo(choice, None);
         let reference = run(choices[0]);
         assert!(reference.0.iter().all(|r| r.agent_steps > 0));
         for &choice in &choices[1..] {
             assert!(run(choice) == reference, "{preset}: {choice} differs from {}", choices[0]);
+        }
+        for &choice in &choices {
+            for solo in [0, usize::MAX] {
+                assert!(run_solo(choice, Some(solo)) == reference, "{preset}: {choice} with solo {solo} differs from {}", choices[0]);
+            }
         }
     }
 }
