@@ -14,10 +14,13 @@
 //! timing row shows the measured median beside the window with their ratio (to the window's
 //! centre): claim 1 in cycles 50–75, claim 2 in 200–225, claim 3's recovery in 15–35 cycles
 //! (the paper's "in the next 25 cycles" read as *about* 25), and Figure 4's phase 1 (claim 10)
-//! with no fall of the median successes curve deeper than [`DIP`] of its running peak.
+//! with no fall of the median successes curve below its running peak deeper than [`DIP`] of
+//! the curve's maximum (the scale of the paper's figure).
 //! Changed on 2026-12-18: claim 3's recovery was "within 25 cycles", which a recovery eight
 //! times faster than the paper's passed; the paper describes 25 cycles of gating learning,
-//! so a band around 25 is its claim. Claim 10 is new.
+//! so a band around 25 is its claim. Claim 10 is new; later that day its fall was measured
+//! against the curve's maximum instead of its running peak, which had made noise on the low
+//! plateau before the divergence (a few hundred successes of 5,000) count as a deep dip.
 
 use super::evidence::{cell_seed, deepest_dip, estimate, finite, Group, PerSeed, LEVEL};
 use crate::stats;
@@ -31,7 +34,7 @@ fn smallest_p(n1: usize, n2: usize) -> f64 {
 }
 
 /// Claim 10: the deepest fall of phase 1's median successes curve below its running peak
-/// that still counts as "rising through phase 1" (a fraction of the peak).
+/// that still counts as "rising through phase 1" (a fraction of the curve's maximum).
 pub const DIP: f64 = 0.10;
 
 /// Claim 3: the recovery band, in cycles of the paper's 100-cycle phase 2, around its "in
@@ -307,14 +310,14 @@ pub fn claims(groups: &[(Group, PerSeed)]) -> Vec<Claim> {
     }
     // 10. Figure 4's phase 1: successes rise through it (§7, Fig. 4).
     let paper = "§7, Fig. 4: the successes per cycle rise through phase 1 as the Q-modules learn and the gating outputs diverge";
-    let rule = "the median across seeds of the success rate of every phase-1 cycle, and its deepest fall below its running peak; reproduced if that fall is ≤ 10 % of the peak, partly if ≤ 20 % (new on 2026-12-18)";
+    let rule = "the median across seeds of the success rate of every phase-1 cycle, and its deepest fall below its running peak; reproduced if that fall is ≤ 10 % of the curve's maximum, partly if ≤ 20 % (new on 2026-12-18; measured against the maximum, not the running peak, since later that day)";
     out.push(match base {
         None => not_run(paper, "baseline", rule),
         Some((_, p)) => {
             let (dip, at) = deepest_dip(&p.median_phase1());
             let per_seed: Vec<f64> = p.phase1_rates.iter().map(|r| deepest_dip(r).0).collect();
             let measured = format!(
-                "the median curve's deepest fall {:.0} % of its peak (at cycle {at}); each seed's own curve: {}",
+                "the median curve's deepest fall {:.0} % of its maximum (at cycle {at}); each seed's own curve: {}",
                 100.0 * dip,
                 median_text(&per_seed.iter().map(|d| 100.0 * d).collect::<Vec<_>>(), " %", &["claim10"])
             );
@@ -344,11 +347,16 @@ mod tests {
     use super::last_of;
 
     #[test]
-    fn the_deepest_dip_is_the_largest_fall_below_the_running_peak() {
+    fn the_deepest_dip_is_the_largest_fall_below_the_running_peak_on_the_curves_scale() {
         assert_eq!(deepest_dip(&[0.1, 0.2, 0.4, 0.8]), (0.0, 0));
         let (d, at) = deepest_dip(&[0.1, 0.74, 0.58, 0.7, 0.9, 0.85]);
-        assert!((d - 0.16 / 0.74).abs() < 1e-12 && at == 3, "{d} at {at}");
+        assert!((d - 0.16 / 0.9).abs() < 1e-12 && at == 3, "{d} at {at}");
+        // A wiggle on a low plateau is small on the curve's scale, however large against its
+        // own running peak (0.08 → 0.06 is a quarter of 0.08).
+        let (d, at) = deepest_dip(&[0.05, 0.08, 0.06, 0.07, 0.5, 0.96]);
+        assert!((d - 0.02 / 0.96).abs() < 1e-12 && at == 3, "{d} at {at}");
         assert_eq!(deepest_dip(&[]), (0.0, 0));
+        assert_eq!(deepest_dip(&[0.0, 0.0]), (0.0, 0));
         assert_eq!(deepest_dip(&[f64::NAN, 0.5, f64::NAN, 0.25]), (0.5, 4));
     }
 

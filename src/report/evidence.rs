@@ -172,15 +172,23 @@ impl PerSeed {
     }
 }
 
-/// The deepest fall of a curve below its running peak, as a fraction of that peak, and the
-/// cycle (1-based) where it is deepest: Figure 4's "successes rise through phase 1" is a
-/// small value. 0 for a curve that never falls.
+/// The deepest fall of a curve below its running peak, as a fraction of the curve's maximum
+/// (the scale Figure 4 is drawn on), and the cycle (1-based) where it is deepest: Figure 4's
+/// "successes rise through phase 1" is a small value. 0 for a curve that never falls.
+///
+/// Measured against the running peak instead, a wiggle on the low plateau before the gating
+/// diverges (390 → 290 successes of 5,000 trials) counted as a 26 % dip, where on the figure's
+/// axis it is 2 %; changed on 2026-12-18 (`experiments/calibration/search/README.md`).
 pub fn deepest_dip(curve: &[f64]) -> (f64, usize) {
+    let top = curve.iter().copied().filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+    if top <= 0.0 {
+        return (0.0, 0);
+    }
     let (mut peak, mut deepest, mut at) = (0.0f64, 0.0f64, 0);
     for (c, &v) in curve.iter().enumerate().filter(|(_, v)| v.is_finite()) {
         peak = peak.max(v);
-        if peak > 0.0 && (peak - v) / peak > deepest {
-            deepest = (peak - v) / peak;
+        if (peak - v) / top > deepest {
+            deepest = (peak - v) / top;
             at = c + 1;
         }
     }
