@@ -45,7 +45,10 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 PLAN = ROOT / "experiments/records/paper.toml"
 STORAGE = f"sqlite:///{HERE / 'study.db'}"
-STUDY = "fidelity"
+# The study. "fidelity" (trials 0-11, 2026-12-18) scored Figure 4's dip against the running
+# peak and searched α_b/α_g in 0.05-0.5; "fidelity-2" holds its trials re-scored from their
+# reports (`rescore`) and goes on from there.
+STUDY = "fidelity-2"
 
 # The paper's windows (its §7 text, cycles of its 200 + 100 schedule) and the Fig. 4 rule.
 CLAIM1 = (50.0, 75.0)  # elemental gating diverges "between cycles 50 and 75"
@@ -66,25 +69,43 @@ PRUNE_ABOVE = 1.0
 PRUNE_FROM = 30
 
 
-def space(trial):
-    """The open parameters of SPEC §4 (α_Q/σ² rather than α_Q, α_b/α_g rather than α_b:
-    the calibration rounds found those ratios to be what matters)."""
-    sigma = trial.suggest_float("sigma", 0.15, 0.5)
-    q_step = trial.suggest_float("q_step", 0.1, 0.8, log=True)  # α_Q / σ²
-    gating = trial.suggest_float("gating_rate", 0.001, 0.03, log=True)
-    bias_ratio = trial.suggest_float("bias_ratio", 0.05, 0.5, log=True)  # α_b / α_g
-    beta_start = trial.suggest_float("beta_start", 5.0, 40.0, log=True)
-    beta_end = trial.suggest_float("beta_end", 100.0, 400.0, log=True)
-    init_weight = trial.suggest_float("init_weight", 0.001, 0.05, log=True)
+# The open parameters of SPEC §4 and their ranges: (low, high, log scale). α_Q/σ² rather than
+# α_Q, α_b/α_g rather than α_b: the calibration rounds found those ratios to be what matters.
+# The bias ratio reaches 50 since study fidelity-2: the per-ablation set of 2026-12-13
+# (α_g 0.002, α_b 0.1: a ratio of 50) recovered in ≈ 23 cycles, the paper's timing, and the
+# first study's 0.05–0.5 could not reach it.
+SPACE = {
+    "sigma": (0.15, 0.5, False),
+    "q_step": (0.1, 0.8, True),  # α_Q / σ²
+    "gating_rate": (0.001, 0.03, True),
+    "bias_ratio": (0.05, 50.0, True),  # α_b / α_g
+    "beta_start": (5.0, 40.0, True),
+    "beta_end": (100.0, 400.0, True),
+    "init_weight": (0.001, 0.05, True),
+}
+
+
+def distributions():
+    import optuna
+
+    return {n: optuna.distributions.FloatDistribution(lo, hi, log=log) for n, (lo, hi, log) in SPACE.items()}
+
+
+def sets_of(p: dict[str, float]) -> dict[str, float]:
+    """The `--set` values of a point of the space."""
     return {
-        "learner.sigma": sigma,
-        "learner.alpha_q": q_step * sigma * sigma,
-        "learner.gating_rate": gating,
-        "learner.bias_rate": bias_ratio * gating,
-        "learner.beta_start": beta_start,
-        "learner.beta_end": beta_end,
-        "learner.init_weight": init_weight,
+        "learner.sigma": p["sigma"],
+        "learner.alpha_q": p["q_step"] * p["sigma"] * p["sigma"],
+        "learner.gating_rate": p["gating_rate"],
+        "learner.bias_rate": p["bias_ratio"] * p["gating_rate"],
+        "learner.beta_start": p["beta_start"],
+        "learner.beta_end": p["beta_end"],
+        "learner.init_weight": p["init_weight"],
     }
+
+
+def space(trial):
+    return sets_of({n: trial.suggest_float(n, lo, hi, log=log) for n, (lo, hi, log) in SPACE.items()})
 
 
 # Points the calibration rounds already knew (experiments/calibration/rounds/), given to TPE
@@ -177,18 +198,20 @@ def per_seed_table(report: Path) -> dict[str, dict[int, dict[str, float]]]:
 
 def phase1_dip(report: Path, variant: str = "baseline") -> float:
     """The deepest fall of phase 1's median successes curve below its running peak, as a
-    fraction of that peak (the report's own rule: report::claims::phase1_dip)."""
+    fraction of the curve's maximum (the report's own rule: report::evidence::deepest_dip)."""
     by_cycle: dict[int, list[float]] = {}
     with open(report / "data" / "tidy.csv", newline="") as f:
         for r in csv.DictReader(f):
             if r["variant"] == variant and int(r["phase"]) == 1:
                 by_cycle.setdefault(int(r["cycle"]), []).append(float(r["successes"]) / float(r["trials"]))
+    curve = [statistics.median(by_cycle[c]) for c in sorted(by_cycle)]
+    top = max(curve, default=0.0)
+    if top <= 0:
+        return 0.0
     peak, deepest = 0.0, 0.0
-    for c in sorted(by_cycle):
-        m = statistics.median(by_cycle[c])
+    for m in curve:
         peak = max(peak, m)
-        if peak > 0:
-            deepest = max(deepest, (peak - m) / peak)
+        deepest = max(deepest, (peak - m) / top)
     return deepest
 
 
@@ -370,7 +393,7 @@ def drop_checkpoints(sweep: Path):
 # --- commands ---------------------------------------------------------------------------
 
 
-def open_study(storage_url: str, create: bool):
+def open_study(storage_url: str, create: bool, known: bool = True):
     import optuna
     from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
 
@@ -388,7 +411,7 @@ def open_study(storage_url: str, create: bool):
     sampler = optuna.samplers.TPESampler(seed=20261218 + done + os.getpid(), n_startup_trials=6, multivariate=True)
     pruner = optuna.pruners.ThresholdPruner(upper=PRUNE_ABOVE, n_warmup_steps=PRUNE_FROM - 1)
     study = optuna.create_study(study_name=STUDY, storage=storage, sampler=sampler, pruner=pruner, direction="minimize", load_if_exists=True)
-    if not study.trials:
+    if known and not study.trials:
         for p in KNOWN:
             study.enqueue_trial(p)
     return study
@@ -494,12 +517,46 @@ def cmd_enqueue(args):
             point[name] = float(value)
         except ValueError:
             sys.exit(f"error: {item!r}: {value!r} is not a number")
-    probe = {"sigma": (0.15, 0.5), "q_step": (0.1, 0.8), "gating_rate": (0.001, 0.03), "bias_ratio": (0.05, 0.5), "beta_start": (5.0, 40.0), "beta_end": (100.0, 400.0), "init_weight": (0.001, 0.05)}
-    for name, (lo, hi) in probe.items():
+    for name, (lo, hi, _) in SPACE.items():
         if not lo <= point[name] <= hi:
             sys.exit(f"error: {name}={point[name]} is outside the search space [{lo}, {hi}]")
     study.enqueue_trial(point)
     print("enqueued: " + ", ".join(f"{k}={v:g}" for k, v in point.items()))
+
+
+def cmd_rescore(args):
+    """Copies the trials of study `--from` into this study, each complete one re-scored from
+    its saved report by today's measures (objective and constraints), each pruned one as it
+    was; a trial waiting to run is enqueued again. For a change of rule: the runs stay, their
+    scores follow the rule."""
+    import optuna
+
+    old = optuna.load_study(study_name=args.source, storage=args.storage)
+    new = open_study(args.storage, create=True, known=False)
+    if new.trials:
+        sys.exit(f"error: study {STUDY} already holds {len(new.trials)} trials; rescore fills an empty one")
+    S = optuna.trial.TrialState
+    dist = distributions()
+    copied = {"complete": 0, "pruned": 0, "waiting": 0}
+    for t in old.trials:
+        attrs = dict(t.user_attrs, rescored_from=f"{args.source} #{t.number}")
+        if t.state == S.COMPLETE:
+            m = measures(Path(t.user_attrs["dir"]) / "report")
+            c = constraints_of(m)
+            attrs.update(measures=m, constraints=c)
+            system = {f"constraints:{k}": v for k, v in zip(CONSTRAINT_KEYS, c)}
+            new.add_trial(optuna.trial.create_trial(state=S.COMPLETE, params=t.params, distributions=dist, value=objective_of(m), user_attrs=attrs, system_attrs=system))
+            copied["complete"] += 1
+            print(f"{args.source} #{t.number} -> objective {t.value:.3f} then, {objective_of(m):.3f} now (dip {t.user_attrs['measures']['fig4_dip']:.3f} -> {m['fig4_dip']:.3f})")
+        elif t.state == S.PRUNED:
+            new.add_trial(optuna.trial.create_trial(state=S.PRUNED, params=t.params, distributions=dist, value=None, intermediate_values=t.intermediate_values, user_attrs=attrs))
+            copied["pruned"] += 1
+        elif t.state == S.WAITING or (t.state == S.FAIL and t.user_attrs.get("interrupted") and t.params and t.params not in [u.params for u in old.trials if u.state in (S.COMPLETE, S.PRUNED)]):
+            params = t.params or t.system_attrs.get("fixed_params", {})
+            if params:
+                new.enqueue_trial(params)
+                copied["waiting"] += 1
+    print(f"study {STUDY}: {copied['complete']} complete and {copied['pruned']} pruned trials copied from {args.source}, {copied['waiting']} enqueued")
 
 
 def cmd_plot(args):
@@ -561,6 +618,8 @@ def main():
     b = sub.add_parser("best", help="print the best candidates (feasible first)")
     b.add_argument("--top", type=int, default=10)
     b.add_argument("--json", action="store_true", help="also print the best one's --set values as JSON")
+    rs = sub.add_parser("rescore", help=f"fill study {STUDY} with another study's trials, re-scored from their reports")
+    rs.add_argument("--from", dest="source", default="fidelity", help="the study to copy (default: fidelity)")
     e = sub.add_parser("enqueue", help="put a hand-chosen point into the study (run first by the next worker)")
     e.add_argument("params", nargs="+", metavar="NAME=VALUE", help="e.g. gating_rate=0.0012 init_weight=0.03; the rest take the records' set")
     f = sub.add_parser("plot", help="the trade-off figure")
@@ -568,7 +627,7 @@ def main():
     args = p.parse_args()
     if args.first_seed < 1000 if hasattr(args, "first_seed") else False:
         sys.exit("error: --first-seed below 1000: the calibration seeds are 1000 and up (0-31 are the reported ones)")
-    {"run": cmd_run, "best": cmd_best, "enqueue": cmd_enqueue, "plot": cmd_plot}[args.cmd](args)
+    {"run": cmd_run, "best": cmd_best, "enqueue": cmd_enqueue, "rescore": cmd_rescore, "plot": cmd_plot}[args.cmd](args)
 
 
 if __name__ == "__main__":
