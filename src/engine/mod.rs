@@ -499,7 +499,7 @@ impl Policy for Training<'_> {
 
     #[inline(always)]
     fn choose(&mut self, trials: &mut [Option<Trial>]) -> Result<(), EngineError> {
-        if trials.iter().filter(|t| t.is_some()).count() <= self.solo {
+        if self.few(trials) {
             return self.choose_each::<1>(trials);
         }
         self.choose_each::<W>(trials)
@@ -509,7 +509,7 @@ impl Policy for Training<'_> {
     fn after(&mut self, trials: &mut [Option<Trial>], steps: &[Option<Step>], batch: &ArmBatch) -> Result<(), EngineError> {
         let exp = self.exp;
         let arms = exp.schedule.arms;
-        let alone = trials.iter().filter(|t| t.is_some()).count() <= self.solo;
+        let alone = self.few(trials);
         // Every active arm's next observation (its sensor noise drawn in arm order), coded
         // into CMAC cells W lanes at a time (a lane at a time when few arms are active).
         for (lane, trial) in trials.iter().enumerate() {
@@ -559,7 +559,8 @@ impl Policy for Training<'_> {
                     n = 0;
                 }
             }
-            if alone || n <= self.solo {
+            // (With few arms in use, n ≤ their count ≤ solo: the same test covers both.)
+            if n <= self.solo {
                 for &lane in &lanes[..n] {
                     self.learn_arms::<1>(&[lane], trials, steps);
                 }
@@ -572,6 +573,12 @@ impl Policy for Training<'_> {
 }
 
 impl Training<'_> {
+    /// At most `solo` arms have a trial: the step's per-arm work goes one arm at a time.
+    #[inline(always)]
+    fn few(&self, trials: &[Option<Trial>]) -> bool {
+        trials.iter().filter(|t| t.is_some()).count() <= self.solo
+    }
+
     /// [`Policy::choose`] with the action draws of N arms at a time, side by side (each
     /// arm's uniforms drawn from its own stream as it comes: the same draws as one arm at a
     /// time, at any N).
