@@ -110,6 +110,44 @@ fn six_modules_and_twelve_composites_decompose_at_the_quick_scale() {
     }
 }
 
+/// Property (the paper-scale set keeps claim 1's timing, issue 26): the baseline with the
+/// paper's parameters (`Scale::Paper.learner()`) and schedule, its first 80 cycles of 5,000
+/// trials, on 4 fixed test seeds (100–103: the set was searched on seeds 1000+ and is
+/// reported on 0–31). On every seed, by cycle 80 each elemental task's gating has diverged
+/// (a lead ≥ `measures::MARGIN` kept to cycle 80) onto three distinct modules, and the last
+/// of the three diverged at cycle 40 or later.
+///
+/// The records at this set diverge at cycles 51–63 (32 seeds; the paper's window is 50–75);
+/// the shared set before it (α_g 0.03, α_b 0.005) diverged at cycle 15 and fails this test.
+/// The quick scale cannot carry the property: its rates are its own, because at 1,000
+/// trials a cycle a gating rate of 0.0035 does not diverge within its 60 cycles
+/// (`experiments/calibration/probes/quick-scale.toml`).
+#[test]
+fn the_paper_set_diverges_in_the_papers_window_not_before_cycle_40() {
+    const CYCLES: usize = 80;
+    let exp = Experiment::baseline(Scale::Paper);
+    let seeds: Vec<u64> = (100..104).collect();
+    // One engine per seed, side by side (a learner is bit-identical alone and among others).
+    let runs: Vec<(u64, Vec<cqlarm::engine::CycleMetrics>, Engine)> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut engine = Engine::new(exp.clone(), &[seed]);
+            let rows = (0..CYCLES).map(|_| engine.run_cycle().unwrap().remove(0).1).collect();
+            (seed, rows, engine)
+        })
+        .collect();
+    for (seed, rows, engine) in &runs {
+        let table = cqlarm::engine::MetricsTable::of_rows(&exp, rows);
+        let timing = cqlarm::measures::timing(&exp, &table, cqlarm::measures::MARGIN);
+        let d = decomposition(&exp, &engine.runs[0].learner);
+        let cycles: Vec<Option<u32>> = timing.divergence.values().copied().collect();
+        assert!(cycles.iter().all(Option::is_some) && d.distinct, "seed {seed}: divergence {cycles:?}, modules {:?}", d.module_of);
+        let last = cycles.iter().flatten().max().copied().unwrap();
+        eprintln!("seed {seed}: divergence {cycles:?}, modules {:?}", d.module_of);
+        assert!(last >= 40, "seed {seed}: the elemental gating diverged by cycle {last} ({cycles:?})");
+    }
+}
+
 #[test]
 fn a_learner_is_bitwise_identical_alone_and_among_others() {
     let exp = tiny("baseline");
