@@ -85,22 +85,23 @@ impl Scale {
     /// the rates are per scale because their time constants are counted in trials and the
     /// quick schedule has 17× fewer in phase 1:
     ///
-    /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.0035, α_b = 0.0007 — the optuna study's
-    ///   best feasible set (`experiments/calibration/search/`, issue 26): the elemental
-    ///   gating diverges in the paper's window (cycles 50–75) with every outcome claim kept;
-    ///   the rounds' earlier set (α_g 0.03, α_b 0.005) diverged at cycle 15;
+    /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.03, α_b = 0.005 (`experiments/calibration/
+    ///   rounds/`, seeds 1000–1007): every outcome claim reproduced, the elemental gating
+    ///   diverging at cycle 15 where the paper says 50–75. The optuna study's best feasible
+    ///   set (α_g 0.0035, α_b 0.0007, `experiments/calibration/candidates/fidelity-2-2/`)
+    ///   diverges in the paper's window, but with it Singh's rules decompose too (claim 8
+    ///   lost), so by the issue's rule (every outcome claim first) it is not the default;
     /// - quick: α_Q = 0.063 (α_Q/σ² = 0.7), α_g = 0.05, α_b = 0.02 (`experiments/calibration/
     ///   rounds/`): its gating diverges at cycles 22–25 of 60 (37–42 % of phase 1; the
-    ///   paper's window is 25–38 %); the paper's rates do not diverge within 60 cycles of
-    ///   1,000 trials
-    ///   (`experiments/calibration/probes/quick-scale.toml`).
+    ///   paper's window is 25–38 %); the study's rates do not diverge within 60 cycles of
+    ///   1,000 trials (`experiments/calibration/probes/quick-scale.toml`).
     ///
     /// A bias rate well below the gating rate is what lets six modules decompose: with
     /// α_b ≥ α_g the last stage's bias absorbs the reward while that stage's gating is still
     /// undecided, and the gating then turns away from the right module.
     pub fn learner(self) -> LearnerConfig {
         let (alpha_q, gating_rate, bias_rate) = match self {
-            Scale::Paper => (0.027, 0.0035, 0.0007),
+            Scale::Paper => (0.027, 0.03, 0.005),
             Scale::Quick => (0.063, 0.05, 0.02),
         };
         LearnerConfig { alpha_q, gating_rate, bias_rate, ..LearnerConfig::default() }

@@ -20,10 +20,10 @@ pub struct LearnerConfig {
     pub alpha_q: f32,
     /// σ, the standard deviation of each module's Gaussian prediction (Eq. 4). Calibrated: 0.3.
     pub sigma: f32,
-    /// α_g, the gating step size (Eq. 9). Calibrated; set per scale (`Scale::learner`: 0.0035 at
+    /// α_g, the gating step size (Eq. 9). Calibrated; set per scale (`Scale::learner`: 0.03 at
     /// the paper's).
     pub gating_rate: f32,
-    /// α_b, the bias step size (Eq. 10). Calibrated; set per scale (`Scale::learner`: 0.0007 at
+    /// α_b, the bias step size (Eq. 10). Calibrated; set per scale (`Scale::learner`: 0.005 at
     /// the paper's).
     pub bias_rate: f32,
     /// β at the first trial of phase 1 (Eq. 2). Calibrated.
@@ -88,8 +88,8 @@ impl Default for LearnerConfig {
             modules: 3,
             alpha_q: 0.027,
             sigma: 0.3,
-            gating_rate: 0.0035,
-            bias_rate: 0.0007,
+            gating_rate: 0.03,
+            bias_rate: 0.005,
             beta_start: 20.0,
             beta_end: 200.0,
             init_weight: 0.01,

@@ -110,22 +110,26 @@ fn six_modules_and_twelve_composites_decompose_at_the_quick_scale() {
     }
 }
 
-/// Property (the paper-scale set keeps claim 1's timing, issue 26): the baseline with the
-/// paper's parameters (`Scale::Paper.learner()`) and schedule, its first 80 cycles of 5,000
-/// trials, on 4 fixed test seeds (100–103: the set was searched on seeds 1000+ and is
-/// reported on 0–31). On every seed, by cycle 80 each elemental task's gating has diverged
-/// (a lead ≥ `measures::MARGIN` kept to cycle 80) onto three distinct modules, and the last
-/// of the three diverged at cycle 40 or later.
+/// Property (the study's candidate keeps claim 1's timing, issue 26): the baseline at the
+/// paper's schedule with the optuna study's best feasible set (α_g 0.0035, α_b 0.0007; the
+/// rest `Scale::Paper.learner()`'s), its first 80 cycles of 5,000 trials, on 4 fixed test
+/// seeds (100–103: the set was searched on seeds 1000+ and its records are on 0–31). On
+/// every seed, by cycle 80 each elemental task's gating has diverged (a lead ≥
+/// `measures::MARGIN` kept to cycle 80) onto three distinct modules, and the last of the
+/// three diverged at cycle 40 or later.
 ///
-/// The records at this set diverge at cycles 51–63 (32 seeds; the paper's window is 50–75);
-/// the shared set before it (α_g 0.03, α_b 0.005) diverged at cycle 15 and fails this test.
-/// The quick scale cannot carry the property: its rates are its own, because at 1,000
-/// trials a cycle a gating rate of 0.0035 does not diverge within its 60 cycles
+/// Its records diverge at cycles 51–63 (32 seeds; the paper's window is 50–75); the default
+/// set (α_g 0.03, α_b 0.005) diverges at 13–19 on 31 of 32 and fails this test. It guards
+/// the timing the study found against changes to the learner, whichever set is the default
+/// (`experiments/calibration/candidates/fidelity-2-2/`). The quick scale cannot carry it: at
+/// 1,000 trials a cycle a gating rate of 0.0035 does not diverge within 60 cycles
 /// (`experiments/calibration/probes/quick-scale.toml`).
 #[test]
-fn the_paper_set_diverges_in_the_papers_window_not_before_cycle_40() {
+fn the_studys_set_diverges_in_the_papers_window_not_before_cycle_40() {
     const CYCLES: usize = 80;
-    let exp = Experiment::baseline(Scale::Paper);
+    let mut exp = Experiment::baseline(Scale::Paper);
+    exp.learner.gating_rate = 0.0035;
+    exp.learner.bias_rate = 0.0007;
     let seeds: Vec<u64> = (100..104).collect();
     // One engine per seed, side by side (a learner is bit-identical alone and among others).
     let runs: Vec<(u64, Vec<cqlarm::engine::CycleMetrics>, Engine)> = seeds
