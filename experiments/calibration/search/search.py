@@ -12,7 +12,8 @@ died is marked failed by its stale heartbeat and retried with the same parameter
 sweep continues from its checkpoints (`cqlarm sweep --resume`). Several workers (a Slurm
 array, `slurm.sh`) can share the study.
 
-Each candidate is one `cqlarm sweep --plan experiments/records/paper.toml --set ...` over the
+Each candidate is one `cqlarm sweep --plan experiments/calibration/search/candidate.toml --set ...`
+(the records' four presets and Singh's rules) over the
 calibration seeds 1000.. (never the reported 0-31), judged by `cqlarm report`'s per-seed
 measures. While it runs, the driver reads the baseline's `metrics.csv` at every checkpoint
 and reports an estimate of claim 1's distance (the divergence cycle so far, by the same
@@ -43,12 +44,15 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
-PLAN = ROOT / "experiments/records/paper.toml"
+# A candidate's plan: the records' four presets and, since study fidelity-3, Singh's rules.
+PLAN = HERE / "candidate.toml"
 STORAGE = f"sqlite:///{HERE / 'study.db'}"
 # The study. "fidelity" (trials 0-11, 2026-12-18) scored Figure 4's dip against the running
 # peak and searched α_b/α_g in 0.05-0.5; "fidelity-2" holds its trials re-scored from their
-# reports (`rescore`) and goes on from there.
-STUDY = "fidelity-2"
+# reports (`rescore`) and goes on from there. "fidelity-3" adds claim 8 (Singh's rules fail on
+# the composites) as a constraint: its candidates run `singh-rules` too (candidate.toml), and
+# `rescore --from fidelity-2 --complete` ran it for the older complete trials.
+STUDY = "fidelity-3"
 
 # The paper's windows (its §7 text, cycles of its 200 + 100 schedule) and the Fig. 4 rule.
 CLAIM1 = (50.0, 75.0)  # elemental gating diverges "between cycles 50 and 75"
@@ -62,6 +66,9 @@ PHASE1 = 200
 # Outcome constraints (fractions of seeds), the issue's: baseline >= 97 %, the others >= 90 %.
 BASE_DECOMPOSED = 0.97
 OTHERS = 0.90
+# Claim 8, the report's rule for the comparisons: Singh's rules' C1-C3 greedy success (median
+# of the per-seed means) below the baseline's by at least this.
+COMPARISON_GAP = 0.2
 
 # Pruning: an estimate of claim 1's distance (in window half-widths of 25 cycles) above this,
 # at a checkpoint from cycle 30 on, stops the candidate: a median divergence before cycle 25 (seen from cycle 30) or after cycle 100 (seen at cycle 100).
@@ -223,7 +230,7 @@ def median(values):
 def measures(report: Path) -> dict[str, float]:
     """Every number the objective and the constraints use, from the report's per-seed table."""
     t = per_seed_table(report)
-    base, six, noise, twelve = (t.get(k, {}) for k in ("baseline", "six-modules", "noise", "twelve-composites"))
+    base, six, noise, twelve, singh = (t.get(k, {}) for k in ("baseline", "six-modules", "noise", "twelve-composites", "singh-rules"))
 
     def last(row, keys):
         vals = [row.get(k, math.nan) for k in keys]
@@ -256,6 +263,9 @@ def measures(report: Path) -> dict[str, float]:
         "base_success_200": median([r.get("success_at_200", math.nan) for r in base.values()]),
         "base_greedy_C": median([statistics.mean(r.get(f"greedy_{c}", 0.0) for c in paper3) for r in base.values()]),
         "six_greedy_C": median([statistics.mean(r.get(f"greedy_{c}", 0.0) for c in paper3) for r in six.values()]),
+        # NaN without singh-rules runs (the studies before fidelity-3).
+        "singh_greedy_C": median([statistics.mean(r.get(f"greedy_{c}", 0.0) for c in paper3) for r in singh.values()]),
+        "singh_decomposed": frac([decomposed(r, paper3) for r in singh.values()]) if singh else math.nan,
     }
     return m
 
@@ -280,13 +290,15 @@ def constraints_of(m: dict[str, float]) -> list[float]:
         OTHERS - m["twelve_all"],
         OTHERS - m["noise_decomposed"],
         max(lower(m["noise_success_200"], m["base_success_200"]), lower(m["noise_success_300"], m["base_success_300"])),
+        # Unknown (no singh-rules runs) counts as violated: not known to be feasible.
+        lower(m["singh_greedy_C"] + COMPARISON_GAP, m["base_greedy_C"]) if math.isfinite(m.get("singh_greedy_C", math.nan)) else 1.0,
     ]
 
 
-CONSTRAINT_NAMES = ["baseline decomposed >= 97 %", "six-modules exactly three >= 90 %", "twelve composites >= 90 %", "noise decomposed >= 90 %", "noise lower than baseline"]
+CONSTRAINT_NAMES = ["baseline decomposed >= 97 %", "six-modules exactly three >= 90 %", "twelve composites >= 90 %", "noise decomposed >= 90 %", "noise lower than baseline", "singh-rules C1-C3 below baseline by >= 0.2"]
 
 
-CONSTRAINT_KEYS = ["base_decomposed", "six_three_used", "twelve_all", "noise_decomposed", "noise_lower"]
+CONSTRAINT_KEYS = ["base_decomposed", "six_three_used", "twelve_all", "noise_decomposed", "noise_lower", "singh_fails"]
 
 
 # --- one candidate ----------------------------------------------------------------------
@@ -308,7 +320,8 @@ def evaluate(trial, args, binary: Path) -> float:
     import optuna
 
     sets = space(trial)
-    key = hashlib.sha256(json.dumps(sets, sort_keys=True).encode()).hexdigest()[:10]
+    # Named by its parameters and its plan (a plan's variants cannot change under --resume).
+    key = hashlib.sha256(json.dumps({**sets, "plan": PLAN.name}, sort_keys=True).encode()).hexdigest()[:10]
     out = Path(args.runs) / f"candidate-{key}"
     trial.set_user_attr("dir", str(out))
     trial.set_user_attr("set", sets)
@@ -497,7 +510,8 @@ def cmd_best(args):
         print(
             f"      claim 1 {m['claim1_divergence']:.0f} (50–75), claim 2 +{m['claim2_composite_divergence']:.0f} (≤ 25), recovery {m['claim3_recovery']:.0f} (15–35), "
             f"drop {m['claim3_drop_ratio']:.2f}, dip {m['fig4_dip']:.2f}; decomposed base {m['base_decomposed']:.2f} six-three {m['six_three_used']:.2f} "
-            f"twelve {m['twelve_all']:.2f} noise {m['noise_decomposed']:.2f} (success {m['noise_success_300']:.3f} vs {m['base_success_300']:.3f})"
+            f"twelve {m['twelve_all']:.2f} noise {m['noise_decomposed']:.2f} (success {m['noise_success_300']:.3f} vs {m['base_success_300']:.3f}); "
+            f"singh C1–C3 {m.get('singh_greedy_C', math.nan):.3f} vs {m['base_greedy_C']:.3f} (decomposed {m.get('singh_decomposed', math.nan):.2f})"
         )
     if args.json:
         best = ranked[0][0] if ranked else None
@@ -524,6 +538,33 @@ def cmd_enqueue(args):
     print("enqueued: " + ", ".join(f"{k}={v:g}" for k, v in point.items()))
 
 
+def singh_report(t, args) -> Path:
+    """For a complete trial of a study before fidelity-3 (its candidate ran the records' four
+    presets only): runs `singh-rules` on the same seeds with the same --set values beside its
+    sweep, and reports over both; returns the joint report's directory."""
+    old = Path(t.user_attrs["dir"])
+    joint = old / "report-fidelity-3"
+    if (joint / "data" / "per_seed.csv").exists():
+        return joint
+    seeds = json.loads((old / "manifest.json").read_text())["plan"]["seeds"]
+    runs = old.parent
+    binary = pinned_binary(Path(args.cqlarm), runs)
+    out = runs / f"{old.name}-singh-rules"
+    cmd = [str(binary), "sweep", "--preset", "singh-rules", "--seeds", str(len(seeds)), "--first-seed", str(seeds[0]), "--out", str(out), "--quiet"]
+    for k, v in t.user_attrs["set"].items():
+        cmd += ["--set", f"{k}={v!r}"]
+    if (out / "manifest.json").exists():
+        cmd.append("--resume")
+    with open(runs / f"{old.name}-singh-rules.log", "a") as log:
+        print(f"[{time.strftime('%H:%M:%S')}] #{t.number}: singh-rules on seeds {seeds[0]}..{seeds[-1]} -> {out.name}", flush=True)
+        if subprocess.run(cmd, stdout=log, stderr=log).returncode != 0:
+            sys.exit(f"error: the singh-rules sweep of #{t.number} failed; see {log.name}")
+        drop_checkpoints(out)
+        if subprocess.run([str(binary), "report", str(old), str(out), "--out", str(joint)], stdout=log, stderr=log).returncode != 0:
+            sys.exit(f"error: the joint report of #{t.number} failed; see {log.name}")
+    return joint
+
+
 def cmd_rescore(args):
     """Copies the trials of study `--from` into this study, each complete one re-scored from
     its saved report by today's measures (objective and constraints), each pruned one as it
@@ -541,13 +582,14 @@ def cmd_rescore(args):
     for t in old.trials:
         attrs = dict(t.user_attrs, rescored_from=f"{args.source} #{t.number}")
         if t.state == S.COMPLETE:
-            m = measures(Path(t.user_attrs["dir"]) / "report")
+            report = singh_report(t, args) if args.complete else Path(t.user_attrs["dir"]) / "report"
+            m = measures(report)
             c = constraints_of(m)
             attrs.update(measures=m, constraints=c)
             system = {f"constraints:{k}": v for k, v in zip(CONSTRAINT_KEYS, c)}
             new.add_trial(optuna.trial.create_trial(state=S.COMPLETE, params=t.params, distributions=dist, value=objective_of(m), user_attrs=attrs, system_attrs=system))
             copied["complete"] += 1
-            print(f"{args.source} #{t.number} -> objective {t.value:.3f} then, {objective_of(m):.3f} now (dip {t.user_attrs['measures']['fig4_dip']:.3f} -> {m['fig4_dip']:.3f})")
+            print(f"{args.source} #{t.number} -> objective {t.value:.3f} then, {objective_of(m):.3f} now; constraints " + ", ".join(f"{k} {v:+.2f}" for k, v in zip(CONSTRAINT_KEYS, c)))
         elif t.state == S.PRUNED:
             new.add_trial(optuna.trial.create_trial(state=S.PRUNED, params=t.params, distributions=dist, value=None, intermediate_values=t.intermediate_values, user_attrs=attrs))
             copied["pruned"] += 1
@@ -569,7 +611,7 @@ def cmd_plot(args):
     r = rows(study)
     if not r:
         sys.exit("error: no complete trial to plot yet")
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4.6))
     div = [t.user_attrs["measures"]["claim1_divergence"] for t, _, _ in r]
     for ax, key, label in zip(axes[:2], ("six_three_used", "noise_decomposed"), ("six-modules: exactly three used (fraction of seeds)", "noise: C1–C3 decomposed (fraction of seeds)")):
         y = [t.user_attrs["measures"][key] for t, _, _ in r]
@@ -596,6 +638,18 @@ def cmd_plot(args):
     ax.scatter(div, rec, c=[v for _, v, _ in r], cmap="viridis")
     ax.set_xlabel("baseline: elemental gating divergence (median cycle)")
     ax.set_ylabel("baseline: recovery (median cycles into phase 2)")
+    # Claim 8's side: Singh's rules must fail on the composites (a gap of >= 0.2 below CQ-L's).
+    ax = axes[3]
+    gap = [t.user_attrs["measures"].get("base_greedy_C", math.nan) - t.user_attrs["measures"].get("singh_greedy_C", math.nan) for t, _, _ in r]
+    known = [(d, g, v) for d, g, (_, _, v) in zip(div, gap, r) if math.isfinite(g)]
+    ax.axvspan(*CLAIM1, color="tab:green", alpha=0.12)
+    ax.axhspan(COMPARISON_GAP, 1.0, color="tab:green", alpha=0.12, label="claim 8 holds")
+    ax.scatter([d for d, _, v in known if v == 0], [g for _, g, v in known if v == 0], c="tab:blue", label="feasible")
+    ax.scatter([d for d, _, v in known if v > 0], [g for _, g, v in known if v > 0], c="tab:red", marker="x", label="violates a constraint")
+    ax.set_ylim(-0.1, 1.05)
+    ax.set_xlabel("baseline: elemental gating divergence (median cycle)")
+    ax.set_ylabel("C1–C3 greedy: CQ-L's minus Singh's rules' (medians)")
+    ax.legend(fontsize=8)
     fig.suptitle(f"fidelity search: {len(r)} complete trials on calibration seeds (colour: objective)")
     fig.tight_layout()
     fig.savefig(args.out, dpi=110)
@@ -619,7 +673,9 @@ def main():
     b.add_argument("--top", type=int, default=10)
     b.add_argument("--json", action="store_true", help="also print the best one's --set values as JSON")
     rs = sub.add_parser("rescore", help=f"fill study {STUDY} with another study's trials, re-scored from their reports")
-    rs.add_argument("--from", dest="source", default="fidelity", help="the study to copy (default: fidelity)")
+    rs.add_argument("--from", dest="source", default="fidelity-2", help="the study to copy (default: fidelity-2)")
+    rs.add_argument("--complete", action="store_true", help="run the presets a candidate lacks today (singh-rules) for each complete trial, on its seeds, and score the joint report")
+    rs.add_argument("--cqlarm", default=str(ROOT / "target/release/cqlarm"))
     e = sub.add_parser("enqueue", help="put a hand-chosen point into the study (run first by the next worker)")
     e.add_argument("params", nargs="+", metavar="NAME=VALUE", help="e.g. gating_rate=0.0012 init_weight=0.03; the rest take the records' set")
     f = sub.add_parser("plot", help="the trade-off figure")
