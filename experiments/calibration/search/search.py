@@ -316,6 +316,18 @@ def pinned_binary(src: Path, runs: Path) -> Path:
     return dst
 
 
+def sweep_cmd(binary: Path, what: list[str], first_seed: int, seeds: int, out: Path, sets: dict[str, float], extra: list[str] = ()) -> list[str]:
+    """The `cqlarm sweep` of `what` (`--plan P` or `--preset NAME`) on seeds first_seed.. with
+    the candidate's `--set` values, quiet; `--resume` when `out` already holds a sweep, so a
+    killed worker's candidate continues from its checkpoints."""
+    cmd = [str(binary), "sweep", *what, "--seeds", str(seeds), "--first-seed", str(first_seed), "--out", str(out), "--quiet", *extra]
+    for k, v in sets.items():
+        cmd += ["--set", f"{k}={v!r}"]
+    if (out / "manifest.json").exists():
+        cmd.append("--resume")
+    return cmd
+
+
 def evaluate(trial, args, binary: Path) -> float:
     import optuna
 
@@ -327,15 +339,12 @@ def evaluate(trial, args, binary: Path) -> float:
     trial.set_user_attr("set", sets)
     trial.set_user_attr("binary", binary.name)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    cmd = [str(binary), "sweep", "--plan", str(PLAN), "--seeds", str(args.seeds), "--first-seed", str(args.first_seed), "--out", str(out), "--quiet"]
+    extra = []
     if args.threads:
-        cmd += ["--threads", str(args.threads)]
+        extra += ["--threads", str(args.threads)]
     if args.trials_per_cycle:
-        cmd += ["--trials-per-cycle", str(args.trials_per_cycle)]
-    for k, v in sets.items():
-        cmd += ["--set", f"{k}={v!r}"]
-    if (out / "manifest.json").exists():
-        cmd.append("--resume")
+        extra += ["--trials-per-cycle", str(args.trials_per_cycle)]
+    cmd = sweep_cmd(binary, ["--plan", str(PLAN)], args.first_seed, args.seeds, out, sets, extra)
     log = open(out.parent / f"candidate-{key}.log", "a")
     print(f"trial {trial.number}: {' '.join(cmd[1:])}", file=log, flush=True)
     print(f"[{time.strftime('%H:%M:%S')}] trial {trial.number} -> {out.name}: " + ", ".join(f"{k.split('.')[1]}={v:.4g}" for k, v in sets.items()), flush=True)
@@ -550,11 +559,7 @@ def singh_report(t, args) -> Path:
     runs = old.parent
     binary = pinned_binary(Path(args.cqlarm), runs)
     out = runs / f"{old.name}-singh-rules"
-    cmd = [str(binary), "sweep", "--preset", "singh-rules", "--seeds", str(len(seeds)), "--first-seed", str(seeds[0]), "--out", str(out), "--quiet"]
-    for k, v in t.user_attrs["set"].items():
-        cmd += ["--set", f"{k}={v!r}"]
-    if (out / "manifest.json").exists():
-        cmd.append("--resume")
+    cmd = sweep_cmd(binary, ["--preset", "singh-rules"], seeds[0], len(seeds), out, t.user_attrs["set"])
     with open(runs / f"{old.name}-singh-rules.log", "a") as log:
         print(f"[{time.strftime('%H:%M:%S')}] #{t.number}: singh-rules on seeds {seeds[0]}..{seeds[-1]} -> {out.name}", flush=True)
         if subprocess.run(cmd, stdout=log, stderr=log).returncode != 0:
