@@ -36,6 +36,27 @@ pub struct CycleMetrics {
     /// [`bias_columns`] order.
     #[serde(with = "super::floats::vec")]
     pub bias: Vec<f32>,
+    /// Arrivals in the cycle (steps that switch a bit on, the final one included) from every
+    /// (task, augm) row, in [`arrival_columns`] order: the steps that train a row's gating in
+    /// phase 2. Empty in metrics written before it was counted.
+    #[serde(default)]
+    pub arrivals: Vec<u32>,
+}
+
+/// The column of module `module`'s (1-based) gating output s in row (task, augm).
+pub fn gating_column(task: &str, augm: u8, module: usize) -> String {
+    format!("s_{task}_{}_m{module}", tasks::augm_name(augm))
+}
+
+/// The column of row (task, augm)'s arrivals per cycle.
+pub fn arrival_column(task: &str, augm: u8) -> String {
+    format!("a_{task}_{}", tasks::augm_name(augm))
+}
+
+/// Column names of [`CycleMetrics::arrivals`]: `a_<task>_<augm>`, every gating row
+/// ([`Experiment::gating_rows`]).
+pub fn arrival_columns(exp: &Experiment) -> Vec<String> {
+    exp.gating_rows().iter().map(|(_, t, u)| arrival_column(t, *u)).collect()
 }
 
 /// Column names of [`CycleMetrics::gating`]: `s_<task>_<augm>_m<i>` (none for the
@@ -45,11 +66,9 @@ pub fn gating_columns(exp: &Experiment) -> Vec<String> {
     if exp.learner.architecture == crate::learner::Architecture::Monolithic {
         return out;
     }
-    for t in exp.tasks() {
-        for u in t.stage_augms() {
-            for i in 0..exp.learner.modules {
-                out.push(format!("s_{}_{}_m{}", t.name, tasks::augm_name(u), i + 1));
-            }
+    for (_, t, u) in exp.gating_rows() {
+        for i in 0..exp.learner.modules {
+            out.push(gating_column(&t, u, i + 1));
         }
     }
     out
@@ -97,7 +116,8 @@ impl MetricsTable {
 
 /// `metrics.csv`'s text: a header, then one row per cycle — cycle, phase, trials,
 /// outcomes, mean steps, the divergence watch, trials and successes per task, the gating
-/// outputs ([`gating_columns`]) and the biases ([`bias_columns`]).
+/// outputs ([`gating_columns`]), the biases ([`bias_columns`]) and the arrivals per row
+/// ([`arrival_columns`]).
 pub fn render_csv(exp: &Experiment, rows: &[CycleMetrics]) -> String {
     let names: Vec<String> = exp.tasks().iter().map(|t| t.name.clone()).collect();
     let mut header: Vec<String> =
@@ -106,6 +126,8 @@ pub fn render_csv(exp: &Experiment, rows: &[CycleMetrics]) -> String {
     header.extend(names.iter().map(|n| format!("successes_{n}")));
     header.extend(gating_columns(exp));
     header.extend(bias_columns(exp));
+    let arrivals = arrival_columns(exp);
+    header.extend(arrivals.iter().cloned());
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(&header).expect("in memory");
     for m in rows {
@@ -122,6 +144,8 @@ pub fn render_csv(exp: &Experiment, rows: &[CycleMetrics]) -> String {
         r.extend(m.task_trials.iter().map(u32::to_string));
         r.extend(m.task_successes.iter().map(u32::to_string));
         r.extend(m.gating.iter().chain(&m.bias).map(|v| v.to_string()));
+        // (A row counted before arrivals were has empty cells: NaN when read.)
+        r.extend((0..arrivals.len()).map(|i| m.arrivals.get(i).map(u32::to_string).unwrap_or_default()));
         w.write_record(&r).expect("in memory");
     }
     String::from_utf8(w.into_inner().expect("in memory")).expect("CSV of numbers is UTF-8")

@@ -32,9 +32,9 @@ use crate::experiment::Experiment;
 use crate::learner::{draw_lanes, softmax_lanes, ActionDraws, Architecture, Cells, Learner, Phase, Transition, DIVERGENCE_BOUND, MAX_MODULES};
 use crate::rng::{stream, uniform};
 use crate::simd::{F32s, W};
-use crate::tasks::Task;
+use crate::tasks::{Task, AUGM_STATES};
 
-pub use metrics::{bias_columns, gating_columns, CycleMetrics, MetricsTable};
+pub use metrics::{arrival_columns, bias_columns, gating_columns, CycleMetrics, MetricsTable};
 use rollout::{Lanes, Policy, Step, Trial, TrialRules};
 pub use scheduler::{run_engines, Alone, Boundary, Timing};
 
@@ -77,6 +77,8 @@ pub struct Run {
     queue: Vec<u8>,
     started: usize,
     counts: CycleMetrics,
+    /// The cycle's arrivals so far per (task, augm), `task * AUGM_STATES + augm`.
+    arrivals: Vec<u32>,
 }
 
 impl Run {
@@ -94,6 +96,7 @@ impl Run {
             queue: Vec::new(),
             started: 0,
             counts: CycleMetrics::default(),
+            arrivals: vec![0; exp.tasks().len() * AUGM_STATES],
         }
     }
 
@@ -141,6 +144,8 @@ impl Run {
         m.max_abs_weight = self.learner.q.max_abs();
         for (ti, t) in exp.tasks().iter().enumerate() {
             for u in t.stage_augms() {
+                let arrivals = &mut self.arrivals[ti * AUGM_STATES + u as usize];
+                m.arrivals.push(std::mem::take(arrivals));
                 m.gating.extend_from_slice(self.learner.gating_outputs(ti, u));
                 if t.is_composite() && !self.learner.monolithic() {
                     m.bias.extend_from_slice(&self.learner.bias(ti, u));
@@ -239,6 +244,7 @@ impl Run {
             queue: Vec::new(),
             started: 0,
             counts: CycleMetrics::default(),
+            arrivals: vec![0; exp.tasks().len() * AUGM_STATES],
         })
     }
 }
@@ -636,14 +642,16 @@ impl Training<'_> {
         }
     }
 
-    /// The same for the target at y: the likely next module's lines (the greedy one).
+    /// The same for the target at y: the likely next module's lines (the one held through the
+    /// stage, or the greedy one).
     #[inline(always)]
     fn prefetch_y(&self, lane: usize, t: &Trial, step: &Step) {
         if step.outcome.terminated {
             return;
         }
         let run = &self.runs[lane / self.exp.schedule.arms];
-        let likely = run.learner.greedy_module(t.task, step.outcome.augm);
+        let likely =
+            if run.learner.config.selection.holds(t.augm, step.outcome.augm) { t.module } else { run.learner.greedy_module(t.task, step.outcome.augm) };
         for j in 0..2 {
             run.learner.q.prefetch(likely, j, &self.next_cells[lane]);
         }
@@ -658,7 +666,8 @@ impl Training<'_> {
         let run = &mut self.runs[lane / arms];
         let phase = exp.schedule.phase(run.cycles_done);
         let outcome = step.outcome;
-        let next_module = if outcome.terminated { None } else { Some(run.learner.draw_module(t.task, outcome.augm, &mut run.arm_rngs[lane % arms])) };
+        let next_module =
+            if outcome.terminated { None } else { Some(run.learner.next_module(t.task, t.augm, t.module, outcome.augm, &mut run.arm_rngs[lane % arms])) };
         // A step from which no part learns (phase 2 between arrivals, under the paper's
         // rules) skips the update: it would change nothing.
         let composite = self.tasks[t.task].is_composite();
@@ -681,12 +690,14 @@ impl Training<'_> {
         debug_assert!(lanes.len() <= N && lanes.windows(2).all(|w| w[0] / arms < w[1] / arms), "N arms at most, of different learners");
         let one = F32s::<N>::splat(1.0);
         let arm = |lane: usize| (trials[lane].as_ref().expect("an arm with a trial"), steps[lane].as_ref().expect("and a step"));
-        // sel(t+1) ~ g(τ, u') of every arm whose trial goes on.
+        // sel(t+1) ~ g(τ, u') of every arm whose trial goes on (and does not hold its module
+        // through the stage: `Selection::Stage` draws only when the bits change).
+        let selection = exp.learner.selection;
         let mut g = [F32s::splat(0.0); MAX_MODULES];
         let mut u = F32s::splat(0.0);
         for (s, &lane) in lanes.iter().enumerate() {
             let (t, step) = arm(lane);
-            if !step.outcome.terminated {
+            if !step.outcome.terminated && !selection.holds(t.augm, step.outcome.augm) {
                 let run = &mut self.runs[lane / arms];
                 for (g, &v) in g.iter_mut().zip(run.learner.gating_outputs(t.task, step.outcome.augm)) {
                     g.0[s] = v;
@@ -696,7 +707,9 @@ impl Training<'_> {
         }
         softmax_lanes(&mut g[..m], one);
         let drawn = draw_lanes(&g[..m], u);
-        let next = |s: usize, step: &Step| (!step.outcome.terminated).then_some(drawn[s]);
+        let next = |s: usize, t: &Trial, step: &Step| {
+            (!step.outcome.terminated).then_some(if selection.holds(t.augm, step.outcome.augm) { t.module } else { drawn[s] })
+        };
         // Each update's target and predictions, the prior's and posterior's logits
         // transposed (a step that learns nothing skips its update, as in `learn`); kept with
         // the step's kind and phase for its application.
@@ -707,7 +720,7 @@ impl Training<'_> {
             let run = &self.runs[lane / arms];
             let (composite, phase) = (self.tasks[t.task].is_composite(), exp.schedule.phase(run.cycles_done));
             if run.learner.learning(composite, step.outcome.augm != t.augm, phase).any() {
-                let p = run.learner.prepare(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next(s, step)));
+                let p = run.learner.prepare(&transition(t, step, composite, &self.cells[lane], &self.next_cells[lane], next(s, t, step)));
                 for i in 0..m {
                     logits[0][i].0[s] = p.s[i];
                     logits[1][i].0[s] = p.log_h[i];
@@ -730,10 +743,11 @@ impl Training<'_> {
                     }
                 }
                 let [prior, posterior] = h;
-                let tr = transition(t, step, *composite, &self.cells[lane], &self.next_cells[lane], next(s, step));
+                let tr = transition(t, step, *composite, &self.cells[lane], &self.next_cells[lane], next(s, t, step));
                 self.runs[lane / arms].learner.apply(&tr, p, &prior, &posterior, *phase);
             }
-            self.end_step(lane, t, step, next(s, step));
+            let next_module = next(s, t, step);
+            self.end_step(lane, t, step, next_module);
         }
     }
 
@@ -746,6 +760,9 @@ impl Training<'_> {
         let outcome = step.outcome;
         run.agent_steps += 1;
         run.counts.steps += 1;
+        if outcome.augm != t.augm {
+            run.arrivals[t.task * AUGM_STATES + t.augm as usize] += 1;
+        }
         if outcome.ends_trial() {
             self.active[r] -= 1;
             if run.cycle_ended(self.active[r]) {

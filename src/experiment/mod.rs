@@ -264,6 +264,12 @@ impl Experiment {
         self.elemental.iter().chain(&self.composite).cloned().collect()
     }
 
+    /// The gating rows, in the order of every per-row column of `metrics.csv`: each task's
+    /// (index, name, augm) for every stage it passes through, tasks in learner order.
+    pub fn gating_rows(&self) -> Vec<(usize, String, u8)> {
+        self.tasks().iter().enumerate().flat_map(|(i, t)| t.stage_augms().into_iter().map(move |u| (i, t.name.clone(), u))).collect()
+    }
+
     /// The indices of the tasks presented in `phase`.
     pub fn tasks_in(&self, phase: Phase) -> std::ops::Range<usize> {
         match (phase, self.schedule.phase1_tasks) {

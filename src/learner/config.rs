@@ -41,6 +41,32 @@ pub struct LearnerConfig {
     /// rules). Default: the paper's.
     #[serde(default)]
     pub rules: Rules,
+    /// When the stochastic switch draws sel (SPEC §4, step 1): `step`, from g(τ, u) at every
+    /// step; `stage`, at a trial's start and whenever the augmenting bits change, the module
+    /// held through the stage otherwise. Both are literal readings of the paper, whose switch
+    /// depends only on "the task command and augmenting bits". Default `step`.
+    #[serde(default)]
+    pub selection: Selection,
+}
+
+/// When the stochastic switch draws the module that controls the arm (SPEC §4, step 1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Selection {
+    /// sel(t+1) drawn from g(τ, u') at every step that does not terminate.
+    #[default]
+    Step,
+    /// sel(t+1) = sel(t) while u' = u; drawn from g(τ, u') when the bits change (and at a
+    /// trial's start, from g(τ, 0)).
+    Stage,
+}
+
+impl Selection {
+    /// Whether a step from bits `augm` to `next_augm` keeps its module.
+    #[inline(always)]
+    pub fn holds(self, augm: u8, next_augm: u8) -> bool {
+        self == Selection::Stage && augm == next_augm
+    }
 }
 
 /// When each part of the architecture learns. Singh (1992) applied Eqs. 8–10 at every step
@@ -95,6 +121,7 @@ impl Default for LearnerConfig {
             init_weight: 0.01,
             sensor_noise: 0.0,
             rules: Rules::default(),
+            selection: Selection::Step,
         }
     }
 }

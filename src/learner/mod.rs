@@ -15,7 +15,7 @@ pub mod reference;
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 
-pub use config::{Architecture, ConfigError, LearnerConfig, Rules, MAX_MODULES, MAX_MONOLITHIC_MODULES};
+pub use config::{Architecture, ConfigError, LearnerConfig, Rules, Selection, MAX_MODULES, MAX_MONOLITHIC_MODULES};
 
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
@@ -225,6 +225,17 @@ impl Learner {
             return self.row_module(task, augm);
         }
         draw(&self.prior(task, augm)[..self.config.modules], rng)
+    }
+
+    /// sel(t+1) after a step from bits `augm` under `module` to bits `next_augm`: `module`
+    /// itself where the selection rule holds it through the stage (no draw), otherwise
+    /// [`Learner::draw_module`] from g(task, next_augm).
+    #[inline(always)]
+    pub fn next_module<R: Rng>(&self, task: usize, augm: u8, module: usize, next_augm: u8, rng: &mut R) -> usize {
+        if self.config.selection.holds(augm, next_augm) {
+            return module;
+        }
+        self.draw_module(task, next_augm, rng)
     }
 
     /// The module with the largest gating output (the first on a tie); `monolithic`: the

@@ -74,10 +74,16 @@ pub fn decode(bytes: &[u8], exp: &Experiment) -> Result<(Run, Vec<CycleMetrics>)
     if header.metrics.len() as u32 != header.state.cycles_done {
         return Err(format!("{} rows of metrics for {} cycles done", header.metrics.len(), header.state.cycles_done));
     }
-    let (tasks, gating, bias) = (exp.tasks().len(), gating_columns(exp).len(), bias_columns(exp).len());
-    if let Some(m) =
-        header.metrics.iter().find(|m| m.task_trials.len() != tasks || m.task_successes.len() != tasks || m.gating.len() != gating || m.bias.len() != bias)
-    {
+    let (tasks, gating, bias, rows) = (exp.tasks().len(), gating_columns(exp).len(), bias_columns(exp).len(), exp.gating_rows().len());
+    // (Metrics of cycles counted before the arrivals were have none.)
+    let columns = |m: &CycleMetrics| {
+        m.task_trials.len() == tasks
+            && m.task_successes.len() == tasks
+            && m.gating.len() == gating
+            && m.bias.len() == bias
+            && [0, rows].contains(&m.arrivals.len())
+    };
+    if let Some(m) = header.metrics.iter().find(|m| !columns(m)) {
         return Err(format!("the metrics of cycle {} do not have the experiment's columns", m.cycle));
     }
     let weights = &rest[end + 1..];

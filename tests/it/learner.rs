@@ -522,3 +522,35 @@ impl rand_core::TryRng for OneStream {
         Ok(())
     }
 }
+
+/// Property (SPEC §4, step 1): under the `stage` selection rule sel(t+1) is sel(t) while the
+/// bits stay, with no draw from the stream; when they change it is `draw_module`'s draw from
+/// g(τ, u'), the same draw as under `step`. Under `step` every step draws.
+#[test]
+fn the_stage_rule_holds_the_module_through_a_stage_and_draws_at_each_arrival() {
+    use cqlarm::learner::Selection;
+    let mut l = learner([[0.0; 2]; 3], [0.0; 3], [0.0, 3.0, -1.0]);
+    for selection in [Selection::Step, Selection::Stage] {
+        l.config.selection = selection;
+        for module in 0..3 {
+            let (mut a, mut b) = (stream(5, &[module as u64]), stream(5, &[module as u64]));
+            // Within stage 000 of C1.
+            let held = l.next_module(3, 0b000, module, 0b000, &mut a);
+            if selection == Selection::Stage {
+                assert_eq!(held, module);
+                assert_eq!(a, b, "a held module draws nothing");
+            } else {
+                assert_eq!(held, l.draw_module(3, 0b000, &mut b));
+                assert_eq!(a, b);
+            }
+            // The arrival at D1: a draw from g(C1, 001) under either rule.
+            let (mut a, mut b) = (stream(6, &[module as u64]), stream(6, &[module as u64]));
+            assert_eq!(l.next_module(3, 0b000, module, 0b001, &mut a), l.draw_module(3, 0b001, &mut b));
+            assert_eq!(a, b);
+        }
+    }
+    // Over many draws g(C1, 000) puts most mass on module 1 (s = 3): the draws are real.
+    let mut r = stream(7, &[]);
+    let ones = (0..1000).filter(|_| l.next_module(3, 0b001, 0, 0b000, &mut r) == 1).count();
+    assert!(ones > 800, "{ones}");
+}

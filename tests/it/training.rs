@@ -6,6 +6,7 @@ use rayon::prelude::*;
 use cqlarm::engine::eval::{decomposition, greedy_success, random_success};
 use cqlarm::engine::{Engine, Run};
 use cqlarm::experiment::{presets, Experiment, Scale};
+use cqlarm::learner::Selection;
 use cqlarm::rundir::RunDir;
 
 /// A small schedule for the exactness tests: 2 + 1 cycles of 150 trials.
@@ -211,6 +212,16 @@ fn every_ablation_trains_with_its_own_architecture() {
         assert!(last.task_trials.iter().all(|&n| n > 0), "{ablation}: {:?}", last.task_trials);
         assert_eq!(last.trials, last.successes + last.collisions + last.timeouts);
         assert_eq!(last.gating.len(), cqlarm::engine::gating_columns(&exp).len());
+        // Arrivals per gating row: a task's last stage arrives exactly on its successes, and
+        // no stage arrives more often than the one before it.
+        assert_eq!(last.arrivals.len(), cqlarm::engine::arrival_columns(&exp).len());
+        let rows = exp.gating_rows();
+        for (ti, task) in exp.tasks().iter().enumerate() {
+            let of: Vec<u32> = rows.iter().zip(&last.arrivals).filter(|((i, _, _), _)| *i == ti).map(|(_, &a)| a).collect();
+            assert_eq!(of.len(), task.stages.len());
+            assert_eq!(*of.last().unwrap(), last.task_successes[ti], "{ablation} {}: {of:?}", task.name);
+            assert!(of.windows(2).all(|w| w[0] >= w[1]), "{ablation} {}: {of:?}", task.name);
+        }
     }
 }
 
@@ -229,18 +240,21 @@ fn grouping_of_learners_does_not_change_results() {
     }
 }
 
-/// Property (SPEC §5, issue 10): every instruction set and lane width this CPU can run
+/// Property (SPEC §5): every instruction set and lane width this CPU can run
 /// (`genericx8` … `avx512x16`) trains bit-identical learners — weights, gating, bias, random
 /// streams and every cycle's metrics — on 5 seeds (one repeated) of the six-module
-/// variant and the noisy one, with 2 threads; the choice changes speed only. So does the
-/// width-1 path for arms alone (issue 29): every period at width 1, or never, or from the
-/// start-up bound, the same learners.
+/// variant and the noisy one, and of the baseline and six modules under the stage-held
+/// switch, with 2 threads; the choice changes speed only. So does the width-1 path for arms
+/// alone: every period at width 1, or never, or from the start-up bound, the same learners.
 #[test]
 fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
     let choices = cqlarm::simd::Choice::available();
     assert!(choices.len() >= 2, "at least generic at 8 and 16 lanes");
-    for preset in ["six-modules", "noise"] {
-        let exp = tiny(preset);
+    for (preset, selection) in [("six-modules", Selection::Step), ("noise", Selection::Step), ("baseline", Selection::Stage), ("six-modules", Selection::Stage)]
+    {
+        let mut exp = tiny(preset);
+        exp.learner.selection = selection;
+        let preset = format!("{preset} ({selection:?} selection)");
         let seeds = [3, 1, 4, 1, 5];
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let run_solo = |choice, solo: Option<usize>| {
