@@ -20,6 +20,13 @@ fn promised(name: &str) -> Option<&'static [&'static str]> {
             &["learner.rules.q_skips_arrivals", "learner.rules.bias_only_at_arrivals", "learner.rules.phase2_freezes_q", "learner.rules.phase2_arrivals_only"]
         }
         "all-tasks" => &["schedule.phase1_tasks", "learner.rules.phase2_freezes_q", "learner.rules.phase2_arrivals_only"],
+        "singh-all-tasks" => &[
+            "schedule.phase1_tasks",
+            "learner.rules.q_skips_arrivals",
+            "learner.rules.bias_only_at_arrivals",
+            "learner.rules.phase2_freezes_q",
+            "learner.rules.phase2_arrivals_only",
+        ],
         "monolithic" => &["learner.architecture"],
         _ => return None,
     })
@@ -56,11 +63,11 @@ fn the_comparison_presets_train_alone_and_in_a_sweep_identically() {
     let sweep = dir.join("sweep");
     let mut args = vec!["sweep", "--seeds", "2", "--first-seed", "4", "--quiet", "--out", sweep.to_str().unwrap()];
     args.extend(TINY);
-    for p in ["singh-rules", "all-tasks", "monolithic"] {
+    for p in ["singh-rules", "all-tasks", "singh-all-tasks", "monolithic"] {
         args.extend(["--ablation", p]);
     }
     ok(&cqlarm(&args));
-    for p in ["singh-rules", "all-tasks", "monolithic"] {
+    for p in ["singh-rules", "all-tasks", "singh-all-tasks", "monolithic"] {
         let alone = dir.join(p);
         let mut t = vec!["train", "--seed", "5", "--ablation", p, "--quiet", "--out", alone.to_str().unwrap()];
         t.extend(TINY);
@@ -73,7 +80,7 @@ fn the_comparison_presets_train_alone_and_in_a_sweep_identically() {
         }
     }
     let csv = String::from_utf8(read(&sweep.join("summary.csv"))).unwrap();
-    assert_eq!(csv.lines().count(), 7, "a header and six learners");
+    assert_eq!(csv.lines().count(), 9, "a header and eight learners");
 }
 
 /// Property: the monolithic learner is evaluated by the same greedy evaluation as CQ-L — its
