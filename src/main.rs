@@ -165,6 +165,11 @@ enum Command {
         /// Where Figure 7's Q-values are computed (the same numbers either way).
         #[arg(long, value_enum, default_value = "cpu")]
         backend: Backend,
+        /// Judge the claims again from the per-seed table of the report DIR (its data/),
+        /// with no run directory: rewrites DIR/claims.md and DIR/data/claims.csv, and
+        /// prints the short claims table.
+        #[arg(long, conflicts_with_all = ["out", "seed"])]
+        judge: bool,
     },
     /// Check the world (inverse kinematics, closed-loop stability, free starts, blocked
     /// paths) and draw it (Figure 2).
@@ -410,7 +415,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .map_err(|e| Error::Usage(format!("cannot read {}: {e}", out.join("summary.csv").display())))?;
             emit(csv.trim_end())
         }
-        Command::Report { dirs, out, seed, backend } => {
+        Command::Report { dirs, judge: true, .. } => {
+            let mut lines = Vec::new();
+            for dir in &dirs {
+                let (claims, written) = cqlarm::report::judge(dir)?;
+                lines.push(cqlarm::report::markdown::claims_short(&claims).trim_end().to_string());
+                lines.extend(written.iter().map(|p| format!("wrote {}", p.display())));
+            }
+            emit(&lines.join("\n"))
+        }
+        Command::Report { dirs, out, seed, backend, .. } => {
             let out = out.unwrap_or_else(|| dirs[0].join("report"));
             let options = cqlarm::report::Options { seed, backend, ..Default::default() };
             let written = cqlarm::report::report(&dirs, &out, &options)?;

@@ -3,8 +3,8 @@
 //!
 //! - `tidy.csv`: one row per (variant, seed, cycle) — phase, trials, successes, collisions,
 //!   timeouts, mean steps, the largest |Q weight|;
-//! - `per_seed.csv`: one row per (variant, seed) — greedy success per task, decomposed per
-//!   composite, the timing measures, modules used, agent steps;
+//! - `per_seed.csv` and `variants.csv`: the per-seed table the claims are judged from
+//!   ([`super::table`]);
 //! - `<variant>_curves.npy`: `[seed, cycle, 6]` (trials, successes, collisions, timeouts,
 //!   mean steps, max |w|), NaN after a partial run's last cycle — Figures 4 and 6;
 //! - `<variant>_gating.npy`: `[seed, cycle, row, slot]`, rows in Figure 5's order and module
@@ -22,6 +22,7 @@ use ndarray_npy::WriteNpyExt;
 use super::evidence::{Group, PerSeed};
 use super::figures::{gating_rows, gating_series};
 use super::load::RunData;
+use super::table::SeedTable;
 use crate::rundir::{write_atomic, OutputError};
 
 /// The metrics columns of `tidy.csv` and `<variant>_curves.npy`, in order.
@@ -69,10 +70,6 @@ fn cell(v: f64) -> String {
     }
 }
 
-fn cycle(c: Option<u32>) -> String {
-    c.map(|c| c.to_string()).unwrap_or_default()
-}
-
 /// Writes every array and table into `dir` (created); returns the files written.
 pub fn export(dir: &Path, groups: &[(String, Vec<&RunData>)], evidence: &[(Group, PerSeed)]) -> Result<Vec<PathBuf>, OutputError> {
     std::fs::create_dir_all(dir).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(dir), message: e.to_string() })?;
@@ -99,46 +96,14 @@ pub fn export(dir: &Path, groups: &[(String, Vec<&RunData>)], evidence: &[(Group
     write_atomic(&path, tidy.as_bytes())?;
     written.push(path);
 
-    let mut rows = String::from("variant,seed,measure,value\n");
     for (g, p) in evidence {
-        for (i, seed) in p.seeds.iter().enumerate() {
-            let mut put = |measure: String, value: String| {
-                let _ = writeln!(rows, "{},{seed},{measure},{value}", g.name);
-            };
-            for (k, t) in p.tasks.iter().enumerate() {
-                put(format!("greedy_{t}"), cell(p.greedy[[i, k]]));
-            }
-            for (k, c) in p.composites.iter().enumerate() {
-                put(format!("decomposed_{c}"), cell(p.decomposed[[i, k]]));
-            }
-            let t = &p.timing[i];
-            for (task, c) in &t.divergence {
-                put(format!("divergence_{task}"), cycle(*c));
-            }
-            for (row, c) in &t.stage_divergence {
-                put(format!("divergence_{row}"), cycle(*c));
-            }
-            for (task, c) in &t.decomposed_at {
-                put(format!("decomposed_at_{task}"), cycle(*c));
-            }
-            put("recovery".into(), cycle(t.recovery));
-            for (k, v) in &t.success_at {
-                put(format!("success_at_{k}"), cell(*v));
-            }
-            put("diverged_at".into(), cycle(t.diverged_at));
-            put("modules_used".into(), cell(p.modules_used[i]));
-            put("drop_ratio".into(), cell(p.drop_ratio[i]));
-            put("phase1_dip".into(), cell(super::evidence::deepest_dip(&p.phase1_rates[i]).0));
-            put("agent_steps".into(), cell(p.agent_steps[i]));
-        }
         if !p.seeds.is_empty() {
             let path = dir.join(format!("{}_greedy.npy", stem(&g.name)));
             npy(&path, &p.greedy)?;
             written.push(path);
         }
     }
-    let path = dir.join("per_seed.csv");
-    write_atomic(&path, rows.as_bytes())?;
-    written.push(path);
+    let tables: Vec<SeedTable> = evidence.iter().map(|(g, p)| SeedTable::of(g, p)).collect();
+    written.extend(super::table::write(dir, &tables)?);
     Ok(written)
 }

@@ -138,16 +138,7 @@ pub fn report_md(
     }
 
     // The claims.
-    let _ = writeln!(w, "## The paper's claims\n");
-    let _ = writeln!(
-        w,
-        "Verdict rule: **reproduced** when the criterion holds on ≥ 90 % of seeds and the value lies in the paper's range; **partly** when the effect is there on at least half of the seeds (or one of two parts holds); **not reproduced** otherwise; **not run** without runs of the variant. Windows in the paper's cycles are scaled to the runs' schedule.\n"
-    );
-    let _ = writeln!(w, "| # | the paper says | measured | verdict | rule |");
-    let _ = writeln!(w, "|---:|---|---|---|---|");
-    for (k, c) in claims.iter().enumerate() {
-        let _ = writeln!(w, "| {} | {} | {} | **{}** | {} |", k + 1, c.paper, c.measured, c.verdict.text(), c.rule);
-    }
+    w.push_str(&claims_md(claims));
     let _ = writeln!(w);
 
     // Greedy success.
@@ -377,6 +368,45 @@ fn seed_ranges(seeds: &[u64]) -> String {
         i = j + 1;
     }
     out.join(", ")
+}
+
+/// The claims, as `claims.md` and `report.md` give them: the short table (the README quotes
+/// it between its `claims` markers), then every row in full with its rule.
+pub fn claims_md(claims: &[Claim]) -> String {
+    let mut w = String::new();
+    let _ = writeln!(w, "## The paper's claims\n");
+    let _ = writeln!(
+        w,
+        "Verdict rule: **reproduced** when the criterion holds on ≥ 90 % of seeds and the value lies in the paper's range; **partly** when the effect is there on at least half of the seeds (or one of two parts holds); **not reproduced** otherwise; **not run** without runs of the variant. Windows in the paper's cycles are scaled to the runs' schedule. Judged from the per-seed table in `data/` alone (`cqlarm report --judge DIR` regenerates this file).\n"
+    );
+    w.push_str(&claims_short(claims));
+    let _ = writeln!(w, "\n### In full\n");
+    let _ = writeln!(w, "| # | the paper says | measured | verdict | rule |");
+    let _ = writeln!(w, "|---:|---|---|---|---|");
+    for c in claims {
+        let _ = writeln!(w, "| {} | {} | {} | **{}** | {} |", c.id, c.paper, c.measured, c.verdict.text(), c.rule);
+    }
+    w
+}
+
+/// The short claims table: number, claim, measured in a few words, verdict.
+pub fn claims_short(claims: &[Claim]) -> String {
+    let mut w = String::new();
+    let _ = writeln!(w, "| # | the paper | measured | verdict |");
+    let _ = writeln!(w, "|---:|---|---|---|");
+    for c in claims {
+        let _ = writeln!(w, "| {} | {} | {} | {} |", c.id, c.short, c.headline, c.verdict.text());
+    }
+    w
+}
+
+/// `report.md`'s text with its claims section (from its heading to the next `## `) replaced
+/// by [`claims_md`], or `None` when it has no such section.
+pub fn with_claims(md: &str, claims: &[Claim]) -> Option<String> {
+    let heading = "## The paper's claims\n";
+    let start = md.find(heading)?;
+    let end = md[start + heading.len()..].find("\n## ").map_or(md.len(), |e| start + heading.len() + e + 1);
+    Some(format!("{}{}\n{}", &md[..start], claims_md(claims), &md[end..]))
 }
 
 #[cfg(test)]

@@ -6,7 +6,9 @@
 //! (Figure 7) and greedy trajectories (Figure 8) — with the arrays behind them in `data/`.
 //!
 //! - [`load`] reads run directories and groups them by experiment;
-//! - [`evidence`] computes the per-seed values, estimates and tests; [`claims`] the claims;
+//! - [`evidence`] computes the per-seed values, estimates and tests; [`table`] keeps the
+//!   per-seed table in `data/`, and [`claims`] judges the claims from it alone (`claims.md`,
+//!   `data/claims.csv`; [`judge`] does it again from a report's `data/`);
 //! - [`figures`], [`world`] and [`surfaces`] draw (plotters), every file written atomically;
 //! - [`export`] writes the arrays; [`markdown`] writes `report.md`.
 
@@ -17,6 +19,7 @@ pub mod figures;
 pub mod load;
 pub mod markdown;
 pub mod surfaces;
+pub mod table;
 pub mod world;
 
 use std::path::{Path, PathBuf};
@@ -37,6 +40,8 @@ pub enum ReportError {
     Engine(#[from] crate::engine::EngineError),
     #[error(transparent)]
     Backend(#[from] crate::engine::eval::BackendError),
+    #[error(transparent)]
+    Table(#[from] table::TableError),
 }
 
 /// What a report draws beyond the curves.
@@ -81,7 +86,6 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         }
         None => Vec::new(),
     };
-    let claims = claims::claims(&evidence);
 
     let mut written = Vec::new();
     let mut figure = |name: &str, size: (u32, u32), draw: &dyn Fn(figures::Canvas) -> Result<(), String>| -> Result<String, ReportError> {
@@ -114,6 +118,9 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
     // Figures 7 and 8 from each variant's chosen checkpoint.
     let data = out.join("data");
     let mut arrays = export::export(&data, &groups, &evidence)?;
+    // The claims from the per-seed table as written, as `judge` reads it back.
+    let claims = claims::claims(&table::read(&data)?);
+    arrays.extend(write_claims(out, &claims)?);
     let mut evaluator = Evaluator::new(options.backend)?;
     for (g, _) in &evidence {
         let chosen = g.finished.iter().find(|r| options.seed.is_none_or(|s| r.manifest.seed == s) && r.dir.join("checkpoint.bin").is_file());
@@ -155,4 +162,37 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
     written.extend(arrays);
     written.push(path);
     Ok(written)
+}
+
+/// Writes `claims.md` (the claims tables) into `out` and `data/claims.csv` (each row's
+/// numbers); returns the files written.
+fn write_claims(out: &Path, claims: &[claims::Claim]) -> Result<Vec<PathBuf>, ReportError> {
+    let md = out.join("claims.md");
+    crate::rundir::write_atomic(&md, markdown::claims_md(claims).as_bytes())?;
+    let csv = out.join("data").join("claims.csv");
+    crate::rundir::write_atomic(&csv, claims::claims_csv(claims).as_bytes())?;
+    Ok(vec![md, csv])
+}
+
+/// The claims judged again from the per-seed table of the report in `dir` (its `data/`),
+/// with no run directory: rewrites `dir/claims.md`, `dir/data/claims.csv` and the claims
+/// section of `dir/report.md`; returns the claims and the files written.
+pub fn judge(dir: &Path) -> Result<(Vec<claims::Claim>, Vec<PathBuf>), ReportError> {
+    let claims = judged(dir)?;
+    let mut written = write_claims(dir, &claims)?;
+    // report.md's claims section too, where the report has one.
+    let path = dir.join("report.md");
+    if let Ok(md) = std::fs::read_to_string(&path) {
+        if let Some(md) = markdown::with_claims(&md, &claims) {
+            crate::rundir::write_atomic(&path, md.as_bytes())?;
+            written.push(path);
+        }
+    }
+    Ok((claims, written))
+}
+
+/// The claims judged from the per-seed table of the report in `dir` (its `data/`), writing
+/// nothing.
+pub fn judged(dir: &Path) -> Result<Vec<claims::Claim>, ReportError> {
+    Ok(claims::claims(&table::read(&dir.join("data"))?))
 }

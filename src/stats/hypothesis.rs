@@ -209,6 +209,29 @@ fn exact_two_sided_p(u: usize, n1: usize, n2: usize) -> Option<f64> {
     Some(if twice >= total { 1.0 } else { twice as f64 / total as f64 })
 }
 
+/// Fisher's exact test of two proportions, `k_a` of `n_a` against `k_b` of `n_b` (the 2 × 2
+/// table of seeds that did and did not), two-sided: the probability, under the
+/// hypergeometric law of the table with its margins fixed, of every table no more likely
+/// than the one observed (with a relative tolerance of 1e-7 for ties, as R's
+/// `fisher.test` and SciPy's `fisher_exact`). The table probabilities are computed from
+/// `statrs`' log binomial coefficients.
+///
+/// Degenerate input, never a panic: `k > n` or an empty sample gives NaN; a table whose
+/// margins admit one table only (no seed did, or every seed did) gives p = 1.
+pub fn fisher_exact(k_a: usize, n_a: usize, k_b: usize, n_b: usize) -> f64 {
+    if k_a > n_a || k_b > n_b || n_a == 0 || n_b == 0 {
+        return f64::NAN;
+    }
+    let (n, k) = (n_a + n_b, k_a + k_b);
+    let ln_c = |n: usize, k: usize| statrs::function::factorial::ln_binomial(n as u64, k as u64);
+    // P(X = x) for X the successes of sample a: C(n_a, x) C(n_b, k − x) / C(n, k).
+    let ln_p = |x: usize| ln_c(n_a, x) + ln_c(n_b, k - x) - ln_c(n, k);
+    let (lo, hi) = (k.saturating_sub(n_b), k.min(n_a));
+    let observed = ln_p(k_a);
+    let p: f64 = (lo..=hi).map(ln_p).filter(|&l| l <= observed + 1e-7_f64.ln_1p()).map(f64::exp).sum();
+    p.min(1.0)
+}
+
 #[cfg(test)]
 mod unit {
     use super::exact_two_sided_p;

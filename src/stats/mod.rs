@@ -31,7 +31,7 @@ mod multiplicity;
 
 pub use descriptive::{iqm, mean, median, quantile, std_dev};
 pub use effect_size::{hedges_g, rank_biserial};
-pub use hypothesis::{mann_whitney, welch, MannWhitney, MwuMethod, TTest};
+pub use hypothesis::{fisher_exact, mann_whitney, welch, MannWhitney, MwuMethod, TTest};
 pub use intervals::{bootstrap_ci, wilson, Interval};
 pub use multiplicity::holm;
 

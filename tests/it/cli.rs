@@ -312,6 +312,44 @@ fn report_draws_figures_for_a_folder_of_runs() {
     }
     let e = one_line_failure(&cqlarm(&["report", dir.join("nothing").to_str().unwrap()]));
     assert!(e.contains("no run directories"), "{e}");
+    // The claims judged again from data/ alone are the report's, byte for byte.
+    let (claims_md, claims_csv) = (std::fs::read(out.join("claims.md")).unwrap(), std::fs::read(out.join("data/claims.csv")).unwrap());
+    assert!(md.contains(std::str::from_utf8(&claims_md).unwrap()), "report.md holds claims.md");
+    std::fs::remove_dir_all(dir.join("runs")).unwrap();
+    let o = cqlarm(&["report", "--judge", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("| 1 | elemental gating diverges"), "the short table is printed");
+    assert_eq!(std::fs::read(out.join("claims.md")).unwrap(), claims_md);
+    assert_eq!(std::fs::read(out.join("data/claims.csv")).unwrap(), claims_csv);
+    std::fs::remove_file(out.join("data/variants.csv")).unwrap();
+    let e = one_line_failure(&cqlarm(&["report", "--judge", out.to_str().unwrap()]));
+    assert!(e.contains("variants.csv") && e.contains("cannot be read"), "{e}");
+}
+
+/// Property: every committed report's claims table (`claims.md`: the records and the
+/// candidate sets) is what the current binary judges from that report's committed per-seed
+/// table, and the README's verdict table is the records' short table, quoted.
+#[test]
+fn the_committed_claims_tables_are_what_their_data_judges() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut reports = vec![root.join("experiments/records/report")];
+    for d in std::fs::read_dir(root.join("experiments/calibration/candidates")).unwrap() {
+        reports.push(d.unwrap().path().join("report"));
+    }
+    for dir in reports {
+        let claims = cqlarm::report::judged(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        let committed = std::fs::read_to_string(dir.join("claims.md")).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        assert!(
+            committed == cqlarm::report::markdown::claims_md(&claims),
+            "{}/claims.md is not what its data judges: run `cqlarm report --judge {}`",
+            dir.display(),
+            dir.display()
+        );
+    }
+    let records = cqlarm::report::judged(&root.join("experiments/records/report")).unwrap();
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let quoted = readme.split("<!-- claims -->\n").nth(1).and_then(|r| r.split("<!-- /claims -->").next()).expect("README has a claims block");
+    assert_eq!(quoted, cqlarm::report::markdown::claims_short(&records), "the README's claims table is not the records' (claims.md)");
 }
 
 /// Figure 7 shows the action of the run's set nearest the paper's −0.025 rad, and its caption

@@ -8,7 +8,9 @@
 //! normal-approximation Mann–Whitney p-values: statrs 0.19's erfc is accurate only to ~1e-10
 //! relative for arguments above 0.5 (measured against mpmath: up to 9e-11).
 
-use cqlarm::stats::{bootstrap_ci, hedges_g, holm, iqm, mann_whitney, mean, median, quantile, rank_biserial, std_dev, welch, wilson, Interval, MwuMethod};
+use cqlarm::stats::{
+    bootstrap_ci, fisher_exact, hedges_g, holm, iqm, mann_whitney, mean, median, quantile, rank_biserial, std_dev, welch, wilson, Interval, MwuMethod,
+};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -533,4 +535,21 @@ fn bootstrap_percentile_interval_under_covers_skewed_mean_on_the_short_side() {
     let (inside, lo_above, hi_below) = coverage(samples, 1.0);
     assert!((0.88..=0.95).contains(&inside), "coverage {inside}");
     assert!(hi_below > 2.0 * lo_above, "misses: hi below μ {hi_below}, lo above μ {lo_above}");
+}
+
+/// Fisher's exact test, two-sided, against R's `fisher.test` on two textbook tables (the
+/// tea-tasting 3/4 vs 1/4: 0.4857; 1/10 vs 11/14: 0.002759) and exact sums of the
+/// hypergeometric law in integers (Python's `math.comb`) for tables of seeds: 6/16 vs 32/32
+/// and 3/8 vs 8/8. Symmetric in the two samples and in success/failure; degenerate tables.
+#[test]
+fn fishers_exact_test_matches_the_hypergeometric_sum() {
+    assert_rel(fisher_exact(3, 4, 1, 4), 0.485_714_285_714_285_7, 1e-12);
+    assert_rel(fisher_exact(1, 10, 11, 14), 0.002_759_456_185_220_083, 1e-10);
+    assert_rel(fisher_exact(6, 16, 32, 32), 1.224_330_811_386_766_2e-6, 1e-9);
+    assert_rel(fisher_exact(3, 8, 8, 8), 0.025_641_025_641_025_64, 1e-10);
+    assert_rel(fisher_exact(32, 32, 6, 16), fisher_exact(6, 16, 32, 32), 1e-12);
+    assert_rel(fisher_exact(10, 16, 0, 32), fisher_exact(6, 16, 32, 32), 1e-12);
+    assert_eq!(fisher_exact(0, 5, 0, 7), 1.0);
+    assert_eq!(fisher_exact(5, 5, 7, 7), 1.0);
+    assert!(fisher_exact(4, 3, 1, 2).is_nan() && fisher_exact(0, 0, 1, 2).is_nan());
 }
