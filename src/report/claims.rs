@@ -30,7 +30,8 @@
 //!   only. Claim 8b is the same rule in Singh's own setting (`singh-all-tasks`: every task
 //!   from the start).
 //!
-//! Each row also gives its numbers as data (`claims.csv`: claim, variant, measure, value).
+//! Each row also gives its numbers as data (`claims.csv`: claim, verdict, variant, measure,
+//! value).
 
 use super::evidence::{cell_seed, deepest_dip, estimate, finite, LEVEL};
 use super::table::SeedTable;
@@ -509,13 +510,18 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
     out
 }
 
-/// `claims.csv`'s text: `claim,variant,measure,value`, every row's numbers (empty for NaN).
+/// `claims.csv`'s text: `claim,verdict,variant,measure,value`, every row's numbers (empty
+/// for NaN) with its verdict; a row with no numbers (not run) is one line with empty cells.
 pub fn claims_csv(claims: &[Claim]) -> String {
-    let mut out = String::from("claim,variant,measure,value\n");
+    let mut out = String::from("claim,verdict,variant,measure,value\n");
     for c in claims {
+        let verdict = c.verdict.text();
+        if c.values.is_empty() {
+            out += &format!("{},{verdict},,,\n", c.id);
+        }
         for (variant, measure, v) in &c.values {
             let v = if v.is_nan() { String::new() } else { format!("{v}") };
-            out += &format!("{},{variant},{measure},{v}\n", c.id);
+            out += &format!("{},{verdict},{variant},{measure},{v}\n", c.id);
         }
     }
     out

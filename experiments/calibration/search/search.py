@@ -5,6 +5,7 @@ the paper's *timings*, under the constraint that every outcome claim still holds
     python3 experiments/calibration/search/search.py run  [--trials N]   # start or continue
     python3 experiments/calibration/search/search.py best [--top 10]     # the best candidates
     python3 experiments/calibration/search/search.py plot                # the trade-off figure
+    python3 experiments/calibration/search/search.py confirm --trial N   # the default's rule, on 16 seeds
 
 The study is optuna's (TPE, multivariate, constrained) in a SQLite file beside this script
 (`study.db`), so a search that is killed continues where it stopped: a trial whose worker
@@ -14,8 +15,9 @@ array, `slurm.sh`) can share the study.
 
 Each candidate is one `cqlarm sweep --plan experiments/calibration/search/candidate.toml --set ...`
 (the records' four presets and Singh's rules) over the
-calibration seeds 1000.. (never the reported 0-31), judged by `cqlarm report`'s per-seed
-measures. While it runs, the driver reads the baseline's `metrics.csv` at every checkpoint
+calibration seeds 1000.. (never the reported 0-31), judged by `cqlarm report`: the timings
+are the claims table's own numbers (`data/claims.csv`), the outcome constraints the per-seed
+table's. While it runs, the driver reads the baseline's `metrics.csv` at every checkpoint
 and reports an estimate of claim 1's distance (the divergence cycle so far, by the same
 definition as `measures::divergence`) to optuna's pruner, which stops candidates whose gating
 has clearly decided too early or not at all.
@@ -51,8 +53,11 @@ STORAGE = f"sqlite:///{HERE / 'study.db'}"
 # peak and searched α_b/α_g in 0.05-0.5; "fidelity-2" holds its trials re-scored from their
 # reports (`rescore`) and goes on from there. "fidelity-3" adds claim 8 (Singh's rules fail on
 # the composites) as a constraint: its candidates run `singh-rules` too (candidate.toml), and
-# `rescore --from fidelity-2 --complete` ran it for the older complete trials.
-STUDY = "fidelity-3"
+# `rescore --from fidelity-2 --complete` ran it for the older complete trials. "fidelity-4"
+# searches the selection rule of the stochastic switch too (`learner.selection`: step or
+# stage), a wider β range, and runs Singh's setting (`singh-all-tasks`, claim 8b); claim 8
+# is the share of seeds that solve C1-C3, as the report judges it.
+STUDY = "fidelity-4"
 
 # The paper's windows (its §7 text, cycles of its 200 + 100 schedule) and the Fig. 4 rule.
 CLAIM1 = (50.0, 75.0)  # elemental gating diverges "between cycles 50 and 75"
@@ -66,9 +71,13 @@ PHASE1 = 200
 # Outcome constraints (fractions of seeds), the issue's: baseline >= 97 %, the others >= 90 %.
 BASE_DECOMPOSED = 0.97
 OTHERS = 0.90
-# Claim 8, the report's rule for the comparisons: Singh's rules' C1-C3 greedy success (median
-# of the per-seed means) below the baseline's by at least this.
-COMPARISON_GAP = 0.2
+# Claims 8 and 8b, the report's rule: Singh's rules solve C1-C3 (decomposed, greedy >= 0.8) on
+# a share of seeds at least this far below the baseline's.
+COMPARISON_GAP = 0.3
+# The confirmation of a candidate (the rule that chooses the default): every row of the
+# claims table but 3b reproduced on these calibration seeds, with the records' plans.
+CONFIRM_SEEDS = (1004, 16)
+RECORD_PLANS = {"paper": ROOT / "experiments/records/paper.toml", "comparisons": ROOT / "experiments/records/comparisons.toml"}
 
 # Pruning: an estimate of claim 1's distance (in window half-widths of 25 cycles) above this,
 # at a checkpoint from cycle 30 on, stops the candidate: a median divergence before cycle 25 (seen from cycle 30) or after cycle 100 (seen at cycle 100).
@@ -81,25 +90,32 @@ PRUNE_FROM = 30
 # The bias ratio reaches 50 since study fidelity-2: the per-ablation set of 2026-12-13
 # (α_g 0.002, α_b 0.1: a ratio of 50) recovered in ≈ 23 cycles, the paper's timing, and the
 # first study's 0.05–0.5 could not reach it.
+# β's range is wider since study fidelity-4: a shorter ramp moved one seed's divergence from
+# >= 50 to 39 at the same α_g, and fidelity-3's β_start stopped at 40.
 SPACE = {
     "sigma": (0.15, 0.5, False),
     "q_step": (0.1, 0.8, True),  # α_Q / σ²
     "gating_rate": (0.001, 0.03, True),
     "bias_ratio": (0.05, 50.0, True),  # α_b / α_g
-    "beta_start": (5.0, 40.0, True),
-    "beta_end": (100.0, 400.0, True),
+    "beta_start": (5.0, 100.0, True),
+    "beta_end": (100.0, 800.0, True),
     "init_weight": (0.001, 0.05, True),
 }
+# The selection rule of the stochastic switch (SPEC §4, step 1): a free choice of the paper's
+# text, searched as a categorical parameter.
+SELECTION = ("step", "stage")
 
 
 def distributions():
     import optuna
 
-    return {n: optuna.distributions.FloatDistribution(lo, hi, log=log) for n, (lo, hi, log) in SPACE.items()}
+    d = {n: optuna.distributions.FloatDistribution(lo, hi, log=log) for n, (lo, hi, log) in SPACE.items()}
+    d["selection"] = optuna.distributions.CategoricalDistribution(SELECTION)
+    return d
 
 
-def sets_of(p: dict[str, float]) -> dict[str, float]:
-    """The `--set` values of a point of the space."""
+def sets_of(p: dict) -> dict:
+    """The `--set` values of a point of the space (a point without a selection: `step`)."""
     return {
         "learner.sigma": p["sigma"],
         "learner.alpha_q": p["q_step"] * p["sigma"] * p["sigma"],
@@ -108,20 +124,28 @@ def sets_of(p: dict[str, float]) -> dict[str, float]:
         "learner.beta_start": p["beta_start"],
         "learner.beta_end": p["beta_end"],
         "learner.init_weight": p["init_weight"],
+        "learner.selection": p.get("selection", "step"),
     }
 
 
 def space(trial):
-    return sets_of({n: trial.suggest_float(n, lo, hi, log=log) for n, (lo, hi, log) in SPACE.items()})
+    point = {n: trial.suggest_float(n, lo, hi, log=log) for n, (lo, hi, log) in SPACE.items()}
+    point["selection"] = trial.suggest_categorical("selection", SELECTION)
+    return sets_of(point)
+
+
+def set_arg(k: str, v) -> str:
+    """`--set` text: a number as Python writes it, a word as a TOML string."""
+    return f"{k}={v!r}" if isinstance(v, (int, float)) else f'{k}="{v}"'
 
 
 # Points the calibration rounds already knew (experiments/calibration/rounds/), given to TPE
 # first: the shared set of the records, round C's slower setting, and two slower still.
 KNOWN = [
-    dict(sigma=0.3, q_step=0.3, gating_rate=0.03, bias_ratio=0.005 / 0.03, beta_start=20.0, beta_end=200.0, init_weight=0.01),
-    dict(sigma=0.3, q_step=0.3, gating_rate=0.01, bias_ratio=0.2, beta_start=20.0, beta_end=200.0, init_weight=0.01),
-    dict(sigma=0.3, q_step=0.3, gating_rate=0.005, bias_ratio=0.2, beta_start=20.0, beta_end=200.0, init_weight=0.01),
-    dict(sigma=0.3, q_step=0.3, gating_rate=0.0035, bias_ratio=0.2, beta_start=20.0, beta_end=200.0, init_weight=0.01),
+    dict(sigma=0.3, q_step=0.3, gating_rate=0.03, bias_ratio=0.005 / 0.03, beta_start=20.0, beta_end=200.0, init_weight=0.01, selection="step"),
+    dict(sigma=0.3, q_step=0.3, gating_rate=0.0035, bias_ratio=0.4, beta_start=20.0, beta_end=200.0, init_weight=0.01, selection="step"),
+    dict(sigma=0.3, q_step=0.3, gating_rate=0.0035, bias_ratio=0.4, beta_start=20.0, beta_end=200.0, init_weight=0.01, selection="stage"),
+    dict(sigma=0.3, q_step=0.3, gating_rate=0.03, bias_ratio=0.005 / 0.03, beta_start=20.0, beta_end=200.0, init_weight=0.01, selection="stage"),
 ]
 
 
@@ -203,23 +227,31 @@ def per_seed_table(report: Path) -> dict[str, dict[int, dict[str, float]]]:
     return out
 
 
-def phase1_dip(report: Path, variant: str = "baseline") -> float:
-    """The deepest fall of phase 1's median successes curve below its running peak, as a
-    fraction of the curve's maximum (the report's own rule: report::evidence::deepest_dip)."""
-    by_cycle: dict[int, list[float]] = {}
-    with open(report / "data" / "tidy.csv", newline="") as f:
+def claims_of(report: Path) -> dict[str, dict]:
+    """The report's claims table as data (`data/claims.csv`): per claim, its verdict and its
+    numbers keyed (variant, measure)."""
+    out: dict[str, dict] = {}
+    with open(report / "data" / "claims.csv", newline="") as f:
         for r in csv.DictReader(f):
-            if r["variant"] == variant and int(r["phase"]) == 1:
-                by_cycle.setdefault(int(r["cycle"]), []).append(float(r["successes"]) / float(r["trials"]))
-    curve = [statistics.median(by_cycle[c]) for c in sorted(by_cycle)]
-    top = max(curve, default=0.0)
-    if top <= 0:
-        return 0.0
-    peak, deepest = 0.0, 0.0
-    for m in curve:
-        peak = max(peak, m)
-        deepest = max(deepest, (peak - m) / top)
-    return deepest
+            c = out.setdefault(r["claim"], {"verdict": r["verdict"], "values": {}})
+            if r["measure"]:
+                c["values"][(r["variant"], r["measure"])] = float(r["value"]) if r["value"] else math.nan
+    return out
+
+
+def ensure_claims(report: Path, binary: Path):
+    """A report written before the claims were data gets them: `variants.csv` from its sweeps'
+    manifests (where missing), then `cqlarm report --judge`."""
+    if (report / "data" / "claims.csv").exists():
+        return
+    variants = report / "data" / "variants.csv"
+    if not variants.exists():
+        rows = {}
+        for m in report.parent.parent.glob(f"{report.parent.name}*/manifest.json"):
+            for e in json.loads(m.read_text())["plan"]["experiments"]:
+                rows[e["variant"]] = f"{e['variant']},{e['preset']},{e['schedule']['cycles_elemental']},{e['schedule']['cycles_composite']}"
+        variants.write_text("variant,preset,cycles_elemental,cycles_composite\n" + "".join(v + "\n" for v in rows.values()))
+    subprocess.run([str(binary), "report", "--judge", str(report)], check=True, stdout=subprocess.DEVNULL)
 
 
 def median(values):
@@ -232,27 +264,26 @@ def measures(report: Path) -> dict[str, float]:
     t = per_seed_table(report)
     base, six, noise, twelve, singh = (t.get(k, {}) for k in ("baseline", "six-modules", "noise", "twelve-composites", "singh-rules"))
 
-    def last(row, keys):
-        vals = [row.get(k, math.nan) for k in keys]
-        return max(vals) if all(math.isfinite(v) for v in vals) else math.nan
-
     def decomposed(row, names):
         return all(row.get(f"decomposed_{c}", 0.0) == 1.0 for c in names)
 
     paper3 = ("C1", "C2", "C3")
-    stages = lambda row: [k for k in row if k.startswith("divergence_C")]  # noqa: E731
-    div1 = [last(r, ("divergence_T1", "divergence_T2", "divergence_T3")) for r in base.values()]
-    div2 = [last(r, stages(r)) - PHASE1 if decomposed(r, paper3) else math.nan for r in base.values()]
-    rec = [r.get("recovery", math.nan) - PHASE1 for r in base.values()]
+    claims = claims_of(report)
+    value = lambda claim, measure, variant="baseline": claims.get(claim, {}).get("values", {}).get((variant, measure), math.nan)  # noqa: E731
+    solved = lambda claim, variant: value(claim, "solved_share", variant)  # noqa: E731
     twelve_names = sorted({k[len("decomposed_") :] for r in twelve.values() for k in r if k.startswith("decomposed_") and not k.startswith("decomposed_at")})
     frac = lambda xs: sum(xs) / len(xs) if xs else 0.0  # noqa: E731
+    recovery = value("3b", "recovery_median")
     m = {
-        "claim1_divergence": median(div1),
-        "claim1_in_window": frac([CLAIM1[0] <= d <= CLAIM1[1] for d in div1]),
-        "claim2_composite_divergence": median(div2),
-        "claim3_recovery": median([x if math.isfinite(x) else 100.0 for x in rec]),
-        "claim3_drop_ratio": median([r.get("drop_ratio", math.nan) for r in base.values()]),
-        "fig4_dip": phase1_dip(report),
+        # The timings: the claims table's own numbers.
+        "claim1_divergence": value("1", "divergence_median"),
+        "claim1_diverged": value("1", "diverged_share"),
+        "claim2_composite_divergence": value("2", "stage_divergence_median"),
+        "claim3_recovery": recovery if math.isfinite(recovery) else 100.0,
+        "claim3_recovered": value("3", "recovered_share"),
+        "claim3_drop_ratio": value("3", "drop_ratio_median"),
+        "fig4_dip": value("10", "phase1_dip"),
+        # The outcomes: fractions of seeds, from the per-seed table.
         "base_decomposed": frac([decomposed(r, paper3) for r in base.values()]),
         "six_three_used": frac([r.get("modules_used") == 3.0 for r in six.values()]),
         "twelve_all": frac([decomposed(r, twelve_names) for r in twelve.values()]) if twelve_names else 0.0,
@@ -263,9 +294,12 @@ def measures(report: Path) -> dict[str, float]:
         "base_success_200": median([r.get("success_at_200", math.nan) for r in base.values()]),
         "base_greedy_C": median([statistics.mean(r.get(f"greedy_{c}", 0.0) for c in paper3) for r in base.values()]),
         "six_greedy_C": median([statistics.mean(r.get(f"greedy_{c}", 0.0) for c in paper3) for r in six.values()]),
-        # NaN without singh-rules runs (the studies before fidelity-3).
         "singh_greedy_C": median([statistics.mean(r.get(f"greedy_{c}", 0.0) for c in paper3) for r in singh.values()]),
         "singh_decomposed": frac([decomposed(r, paper3) for r in singh.values()]) if singh else math.nan,
+        # Claims 8 and 8b: the shares of seeds that solve C1-C3 (NaN without the runs).
+        "base_solved": solved("8", "baseline"),
+        "singh_solved": solved("8", "singh-rules"),
+        "singh_all_solved": solved("8b", "singh-all-tasks"),
     }
     return m
 
@@ -290,15 +324,24 @@ def constraints_of(m: dict[str, float]) -> list[float]:
         OTHERS - m["twelve_all"],
         OTHERS - m["noise_decomposed"],
         max(lower(m["noise_success_200"], m["base_success_200"]), lower(m["noise_success_300"], m["base_success_300"])),
-        # Unknown (no singh-rules runs) counts as violated: not known to be feasible.
-        lower(m["singh_greedy_C"] + COMPARISON_GAP, m["base_greedy_C"]) if math.isfinite(m.get("singh_greedy_C", math.nan)) else 1.0,
+        # Claims 8 and 8b; unknown (no runs) counts as violated: not known to be feasible.
+        lower(m.get("singh_solved", math.nan) + COMPARISON_GAP, m.get("base_solved", math.nan)),
+        lower(m.get("singh_all_solved", math.nan) + COMPARISON_GAP, m.get("base_solved", math.nan)),
     ]
 
 
-CONSTRAINT_NAMES = ["baseline decomposed >= 97 %", "six-modules exactly three >= 90 %", "twelve composites >= 90 %", "noise decomposed >= 90 %", "noise lower than baseline", "singh-rules C1-C3 below baseline by >= 0.2"]
+CONSTRAINT_NAMES = [
+    "baseline decomposed >= 97 %",
+    "six-modules exactly three >= 90 %",
+    "twelve composites >= 90 %",
+    "noise decomposed >= 90 %",
+    "noise lower than baseline",
+    "singh-rules solve C1-C3 on a share >= 0.3 below the baseline's",
+    "singh-all-tasks solve C1-C3 on a share >= 0.3 below the baseline's",
+]
 
 
-CONSTRAINT_KEYS = ["base_decomposed", "six_three_used", "twelve_all", "noise_decomposed", "noise_lower", "singh_fails"]
+CONSTRAINT_KEYS = ["base_decomposed", "six_three_used", "twelve_all", "noise_decomposed", "noise_lower", "singh_fails", "singh_all_fails"]
 
 
 # --- one candidate ----------------------------------------------------------------------
@@ -322,7 +365,7 @@ def sweep_cmd(binary: Path, what: list[str], first_seed: int, seeds: int, out: P
     killed worker's candidate continues from its checkpoints."""
     cmd = [str(binary), "sweep", *what, "--seeds", str(seeds), "--first-seed", str(first_seed), "--out", str(out), "--quiet", *extra]
     for k, v in sets.items():
-        cmd += ["--set", f"{k}={v!r}"]
+        cmd += ["--set", set_arg(k, v)]
     if (out / "manifest.json").exists():
         cmd.append("--resume")
     return cmd
@@ -347,7 +390,7 @@ def evaluate(trial, args, binary: Path) -> float:
     cmd = sweep_cmd(binary, ["--plan", str(PLAN)], args.first_seed, args.seeds, out, sets, extra)
     log = open(out.parent / f"candidate-{key}.log", "a")
     print(f"trial {trial.number}: {' '.join(cmd[1:])}", file=log, flush=True)
-    print(f"[{time.strftime('%H:%M:%S')}] trial {trial.number} -> {out.name}: " + ", ".join(f"{k.split('.')[1]}={v:.4g}" for k, v in sets.items()), flush=True)
+    print(f"[{time.strftime('%H:%M:%S')}] trial {trial.number} -> {out.name}: " + ", ".join(f"{k.split('.')[1]}={v:.4g}" if isinstance(v, float) else f"{k.split('.')[1]}={v}" for k, v in sets.items()), flush=True)
     started, cpu0 = time.time(), children_cpu()
     proc = subprocess.Popen(cmd, stdout=log, stderr=log)
     reported = set()
@@ -385,6 +428,7 @@ def evaluate(trial, args, binary: Path) -> float:
     r = subprocess.run([str(binary), "report", str(out), "--out", str(report)], stdout=log, stderr=log)
     if r.returncode != 0:
         raise RuntimeError(f"the report of trial {trial.number} failed; see {log.name}")
+    ensure_claims(report, binary)
     m = measures(report)
     trial.set_user_attr("measures", m)
     c = constraints_of(m)
@@ -514,8 +558,12 @@ def cmd_best(args):
         s = t.params
         print(
             f"#{t.number:<3} objective {value:6.3f} {'feasible' if violation == 0 else f'violates {violation:.2f}'}: "
-            f"σ {s['sigma']:.3f} α_Q/σ² {s['q_step']:.3f} α_g {s['gating_rate']:.4f} α_b/α_g {s['bias_ratio']:.3f} β {s['beta_start']:.1f}→{s['beta_end']:.0f} w {s['init_weight']:.4f}"
+            f"σ {s['sigma']:.3f} α_Q/σ² {s['q_step']:.3f} α_g {s['gating_rate']:.4f} α_b/α_g {s['bias_ratio']:.3f} β {s['beta_start']:.1f}→{s['beta_end']:.0f} w {s['init_weight']:.4f} "
+            f"selection {s.get('selection', 'step')}"
         )
+        if "confirmation" in t.user_attrs:
+            c = t.user_attrs["confirmation"]
+            print(f"      confirmed on seeds {c['seeds']}: {'passes' if c['passes'] else 'fails'} ({', '.join(f'{k} {v}' for k, v in c['verdicts'].items())})")
         print(
             f"      claim 1 {m['claim1_divergence']:.0f} (50–75), claim 2 +{m['claim2_composite_divergence']:.0f} (≤ 25), recovery {m['claim3_recovery']:.0f} (15–35), "
             f"drop {m['claim3_drop_ratio']:.2f}, dip {m['fig4_dip']:.2f}; decomposed base {m['base_decomposed']:.2f} six-three {m['six_three_used']:.2f} "
@@ -536,6 +584,11 @@ def cmd_enqueue(args):
         name, sep, value = item.partition("=")
         if not sep or name not in point:
             sys.exit(f"error: {item!r} is not NAME=VALUE with NAME one of {', '.join(point)}")
+        if name == "selection":
+            if value not in SELECTION:
+                sys.exit(f"error: {item!r}: the selection is one of {', '.join(SELECTION)}")
+            point[name] = value
+            continue
         try:
             point[name] = float(value)
         except ValueError:
@@ -604,6 +657,56 @@ def cmd_rescore(args):
                 new.enqueue_trial(params)
                 copied["waiting"] += 1
     print(f"study {STUDY}: {copied['complete']} complete and {copied['pruned']} pruned trials copied from {args.source}, {copied['waiting']} enqueued")
+
+
+def cmd_confirm(args):
+    """The rule that chooses the default: a candidate's records' plans (every preset) on the 16
+    confirmation seeds 1004-1019, reported, and every row of the claims table but 3b
+    reproduced. The candidate is a trial of the study (`--trial N`, whose result is stored
+    with it) or a point (`NAME=VALUE ...`, the rest the records' set)."""
+    runs = Path(args.runs)
+    binary = pinned_binary(Path(args.cqlarm), runs)
+    study = None
+    if args.trial is not None:
+        study = open_study(args.storage, create=False)
+        t = next((t for t in study.trials if t.number == args.trial), None)
+        if t is None or "set" not in t.user_attrs:
+            sys.exit(f"error: study {STUDY} has no trial #{args.trial} with a parameter set")
+        sets = t.user_attrs["set"]
+    else:
+        point = dict(KNOWN[0])
+        for item in args.params:
+            name, sep, value = item.partition("=")
+            if not sep or name not in point:
+                sys.exit(f"error: {item!r} is not NAME=VALUE with NAME one of {', '.join(point)}")
+            point[name] = value if name == "selection" else float(value)
+        if point["selection"] not in SELECTION:
+            sys.exit(f"error: selection={point['selection']!r} is not one of {', '.join(SELECTION)}")
+        sets = sets_of(point)
+    first, n = CONFIRM_SEEDS
+    key = hashlib.sha256(json.dumps(sets, sort_keys=True).encode()).hexdigest()[:10]
+    out = runs / f"confirm-{key}"
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"[{time.strftime('%H:%M:%S')}] confirming on seeds {first}-{first + n - 1} -> {out}: " + ", ".join(f"{k}={v}" for k, v in sets.items()), flush=True)
+    started, cpu0 = time.time(), children_cpu()
+    with open(out / "confirm.log", "a") as log:
+        for name, plan in RECORD_PLANS.items():
+            cmd = sweep_cmd(binary, ["--plan", str(plan)], first, n, out / name, sets, ["--threads", str(args.threads)] if args.threads else [])
+            print(" ".join(cmd[1:]), file=log, flush=True)
+            if subprocess.run(cmd, stdout=log, stderr=log).returncode != 0:
+                sys.exit(f"error: the {name} sweep failed; see {log.name}")
+            drop_checkpoints(out / name)
+        if subprocess.run([str(binary), "report", str(out / "paper"), str(out / "comparisons"), "--out", str(out / "report")], stdout=log, stderr=log).returncode != 0:
+            sys.exit(f"error: the report failed; see {log.name}")
+    claims = claims_of(out / "report")
+    verdicts = {k: v["verdict"] for k, v in claims.items()}
+    passes = all(v == "reproduced" for k, v in verdicts.items() if k != "3b")
+    result = {"seeds": f"{first}-{first + n - 1}", "set": sets, "verdicts": verdicts, "passes": passes, "measures": measures(out / "report"), "cpu_seconds": children_cpu() - cpu0, "wall_seconds": time.time() - started, "dir": str(out)}
+    (out / "confirmation.json").write_text(json.dumps(result, indent=1))
+    if study is not None:
+        study._storage.set_trial_user_attr(t._trial_id, "confirmation", result)
+    print(open(out / "report" / "claims.md").read().split("\n### In full")[0])
+    print(f"{'passes' if passes else 'fails'}: every row but 3b reproduced on seeds {first}-{first + n - 1}: {passes}; {result['cpu_seconds'] / 3600:.2f} CPU hours, {result['wall_seconds'] / 60:.0f} min")
 
 
 def cmd_plot(args):
@@ -683,12 +786,18 @@ def main():
     rs.add_argument("--cqlarm", default=str(ROOT / "target/release/cqlarm"))
     e = sub.add_parser("enqueue", help="put a hand-chosen point into the study (run first by the next worker)")
     e.add_argument("params", nargs="+", metavar="NAME=VALUE", help="e.g. gating_rate=0.0012 init_weight=0.03; the rest take the records' set")
+    c = sub.add_parser("confirm", help="the default's rule: a candidate's records' plans on seeds 1004-1019, every row but 3b reproduced")
+    c.add_argument("--trial", type=int, help="a trial of the study (its result is stored with it)")
+    c.add_argument("params", nargs="*", metavar="NAME=VALUE", help="or a point: e.g. gating_rate=0.0035 bias_ratio=0.4 selection=stage; the rest the records' set")
+    c.add_argument("--threads", type=int, default=0)
+    c.add_argument("--runs", default=str(ROOT / "runs/search"))
+    c.add_argument("--cqlarm", default=str(ROOT / "target/release/cqlarm"))
     f = sub.add_parser("plot", help="the trade-off figure")
     f.add_argument("--out", default=str(HERE / "front.png"))
     args = p.parse_args()
     if args.first_seed < 1000 if hasattr(args, "first_seed") else False:
         sys.exit("error: --first-seed below 1000: the calibration seeds are 1000 and up (0-31 are the reported ones)")
-    {"run": cmd_run, "best": cmd_best, "enqueue": cmd_enqueue, "rescore": cmd_rescore, "plot": cmd_plot}[args.cmd](args)
+    {"run": cmd_run, "best": cmd_best, "enqueue": cmd_enqueue, "rescore": cmd_rescore, "confirm": cmd_confirm, "plot": cmd_plot}[args.cmd](args)
 
 
 if __name__ == "__main__":
