@@ -87,12 +87,9 @@ impl Scale {
     ///
     /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.03, α_b = 0.005 (`experiments/calibration/
     ///   rounds/`, seeds 1000–1007): every outcome claim reproduced, the elemental gating
-    ///   diverging at cycle 15 where the paper says 50–75. The sets the optuna study and its
-    ///   confirmation found (α_g 0.0035 with α_b 0.0007, 0.0014 or 0.00175,
-    ///   `experiments/calibration/candidates/`) diverge in the paper's window, but on the
-    ///   reported seeds the first two let Singh's rules learn the composites (claim 8 lost)
-    ///   and the third keeps six modules on three on 26 of 32 (claim 4 partly), so by the
-    ///   search's rule (every outcome claim first) none is the default;
+    ///   diverging at cycle 15 where the paper says 50–75. The search's candidates, which
+    ///   diverge in the window, and the rule that makes one the default are in
+    ///   `experiments/calibration/`;
     /// - quick: α_Q = 0.063 (α_Q/σ² = 0.7), α_g = 0.05, α_b = 0.02 (`experiments/calibration/
     ///   rounds/`): its gating diverges at cycles 22–25 of 60 (37–42 % of phase 1; the
     ///   paper's window is 25–38 %); the study's rates do not diverge within 60 cycles of

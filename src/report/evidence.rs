@@ -177,8 +177,8 @@ impl PerSeed {
 /// "successes rise through phase 1" is a small value. 0 for a curve that never falls.
 ///
 /// Measured against the running peak instead, a wiggle on the low plateau before the gating
-/// diverges (390 → 290 successes of 5,000 trials) counted as a 26 % dip, where on the figure's
-/// axis it is 2 %; changed on 2026-12-18 (`experiments/calibration/search/README.md`).
+/// diverges (390 → 290 successes of 5,000 trials) would count as a 26 % dip, where on the
+/// figure's axis it is 2 %.
 pub fn deepest_dip(curve: &[f64]) -> (f64, usize) {
     let top = curve.iter().copied().filter(|v| v.is_finite()).fold(0.0f64, f64::max);
     if top <= 0.0 {

@@ -63,7 +63,7 @@ fn a_sweep_learner_equals_train_at_any_thread_count() {
     assert!(rows[0].starts_with("variant,seed,greedy_T1"));
 }
 
-/// Property (issue 29): the floor a sweep states holds for its own run. Its longest learner is
+/// Property: the floor a sweep states holds for its own run. Its longest learner is
 /// the one with the most steps (summary.json), it ran no more of them alone than it ran, the
 /// work shared over the threads fits in the wall, and the bound is the larger of the two
 /// parts. A lone learner runs every step alone, within the wall.
@@ -155,7 +155,7 @@ fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
     assert_eq!(last["learner_cycles_run"], total - checkpointed, "{sessions}");
 }
 
-/// Property (issue 11): a learner whose weights diverge stops alone. In a sweep of a steady
+/// Property: a learner whose weights diverge stops alone. In a sweep of a steady
 /// variant and one with an absurd α_Q, every wild learner is marked `diverged` with the cycle
 /// it stopped at (its metrics end there), and every steady learner finishes bit-identical to a
 /// sweep without the wild ones.

@@ -111,7 +111,7 @@ fn six_modules_and_twelve_composites_decompose_at_the_quick_scale() {
     }
 }
 
-/// Property (the study's candidate keeps claim 1's timing, issue 26): the baseline at the
+/// Property (the study's candidate keeps claim 1's timing): the baseline at the
 /// paper's schedule with study `fidelity-2`'s best feasible set (α_g 0.0035, α_b 0.0007; the
 /// rest `Scale::Paper.learner()`'s), its first 80 cycles of 5,000 trials, on 4 fixed test
 /// seeds (100–103: the set was searched on seeds 1000+ and its records are on 0–31). On
