@@ -55,9 +55,13 @@ pub struct Alone {
 pub struct Timing {
     /// Per engine, per learner (as in its `runs`): its time alone in its group.
     pub alone: Vec<Vec<Alone>>,
-    /// The seconds the workers spent on groups (periods and `on_cycle`), summed over them:
-    /// the work a perfect schedule would share out over `threads`.
+    /// The wall seconds the workers spent on groups (periods and `on_cycle`), summed over
+    /// them.
     pub busy_seconds: f64,
+    /// The CPU seconds the worker threads spent on them (each thread's own clock, so time
+    /// another process takes from a core is not counted): the work a perfect schedule would
+    /// share out over `threads`.
+    pub cpu_seconds: f64,
     pub threads: usize,
 }
 
@@ -73,7 +77,8 @@ where
     F: Fn(Boundary<'_>) -> Result<(), E> + Sync,
 {
     let alone = Mutex::new(engines.iter().map(|e| vec![Alone::default(); e.runs.len()]).collect());
-    let shared = Shared { stop, failed: AtomicBool::new(false), error: Mutex::new(None), on_cycle, alone, busy_nanos: AtomicU64::new(0) };
+    let shared =
+        Shared { stop, failed: AtomicBool::new(false), error: Mutex::new(None), on_cycle, alone, busy_nanos: AtomicU64::new(0), cpu_nanos: AtomicU64::new(0) };
     let mut units = Vec::new();
     for (e, engine) in engines.iter_mut().enumerate() {
         let Engine { exp, rules, kernel, encoder, runs, group, groups } = engine;
@@ -104,6 +109,7 @@ where
         None => Ok(Timing {
             alone: shared.alone.into_inner().expect("no worker panicked holding it"),
             busy_seconds: shared.busy_nanos.into_inner() as f64 * 1e-9,
+            cpu_seconds: shared.cpu_nanos.into_inner() as f64 * 1e-9,
             threads: workers,
         }),
     }
@@ -118,6 +124,7 @@ struct Shared<'s, E, F> {
     on_cycle: F,
     alone: Mutex<Vec<Vec<Alone>>>,
     busy_nanos: AtomicU64,
+    cpu_nanos: AtomicU64,
 }
 
 impl<E, F> Shared<'_, E, F> {
@@ -157,8 +164,9 @@ where
                 (None, None) => return,
             };
         }
-        let busy = Instant::now();
+        let (busy, cpu) = (Instant::now(), cpu_time::ThreadTime::now());
         let result = current.as_mut().expect("chosen above").run_to_boundary(shared);
+        shared.cpu_nanos.fetch_add(cpu.elapsed().as_nanos() as u64, Ordering::Relaxed);
         shared.busy_nanos.fetch_add(busy.elapsed().as_nanos() as u64, Ordering::Relaxed);
         if let Err(e) = result {
             shared.fail(e.into());

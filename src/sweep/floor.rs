@@ -21,8 +21,12 @@ pub struct Floor {
     /// Its steps at the speed alone: its own, or, if it never ran alone, that of its
     /// variant's learners pooled; none when no learner of its variant ran alone.
     pub lone_seconds: Option<f64>,
-    /// The workers' busy seconds, summed, and how many workers shared them.
+    /// The worker threads' CPU seconds, summed, and how many workers shared them.
     pub cpu_seconds: f64,
+    /// The workers' busy wall seconds, summed (above the CPU seconds when the cores were
+    /// shared with other work).
+    #[serde(default)]
+    pub busy_seconds: f64,
     pub threads: usize,
     /// max(cpu_seconds ÷ threads, lone_seconds).
     pub bound_seconds: f64,
@@ -46,14 +50,15 @@ impl Floor {
             .fold(crate::engine::Alone::default(), |acc, a| crate::engine::Alone { seconds: acc.seconds + a.seconds, steps: acc.steps + a.steps });
         let lone_seconds = rate(own).or_else(|| rate(pooled)).map(|r| steps[e][i] as f64 / r);
         let threads = timing.threads.max(1);
-        let shared = timing.busy_seconds / threads as f64;
+        let shared = timing.cpu_seconds / threads as f64;
         Some(Floor {
             longest: names[e][i].clone(),
             steps: steps[e][i],
             alone_steps: own.steps,
             alone_seconds: own.seconds,
             lone_seconds,
-            cpu_seconds: timing.busy_seconds,
+            cpu_seconds: timing.cpu_seconds,
+            busy_seconds: timing.busy_seconds,
             threads,
             bound_seconds: lone_seconds.map_or(shared, |l| l.max(shared)),
             wall_seconds: wall,
@@ -73,13 +78,14 @@ impl Floor {
         };
         let speed = if self.alone_seconds > 0.0 { format!(", {:.0} steps/s", self.alone_steps as f64 / self.alone_seconds) } else { String::new() };
         format!(
-            "floor: the longest learner, {}, ran {} steps ({} alone in its group in {}{speed}): {lone}; the work, {} CPU over {} threads, {}; \
+            "floor: the longest learner, {}, ran {} steps ({} alone in its group in {}{speed}): {lone}; the work, {} CPU ({} busy wall) over {} threads, {}; \
              the wall, {}, is {:.2}× the larger",
             self.longest,
             count(self.steps),
             count(self.alone_steps),
             secs(self.alone_seconds),
             secs(self.cpu_seconds),
+            secs(self.busy_seconds),
             self.threads,
             secs(self.cpu_seconds / self.threads as f64),
             secs(self.wall_seconds),
@@ -109,8 +115,8 @@ mod tests {
     use super::*;
     use crate::engine::Alone;
 
-    fn timing(alone: Vec<Vec<Alone>>, busy: f64, threads: usize) -> Timing {
-        Timing { alone, busy_seconds: busy, threads }
+    fn timing(alone: Vec<Vec<Alone>>, cpu: f64, threads: usize) -> Timing {
+        Timing { alone, busy_seconds: cpu, cpu_seconds: cpu, threads }
     }
 
     #[test]

@@ -102,6 +102,41 @@ fn a_sweep_states_the_floor_under_its_wall() {
     assert!(x("alone_seconds") <= x("wall_seconds") && x("lone_seconds") <= x("wall_seconds"), "{f}");
 }
 
+/// Property: the floor's work is the sweep's own CPU time. Beside busy loops on every core
+/// (twice as many spinning threads as cores), the workers' CPU seconds stay well below their
+/// busy wall seconds (under 0.8 of them: a fair share is about a third), where wall time
+/// counted as CPU would make the two equal.
+#[test]
+fn a_sweep_sharing_its_cores_reports_its_own_cpu_time() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let dir = scratch("floor-busy");
+    let out = dir.join("s");
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let spinners: Vec<_> = (0..2 * cores)
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut x = 0u64;
+                while !stop.load(Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            })
+        })
+        .collect();
+    let o = sweep(&out, &["--seeds", "4", "--threads", "2"]);
+    stop.store(true, Ordering::Relaxed);
+    for s in spinners {
+        s.join().unwrap();
+    }
+    ok(&o);
+    let sessions = String::from_utf8(read(&out.join("sessions.jsonl"))).unwrap();
+    let last: serde_json::Value = serde_json::from_str(sessions.lines().last().unwrap()).unwrap();
+    let f = &last["floor"];
+    let x = |k: &str| f[k].as_f64().unwrap_or_else(|| panic!("no {k} in {f}"));
+    assert!(x("cpu_seconds") > 0.0 && x("cpu_seconds") < 0.8 * x("busy_seconds"), "{f}");
+}
+
 #[test]
 fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
     let dir = scratch("resume");
