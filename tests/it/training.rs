@@ -436,3 +436,50 @@ fn a_failed_boundary_is_returned_after_every_other_learner_reaches_its_own() {
         assert!(mine.last().unwrap().1, "learner {r}: its last boundary is marked, so a sweep saves it");
     }
 }
+
+/// Property: the `step` selection rule (the default) trains the learners it trained before
+/// the rule became a choice — bit for bit. `tests/data/step-learners.json` holds, for three
+/// presets (the paper's rules, Singh's, the monolithic architecture), the checkpoint header
+/// (the Q table's CRC-32, the gating, the bias, every random stream, every cycle's metrics)
+/// and the greedy success that the binary of commit 336476c wrote for a small paper-scale
+/// run; the current binary must write the same, columns it adds since (the arrivals) aside.
+/// A change that is meant to change learning regenerates the file with its command.
+#[test]
+fn the_step_rule_trains_the_learners_of_before_the_rule_bit_for_bit() {
+    let golden: serde_json::Value = serde_json::from_str(include_str!("../data/step-learners.json")).unwrap();
+    let dir = crate::common::scratch("training", "step-golden");
+    for (preset, want) in golden["learners"].as_object().unwrap() {
+        let out = dir.join(preset);
+        let o = crate::common::cqlarm(&[
+            "train",
+            "--seed",
+            "7",
+            "--ablation",
+            preset,
+            "--scale",
+            "paper",
+            "--trials-per-cycle",
+            "300",
+            "--cycles-elemental",
+            "2",
+            "--cycles-composite",
+            "2",
+            "--eval-starts",
+            "20",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        crate::common::ok(&o);
+        let bytes = std::fs::read(out.join("checkpoint.bin")).unwrap();
+        let start = bytes.iter().position(|&b| b == b'{').unwrap();
+        let end = start + bytes[start..].iter().position(|&b| b == b'\n').unwrap();
+        let mut header: serde_json::Value = serde_json::from_slice(&bytes[start..end]).unwrap();
+        for row in header["metrics"].as_array_mut().unwrap() {
+            row.as_object_mut().unwrap().remove("arrivals");
+        }
+        assert!(header == want["checkpoint_header"], "{preset}: the checkpoint differs from commit 336476c's");
+        let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(summary["greedy_success"], want["greedy_success"], "{preset}");
+    }
+}
