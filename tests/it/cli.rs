@@ -326,15 +326,20 @@ fn report_draws_figures_for_a_folder_of_runs() {
     assert!(e.contains("variants.csv") && e.contains("cannot be read"), "{e}");
 }
 
-/// Property: every committed report's claims table (`claims.md`: the records and the
-/// candidate sets) is what the current binary judges from that report's committed per-seed
+/// Property: every committed report's claims table (`claims.md`: the records, the candidate
+/// sets and their confirmations) is what the current binary judges from that report's committed per-seed
 /// table, and the README's verdict table is the records' short table, quoted.
 #[test]
 fn the_committed_claims_tables_are_what_their_data_judges() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut reports = vec![root.join("experiments/records/report")];
     for d in std::fs::read_dir(root.join("experiments/calibration/candidates")).unwrap() {
-        reports.push(d.unwrap().path().join("report"));
+        let d = d.unwrap().path();
+        reports.push(d.join("report"));
+        // A candidate's confirmation on the calibration seeds, where it has one.
+        if d.join("confirmation/claims.md").is_file() {
+            reports.push(d.join("confirmation"));
+        }
     }
     for dir in reports {
         let claims = cqlarm::report::judged(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
