@@ -159,13 +159,6 @@ impl PerSeed {
         self.decomposed.rows().into_iter().map(|r| r.iter().all(|&d| d == 1.0) as u8 as f64).collect()
     }
 
-    /// The median across seeds of phase 1's success rate, cycle by cycle (the cycles every
-    /// seed has).
-    pub fn median_phase1(&self) -> Vec<f64> {
-        let n = self.phase1_rates.iter().map(Vec::len).min().unwrap_or(0);
-        (0..n).map(|c| stats::median(&finite(&self.phase1_rates.iter().map(|r| r[c]).collect::<Vec<_>>()))).collect()
-    }
-
     /// Per seed, the success rate at cycle `k`.
     pub fn success_at(&self, k: u32) -> Vec<f64> {
         self.timing.iter().map(|t| t.success_at.get(&k).copied().unwrap_or(f64::NAN)).collect()
