@@ -85,25 +85,25 @@ impl Scale {
     /// the rates are per scale because their time constants are counted in trials and the
     /// quick schedule has 17× fewer in phase 1:
     ///
-    /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.03, α_b = 0.005 (`experiments/calibration/
-    ///   rounds/`, seeds 1000–1007): every outcome claim reproduced, the elemental gating
-    ///   diverging at cycle 15 where the paper says 50–75. The search's candidates, which
-    ///   diverge in the window, and the rule that makes one the default are in
-    ///   `experiments/calibration/`;
+    /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.0035, α_b = 0.0014 (α_b/α_g = 0.4), the
+    ///   per-step switch. It is the one set that passes the default's rule (every claim but
+    ///   the recovery's duration, 3b, reproduced on confirmation seeds 1004–1019 with every
+    ///   preset: `experiments/calibration/candidates/ratio-0.4/confirmation/`); the rule, the
+    ///   search and the sets that failed it are in `experiments/calibration/`. The earlier
+    ///   default (α_g 0.03, α_b 0.005) diverges at cycle 15, where the paper says 50–75;
     /// - quick: α_Q = 0.063 (α_Q/σ² = 0.7), α_g = 0.05, α_b = 0.02 (`experiments/calibration/
     ///   rounds/`): its gating diverges at cycles 22–25 of 60 (37–42 % of phase 1; the
-    ///   paper's window is 25–38 %); the study's rates do not diverge within 60 cycles of
-    ///   1,000 trials (`experiments/calibration/probes/quick-scale.toml`).
+    ///   paper's window is 25–38 %); the paper scale's rates do not diverge within 60 cycles
+    ///   of 1,000 trials (`experiments/calibration/probes/quick-scale.toml`).
     ///
     /// A bias rate well below the gating rate is what lets six modules decompose: with
     /// α_b ≥ α_g the last stage's bias absorbs the reward while that stage's gating is still
     /// undecided, and the gating then turns away from the right module.
     pub fn learner(self) -> LearnerConfig {
-        let (alpha_q, gating_rate, bias_rate) = match self {
-            Scale::Paper => (0.027, 0.03, 0.005),
-            Scale::Quick => (0.063, 0.05, 0.02),
-        };
-        LearnerConfig { alpha_q, gating_rate, bias_rate, ..LearnerConfig::default() }
+        match self {
+            Scale::Paper => LearnerConfig::default(),
+            Scale::Quick => LearnerConfig { alpha_q: 0.063, gating_rate: 0.05, bias_rate: 0.02, ..LearnerConfig::default() },
+        }
     }
 
     pub fn schedule(self) -> Schedule {

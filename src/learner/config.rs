@@ -16,15 +16,15 @@ pub struct LearnerConfig {
     /// instead). Default 3.
     pub modules: usize,
     /// α_Q of Eq. 8: a learning step moves a CMAC output by α_Q/σ² · h_i times its error.
-    /// Calibrated; set per scale (`Scale::learner`: 0.027 at the paper's).
+    /// Calibrated per scale (`Scale::learner`); the default is the paper scale's.
     pub alpha_q: f32,
     /// σ, the standard deviation of each module's Gaussian prediction (Eq. 4). Calibrated: 0.3.
     pub sigma: f32,
-    /// α_g, the gating step size (Eq. 9). Calibrated; set per scale (`Scale::learner`: 0.03 at
-    /// the paper's).
+    /// α_g, the gating step size (Eq. 9). Calibrated per scale (`Scale::learner`); the
+    /// default is the paper scale's.
     pub gating_rate: f32,
-    /// α_b, the bias step size (Eq. 10). Calibrated; set per scale (`Scale::learner`: 0.005 at
-    /// the paper's).
+    /// α_b, the bias step size (Eq. 10). Calibrated per scale (`Scale::learner`); the default
+    /// is the paper scale's.
     pub bias_rate: f32,
     /// β at the first trial of phase 1 (Eq. 2). Calibrated.
     pub beta_start: f32,
@@ -107,6 +107,7 @@ pub enum Architecture {
     Monolithic,
 }
 
+/// The paper scale's calibrated set (`Scale::learner` gives its reasons and sources).
 impl Default for LearnerConfig {
     fn default() -> Self {
         Self {
@@ -114,8 +115,8 @@ impl Default for LearnerConfig {
             modules: 3,
             alpha_q: 0.027,
             sigma: 0.3,
-            gating_rate: 0.03,
-            bias_rate: 0.005,
+            gating_rate: 0.0035,
+            bias_rate: 0.0014,
             beta_start: 20.0,
             beta_end: 200.0,
             init_weight: 0.01,

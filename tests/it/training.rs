@@ -442,7 +442,8 @@ fn a_failed_boundary_is_returned_after_every_other_learner_reaches_its_own() {
 /// presets (the paper's rules, Singh's, the monolithic architecture), the checkpoint header
 /// (the Q table's CRC-32, the gating, the bias, every random stream, every cycle's metrics)
 /// and the greedy success that the binary of commit 336476c wrote for a small paper-scale
-/// run; the current binary must write the same, columns it adds since (the arrivals) aside.
+/// run at that binary's paper-scale rates (α_g 0.03, α_b 0.005, given here with `--set`);
+/// the current binary must write the same, columns it adds since (the arrivals) aside.
 /// A change that is meant to change learning regenerates the file with its command.
 #[test]
 fn the_step_rule_trains_the_learners_of_before_the_rule_bit_for_bit() {
@@ -466,6 +467,10 @@ fn the_step_rule_trains_the_learners_of_before_the_rule_bit_for_bit() {
             "2",
             "--eval-starts",
             "20",
+            "--set",
+            "learner.gating_rate=0.03",
+            "--set",
+            "learner.bias_rate=0.005",
             "--quiet",
             "--out",
             out.to_str().unwrap(),
