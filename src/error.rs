@@ -5,6 +5,7 @@ use crate::arm::world::WorldError;
 use crate::engine::eval::BackendError;
 use crate::engine::EngineError;
 use crate::experiment::ExperimentError;
+use crate::replay::ReplayError;
 use crate::report::ReportError;
 use crate::rundir::OutputError;
 use crate::simulate::CaseError;
@@ -31,6 +32,8 @@ pub enum Error {
     Sweep(#[from] SweepError),
     #[error(transparent)]
     Report(#[from] ReportError),
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
     /// A command-line value that parsed but cannot be used.
     #[error("{0}")]
     Usage(String),

@@ -11,6 +11,7 @@
 //! 1. [`arm`]: the two-link arm (SPEC §1) — parameters and world as data, the scalar f64
 //!    reference, the batched f32 kernel, the sampler and the world's analysis;
 //! 2. [`cmac`]: the CMAC coding, the weight tables and the Q-evaluation interface (SPEC §3);
+//!    [`render`]: frames of an arm in its world, and animated GIFs of them;
 //! 3. `gpu` (feature `gpu`): the WGSL implementation of that interface (SPEC §8);
 //! 4. [`tasks`]: tasks, augmenting bits, rewards (SPEC §2);
 //! 5. [`learner`]: the CQ-L update (SPEC §4);
@@ -19,7 +20,7 @@
 //! 8. [`measures`]: the timing measures of a learner from its per-cycle metrics;
 //! 9. [`summary`]: the summary of a learner's run;
 //! 10. [`rundir`]: the run directory's files, written atomically;
-//! 11. [`train`], [`sweep`], [`simulate`]: the commands' logic; [`env`](mod@env): the arm and its tasks
+//! 11. [`train`], [`sweep`], [`simulate`], [`replay`]: the commands' logic; [`env`](mod@env): the arm and its tasks
 //!     as a batched environment for outside learners (the Python face);
 //! 12. [`report`]: tables, statistics, claims and figures from run and sweep directories;
 //! 13. [`error`]: the crate-level error the command line prints.
@@ -34,6 +35,8 @@ pub mod experiment;
 pub mod gpu;
 pub mod learner;
 pub mod measures;
+pub mod render;
+pub mod replay;
 pub mod report;
 pub mod rng;
 pub mod rundir;

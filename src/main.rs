@@ -173,6 +173,37 @@ enum Command {
     },
     /// Check the world (inverse kinematics, closed-loop stability, free starts, blocked
     /// paths) and draw it (Figure 2).
+    /// An animated GIF of a learner's greedy episodes: one frame per control period, the
+    /// links and the trail in the colour of the Q-module its gating chose.
+    ///
+    /// The episodes are `eval`'s trials from the same held-out starts (episode i of
+    /// `--start 0` is `eval`'s trial i). `--untrained` shows the same seed's learner at cycle
+    /// 0; `--compare` puts cycle 0 and the checkpoint side by side.
+    Render {
+        /// A run directory written by `train` or `sweep`.
+        run_dir: PathBuf,
+        /// The task (T1–T3, C1, …): default the run's first composite task.
+        #[arg(long)]
+        task: Option<String>,
+        /// Episodes, one after another.
+        #[arg(long, default_value_t = 2)]
+        episodes: usize,
+        /// The first held-out start (the index of `eval`'s trial).
+        #[arg(long, default_value_t = 0)]
+        start: usize,
+        /// The learner at cycle 0 (before training) instead of the checkpoint.
+        #[arg(long, conflicts_with = "compare")]
+        untrained: bool,
+        /// Cycle 0 and the checkpoint side by side.
+        #[arg(long)]
+        compare: bool,
+        /// The frame's size: N (square) or WxH, pixels.
+        #[arg(long, default_value = "256", value_parser = frame_size)]
+        size: [u32; 2],
+        /// Where the GIF goes. Default: RUN_DIR/render-<task>.gif (-untrained, -compare).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     World {
         /// A world file (TOML, see cases/world.toml); the built-in default without it.
         #[arg(long)]
@@ -442,6 +473,42 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             emit(&lines.join("\n"))
         }
+        Command::Render { run_dir, task, episodes, start, untrained, compare, size, out } => {
+            use cqlarm::replay::{film, write_gif, Request, Stage};
+            let stage = if compare {
+                Stage::Both
+            } else if untrained {
+                Stage::Untrained
+            } else {
+                Stage::End
+            };
+            let style = cqlarm::render::Style { size, ..Default::default() };
+            let film = film(&Request { run_dir: run_dir.clone(), task, episodes, start, stage, style })?;
+            let suffix = match stage {
+                Stage::End => "",
+                Stage::Untrained => "-untrained",
+                Stage::Both => "-compare",
+            };
+            let out = out.unwrap_or_else(|| run_dir.join(format!("render-{}{suffix}.gif", film.task)));
+            write_gif(&film, &out)?;
+            let bytes = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
+            let f = &film.frames[0];
+            let mut lines = vec![format!("wrote {} ({} frames of {}×{}, {:.0} kB)", out.display(), film.frames.len(), f.width, f.height, bytes as f64 / 1e3)];
+            let names = ["untrained", "trained"];
+            for (k, eps) in film.episodes.iter().enumerate() {
+                let who = match stage {
+                    Stage::Both => names[k],
+                    Stage::Untrained => names[0],
+                    Stage::End => names[1],
+                };
+                for e in eps {
+                    let modules = e.modules.iter().map(usize::to_string).collect::<Vec<_>>().join(" → ");
+                    let verdict = if e.success { "reached" } else { "not reached" };
+                    lines.push(format!("{who} {}, start {}: {verdict} in {} steps, Q-modules {modules}", film.task, e.start, e.steps));
+                }
+            }
+            emit(&lines.join("\n"))
+        }
         Command::Eval { run_dir, starts, backend } => {
             let summary = cqlarm::train::evaluate_dir(&run_dir, starts, backend)?;
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
@@ -459,6 +526,16 @@ fn stop_on_signals() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, Er
         signal_hook::flag::register(signal, stop.clone()).map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
     }
     Ok(stop)
+}
+
+/// `--size`: N (a square) or WxH.
+fn frame_size(text: &str) -> Result<[u32; 2], String> {
+    let bad = || format!("{text:?} is not a size: N or WxH, in pixels");
+    let side = |t: &str| t.trim().parse::<u32>().map_err(|_| bad());
+    match text.split_once(['x', 'X', '×']) {
+        Some((w, h)) => Ok([side(w)?, side(h)?]),
+        None => side(text).map(|n| [n, n]),
+    }
 }
 
 /// Prints `text` and a newline to standard output; a closed pipe (`| head`) is not an error.

@@ -49,6 +49,20 @@ pub struct TaskEval {
     /// The states of each recorded trial, from its start to its last step (see
     /// [`evaluate_task`]'s `record`).
     pub trajectories: Vec<Vec<[f32; 4]>>,
+    /// Per recorded trial and step, the bits and the module that chose its actions: step k
+    /// moved the arm from `trajectories[i][k]` to `trajectories[i][k + 1]`.
+    pub controls: Vec<Vec<Control>>,
+    /// Per recorded trial, whether it succeeded.
+    pub succeeded: Vec<bool>,
+}
+
+/// Who was in control of one step of a greedy trial.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Control {
+    /// The augmenting bits u before the step (the stage: `Task::stage(augm)`).
+    pub augm: u8,
+    /// The Q-module that chose the step's actions (the gating's argmax for (task, u)).
+    pub module: usize,
 }
 
 impl TaskEval {
@@ -75,6 +89,8 @@ struct Greedy<'a, S: QSource> {
     /// Lanes below this are recorded.
     record: usize,
     trajectories: Vec<Vec<[f32; 4]>>,
+    controls: Vec<Vec<Control>>,
+    succeeded: Vec<bool>,
 }
 
 impl<S: QSource> Policy for Greedy<'_, S> {
@@ -112,9 +128,15 @@ impl<S: QSource> Policy for Greedy<'_, S> {
             let Some(step) = step else { continue };
             if lane < self.record {
                 self.trajectories[lane].push(batch.state(lane));
+                if let Some(t) = &trials[lane] {
+                    self.controls[lane].push(Control { augm: t.augm, module: t.module });
+                }
             }
             if step.outcome.ends_trial() {
                 self.successes += step.outcome.success as usize;
+                if lane < self.record {
+                    self.succeeded[lane] = step.outcome.success;
+                }
             } else {
                 self.observations[lane] = observe(batch.state(lane), self.exp.learner.sensor_noise, &mut self.noise[lane]);
             }
@@ -146,11 +168,13 @@ pub fn evaluate_task<S: QSource>(exp: &Experiment, learner: &Learner, source: &m
         successes: 0,
         record,
         trajectories: vec![Vec::new(); record],
+        controls: vec![Vec::new(); record],
+        succeeded: vec![false; record],
     };
     let mut batch = ArmBatch::new(n);
     let mut lanes = Lanes::new(n);
     while rollout::period(&rules, &kernel, &mut batch, &mut lanes, &mut policy)? {}
-    Ok(TaskEval { successes: policy.successes, trials: n, trajectories: policy.trajectories })
+    Ok(TaskEval { successes: policy.successes, trials: n, trajectories: policy.trajectories, controls: policy.controls, succeeded: policy.succeeded })
 }
 
 /// The random policy over one task's held-out starts: uniform actions from a stream of its

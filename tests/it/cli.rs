@@ -161,6 +161,7 @@ fn every_subcommand_has_help() {
         &["eval", "--help"],
         &["report", "--help"],
         &["status", "--help"],
+        &["render", "--help"],
     ] {
         let out = cqlarm(sub);
         assert!(out.status.success());

@@ -8,7 +8,7 @@ use std::path::Path;
 const LAYERS: &[&[&str]] = &[
     &["simd", "rng", "stats"],
     &["arm"],
-    &["cmac"],
+    &["cmac", "render"],
     &["gpu"],
     &["tasks"],
     &["learner"],
@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["measures"],
     &["summary"],
     &["rundir"],
-    &["train", "sweep", "simulate", "env"],
+    &["train", "sweep", "simulate", "replay", "env"],
     &["report"],
     &["error"],
 ];

@@ -16,6 +16,7 @@ mod measures;
 mod noise;
 mod physics;
 mod presets;
+mod render;
 mod slurm;
 mod stats;
 mod sweep;
