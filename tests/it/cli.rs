@@ -492,3 +492,25 @@ fn cqlarm_simd_sets_the_choice_and_a_bad_value_is_refused_in_one_line() {
         assert!(e.contains(&format!("CQLARM_SIMD={bad}")) && e.contains(says), "{bad}: {e}");
     }
 }
+
+/// Property: the records are the default's. Every learner of the two committed records'
+/// sweeps ran its preset at the paper scale exactly as the current binary builds it
+/// (`Experiment::preset(preset, Scale::Paper)`: the parameter set of `Scale::learner` plus
+/// the preset's overrides), so the README's verdict is the default set's.
+#[test]
+fn the_records_ran_the_default_parameter_set() {
+    use cqlarm::experiment::{Experiment, Scale};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for sweep in ["paper", "comparisons"] {
+        let path = root.join("experiments/records").join(sweep).join("manifest.json");
+        let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        let experiments = manifest["plan"]["experiments"].as_array().expect("a sweep manifest's plan");
+        assert!(!experiments.is_empty());
+        for e in experiments {
+            let got: Experiment = serde_json::from_value(e.clone()).unwrap_or_else(|err| panic!("{}: {err}", path.display()));
+            let want = Experiment::preset(&got.preset, Scale::Paper).unwrap();
+            assert_eq!(got.learner, want.learner, "{}: {} ran another learner set than the default", path.display(), got.variant);
+            assert_eq!(got.schedule, want.schedule, "{}: {} ran another schedule", path.display(), got.variant);
+        }
+    }
+}

@@ -120,9 +120,9 @@ fn six_modules_and_twelve_composites_decompose_at_the_quick_scale() {
 /// three diverged at cycle 40 or later.
 ///
 /// Its records diverge at cycles 51–63 (32 seeds; the paper's window is 50–75); the default
-/// set (α_g 0.03, α_b 0.005) diverges at 13–19 on 31 of 32 and fails this test. It guards
+/// set of before (α_g 0.03, α_b 0.005) diverged at 13–19 on 31 of 32 and fails this test. It guards
 /// the timing the study found against changes to the learner, whichever set is the default
-/// (`experiments/calibration/candidates/fidelity-2-2/`). The quick scale cannot carry it: at
+/// (`experiments/archive/candidates/fidelity-2-2/`). The quick scale cannot carry it: at
 /// 1,000 trials a cycle a gating rate of 0.0035 does not diverge within 60 cycles
 /// (`experiments/calibration/probes/quick-scale.toml`).
 #[test]
