@@ -27,6 +27,7 @@ use crate::cmac::ACTIONS;
 use crate::engine::observe;
 use crate::engine::rollout::{park, Trial, TrialRules};
 use crate::experiment::{Experiment, ExperimentError};
+use crate::render::{Painter, Style, StyleError, View};
 use crate::rng::{stream, uniform};
 use crate::simd::W16;
 use crate::tasks::{self, Task};
@@ -238,6 +239,8 @@ struct Lane {
     choice: TaskChoice,
     rng: Xoshiro256PlusPlus,
     status: Status,
+    /// Trials started so far (which trial a frame's trail belongs to).
+    trials: u64,
 }
 
 /// A run of consecutive lanes stepped together on one thread.
@@ -284,7 +287,7 @@ impl VecEnv {
         // About four shards a thread (a shard is a multiple of the widest chunk), so that the
         // pool balances lanes that finish their periods early.
         let shard_len = num_envs.div_ceil(4 * threads.max(1)).div_ceil(W16).max(1) * W16;
-        let lane = Lane { trial: Trial::new(0, 0), choice, rng: stream(0, &[LANE]), status: Status::New };
+        let lane = Lane { trial: Trial::new(0, 0), choice, rng: stream(0, &[LANE]), status: Status::New, trials: 0 };
         let shards = (0..num_envs)
             .step_by(shard_len)
             .map(|start| {
@@ -417,6 +420,53 @@ impl VecEnv {
     }
 }
 
+/// Frames of the lanes (`render_mode="rgb_array"`): the arm, the world, the trial's current
+/// destination ringed, its task and stage, and the end effector's trail over the frames
+/// rendered since the trial began (a learner outside cqlarm has no module to colour).
+pub struct Frames {
+    painter: Painter,
+    /// Per lane: the trial (its count) the trail belongs to, and the trail.
+    trails: Vec<(u64, Vec<([f64; 2], Option<usize>)>)>,
+}
+
+impl Frames {
+    pub fn new(env: &VecEnv, style: Style) -> Result<Frames, StyleError> {
+        Ok(Frames { painter: Painter::new(&env.rules.arm, &env.rules.world, style)?, trails: vec![(0, Vec::new()); env.len()] })
+    }
+
+    /// The frames' width and height, pixels.
+    pub fn size(&self) -> [u32; 2] {
+        self.painter.style().size
+    }
+
+    /// Lane `i`'s frame now, as `height × width × 3` RGB bytes written into `out`; the
+    /// end effector joins lane i's trail.
+    pub fn rgb(&mut self, env: &VecEnv, i: usize, out: &mut [u8]) {
+        let lane = env.lane(i);
+        let z = env.state(i);
+        let task = &env.rules.trial.tasks[lane.trial.task];
+        let (count, trail) = &mut self.trails[i];
+        if *count != lane.trials {
+            *count = lane.trials;
+            trail.clear();
+        }
+        let hand = crate::arm::world::forward_kinematics(&env.rules.arm, z[0] as f64, z[2] as f64).1;
+        if trail.last().is_none_or(|p| p.0 != hand) {
+            trail.push((hand, None));
+        }
+        let lines = match lane.status {
+            Status::New => vec!["not reset".to_string()],
+            _ => vec![format!("{}  stage {}/{}", task.name, task.stage(lane.trial.augm).min(task.stages.len() - 1) + 1, task.stages.len()), format!("step {}", lane.trial.steps)],
+        };
+        let footer = [format!("env {i}")];
+        let target = if lane.status == Status::Running { task.current(lane.trial.augm).map(usize::from) } else { None };
+        let view = View { state: z, target, module: None, trail, lines: &lines, footer: &footer };
+        let mut frame = self.painter.blank();
+        self.painter.draw(&view, &mut frame);
+        frame.write_rgb(out);
+    }
+}
+
 /// Starts lane `lane`'s next trial: its task drawn, its start state in `batch` lane `k`;
 /// returns its observation.
 fn start(rules: &Rules, lane: &mut Lane, batch: &mut ArmBatch, k: usize) -> Result<[f32; OBS], EnvError> {
@@ -426,6 +476,7 @@ fn start(rules: &Rules, lane: &mut Lane, batch: &mut ArmBatch, k: usize) -> Resu
     batch.set_state(k, z.map(|v| v as f32));
     lane.trial = Trial::new(task, 0);
     lane.status = Status::Running;
+    lane.trials += 1;
     Ok(observation(rules, lane, batch.state(k)))
 }
 

@@ -8,20 +8,32 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector.vector_env import AutoresetMode
 
-from .vector import INFO_KEYS, ArmVectorEnv
+from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode
 
 
 class ArmEnv(gym.Env):
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, task="C1", world=None, sensor_noise=0.0, set=None, render_mode=None):
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r}: ArmEnv does not render (plot with `cqlarm report`)")
-        self._vec = ArmVectorEnv(1, task=task, world=world, sensor_noise=sensor_noise, set=set, threads=1, autoreset_mode=AutoresetMode.DISABLED, copy=True)
+    def __init__(self, task="C1", world=None, sensor_noise=0.0, set=None, render_mode=None, render_width=256, render_height=256):
+        _check_render_mode(render_mode)
+        self._vec = ArmVectorEnv(
+            1,
+            task=task,
+            world=world,
+            sensor_noise=sensor_noise,
+            set=set,
+            threads=1,
+            autoreset_mode=AutoresetMode.DISABLED,
+            copy=True,
+            render_mode=render_mode,
+            render_width=render_width,
+            render_height=render_height,
+        )
+        self.metadata = {**type(self).metadata, "render_fps": self._vec.metadata["render_fps"]}
         self.observation_space = self._vec.single_observation_space
         self.action_space = self._vec.single_action_space
         self.joint_actions = self._vec.joint_actions
-        self.render_mode = None
+        self.render_mode = render_mode
         self._started = False
 
     def reset(self, *, seed=None, options=None):
@@ -41,6 +53,12 @@ class ArmEnv(gym.Env):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
         obs, reward, terminated, truncated, info = self._vec.step(a.reshape(1, 2))
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._one(info)
+
+    def render(self):
+        """The frame now: a new (height, width, 3) uint8 array (`render_mode="rgb_array"`)."""
+        if self.render_mode is None:
+            return self._vec.render()
+        return self._vec.render([0])[0]
 
     def close(self):
         self._vec.close()

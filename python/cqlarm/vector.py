@@ -24,7 +24,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
+from gymnasium import logger, spaces
 from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 from gymnasium.vector.vector_env import AutoresetMode
@@ -75,6 +75,14 @@ def _task_spec(task, num_envs: int) -> dict:
     return {"task": np.array([_cqlarm.task_index(str(n)) for n in names], dtype=np.uint8)}
 
 
+def _check_render_mode(render_mode):
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(
+            f"render_mode {render_mode!r} is not offered: 'rgb_array' (frames as arrays, e.g. for "
+            "gymnasium.wrappers.RecordVideo) or None; there is no window ('human')"
+        )
+
+
 class ArmVectorEnv(VectorEnv):
     """`num_envs` two-link arms, each in a trial of its task, stepped in lockstep by the Rust
     core on `threads` threads with the GIL released.
@@ -90,7 +98,7 @@ class ArmVectorEnv(VectorEnv):
     copy: return fresh arrays each step instead of the persistent buffers.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(
         self,
@@ -103,11 +111,12 @@ class ArmVectorEnv(VectorEnv):
         set: dict | None = None,
         copy: bool = False,
         render_mode: str | None = None,
+        render_width: int = 256,
+        render_height: int = 256,
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an int, got {num_envs!r}")
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r}: ArmVectorEnv does not render (plot with `cqlarm report`)")
+        _check_render_mode(render_mode)
         mode = AutoresetMode(autoreset_mode)
         spec = _task_spec(task, int(num_envs)) if int(num_envs) > 0 else {}
         sets = [f"{k}={v}" for k, v in (set or {}).items()]
@@ -124,8 +133,8 @@ class ArmVectorEnv(VectorEnv):
         if "task" in spec and len(spec["task"]) > 1:
             self._core.set_task(task=spec["task"])
         self.num_envs = int(num_envs)
-        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
-        self.render_mode = None
+        self.render_mode = render_mode
+        self._render_size = (int(render_width), int(render_height))
         self.copy = copy
         self.single_observation_space = _observation_space()
         self.single_action_space = spaces.MultiDiscrete([len(self._core.actions)] * 2)
@@ -136,6 +145,9 @@ class ArmVectorEnv(VectorEnv):
 
         self.experiment = json.loads(self._core.experiment_json)
         """The arm, world, rewards, step limits and noise the envs run (as a manifest's experiment)."""
+        # Frames at the control rate: one a step, in the arm's real time.
+        fps = 1.0 / self.experiment["arm"]["control_period"]
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode, "render_fps": int(round(fps))}
         self._buf = self._core.buffers()
         self._all = np.ones(self.num_envs, dtype=bool)
         self._seeded = False
@@ -196,6 +208,19 @@ class ArmVectorEnv(VectorEnv):
             info["final_info"] = final
             info["_final_info"] = m
         return self._out(b["obs"]), self._out(b["reward"]), self._out(b["terminated"]), self._out(b["truncated"]), info
+
+    def render(self, env_ids=None):
+        """The frames of the envs `env_ids` (default: env 0) now, batch-first: a new
+        (len(env_ids), height, width, 3) uint8 array (EnvPool's shape), drawn by the Rust core
+        on the CPU. Each shows the arm, the obstacles, the destinations with the current one
+        ringed, the task and stage, and the end effector's trail over the frames rendered since
+        the env's trial began. `None` without `render_mode="rgb_array"`, as gymnasium's envs."""
+        if self.render_mode is None:
+            logger.warn("render() without a render_mode: pass render_mode='rgb_array' to the constructor")
+            return None
+        ids = [0] if env_ids is None else [int(i) for i in np.atleast_1d(np.asarray(env_ids))]
+        width, height = self._render_size
+        return self._core.render(ids, width=width, height=height)
 
     def close_extras(self, **kwargs):
         self._core = None

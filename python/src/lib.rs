@@ -77,6 +77,8 @@ struct VecEnv {
     final_obs: Py<PyArray2<f32>>,
     final_mask: Py<PyArray1<bool>>,
     final_info: InfoArrays,
+    /// The renderer, made at the first `render` (or again for another size).
+    frames: Option<env::Frames>,
 }
 
 fn autoreset(mode: &str) -> PyResult<Autoreset> {
@@ -182,7 +184,31 @@ impl VecEnv {
             final_obs: PyArray2::zeros(py, [n, OBS], false).unbind(),
             final_mask: PyArray1::zeros(py, n, false).unbind(),
             final_info: InfoArrays::new(py, n),
+            frames: None,
         })
+    }
+
+    /// render(env_ids, width=256, height=256) -> a new (len(env_ids), height, width, 3) uint8
+    /// array: each env's frame now (`cqlarm::render`), its end-effector's trail over the
+    /// frames rendered since its trial began.
+    #[pyo3(signature = (env_ids, width=256, height=256))]
+    fn render<'py>(&mut self, py: Python<'py>, env_ids: Vec<i64>, width: u32, height: u32) -> PyResult<Bound<'py, numpy::PyArray4<u8>>> {
+        let n = self.env.len();
+        if let Some(&bad) = env_ids.iter().find(|&&i| i < 0 || i as usize >= n) {
+            return Err(value_error(format!("env id {bad} out of range 0..{n}")));
+        }
+        if self.frames.as_ref().is_none_or(|f| f.size() != [width, height]) {
+            let style = cqlarm::render::Style { size: [width, height], ..Default::default() };
+            self.frames = Some(env::Frames::new(&self.env, style).map_err(value_error)?);
+        }
+        let frames = self.frames.as_mut().expect("made above");
+        let one = (width * height * 3) as usize;
+        let mut pixels = vec![0u8; one * env_ids.len()];
+        for (k, &i) in env_ids.iter().enumerate() {
+            frames.rgb(&self.env, i as usize, &mut pixels[k * one..(k + 1) * one]);
+        }
+        let array = numpy::PyArray1::from_vec(py, pixels);
+        array.reshape([env_ids.len(), height as usize, width as usize, 3])
     }
 
     #[getter]

@@ -301,3 +301,39 @@ fn bad_arguments_are_refused_with_a_message() {
     assert!(env.reset(None, Some(&[true]), b.out()).is_err());
     assert!(env.step(&[0; 8], Buffers::new(3).out()).is_err());
 }
+
+/// Property (`render_mode="rgb_array"`): a lane's frame depends only on that lane (the same
+/// seed and actions in a batch of 1 and of 5 give the same bytes), shows its motion (a frame
+/// changes as the arm moves), and its trail starts again with each trial (after a reset the
+/// frame is a fresh env's).
+#[test]
+fn a_lanes_frame_depends_on_that_lane_and_its_trail_on_its_trial() {
+    use cqlarm::env::Frames;
+    use cqlarm::render::Style;
+    let exp = experiment(0.0);
+    let style = Style { size: [80, 64], ..Style::default() };
+    let frame = |frames: &mut Frames, env: &VecEnv, i: usize| {
+        let mut out = vec![0u8; 80 * 64 * 3];
+        frames.rgb(env, i, &mut out);
+        out
+    };
+    let run = |n: usize, steps: usize| {
+        let mut env = VecEnv::new(&exp, n, TaskChoice::Fixed(task("C1")), Autoreset::Disabled, 1).unwrap();
+        let mut buffers = Buffers::new(n);
+        let seeds: Vec<u64> = (0..n as u64).map(|i| if i == 0 { 11 } else { 100 + i }).collect();
+        env.reset(Some(&seeds), None, buffers.out()).unwrap();
+        let mut frames = Frames::new(&env, style.clone()).unwrap();
+        let mut shown = vec![frame(&mut frames, &env, 0)];
+        for _ in 0..steps {
+            env.step(&vec![10; 2 * n], buffers.out()).unwrap();
+            shown.push(frame(&mut frames, &env, 0));
+        }
+        (env, frames, buffers, shown)
+    };
+    let (_, _, _, alone) = run(1, 3);
+    let (mut env, mut frames, mut buffers, crowd) = run(5, 3);
+    assert_eq!(alone, crowd, "lane 0's frames are the same alone and among others");
+    assert_ne!(alone[0], alone[3], "the frame changes as the arm moves");
+    env.reset(Some(&[11, 101, 102, 103, 104]), None, buffers.out()).unwrap();
+    assert_eq!(frame(&mut frames, &env, 0), alone[0], "after a reset the trail is the new trial's");
+}
