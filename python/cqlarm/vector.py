@@ -79,7 +79,8 @@ def _check_render_mode(render_mode):
     if render_mode not in (None, "rgb_array"):
         raise ValueError(
             f"render_mode {render_mode!r} is not offered: 'rgb_array' (frames as arrays, e.g. for "
-            "gymnasium.wrappers.RecordVideo) or None; there is no window ('human')"
+            "gymnasium.wrappers.RecordVideo) or None; no window of its own ('human': gymnasium.make(..., "
+            "render_mode='human') shows the rgb_array frames through gymnasium's HumanRendering, which needs pygame)"
         )
 
 

@@ -40,7 +40,9 @@ def test_render_without_a_mode_gives_none_and_human_is_refused():
     envs.reset(seed=0)
     with pytest.warns(UserWarning):
         assert envs.render() is None
-    for make in (lambda: cqlarm.ArmVectorEnv(2, render_mode="human"), lambda: gym.make("cqlarm/Arm-v0", render_mode="human")):
+    # No window of its own: gym.make(render_mode="human") wraps the rgb_array frames in
+    # gymnasium's HumanRendering (pygame), as for any env that offers only rgb_array.
+    for make in (lambda: cqlarm.ArmVectorEnv(2, render_mode="human"), lambda: cqlarm.ArmEnv(render_mode="human")):
         with pytest.raises(ValueError, match="not offered"):
             make()
 
