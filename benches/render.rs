@@ -9,11 +9,11 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 use cqlarm::arm::{ArmParams, World};
-use cqlarm::render::{Painter, Style, View};
+use cqlarm::render::{Painter, Style, TrailPoint, View};
 
 fn render(c: &mut Criterion) {
     let painter = Painter::new(&ArmParams::default(), &World::default(), Style::default()).unwrap();
-    let trail: Vec<([f64; 2], Option<usize>)> = (0..60).map(|k| ([-0.5 + 0.01 * k as f64, 0.2 + 0.004 * k as f64], Some(k / 20))).collect();
+    let trail: Vec<TrailPoint> = (0..60).map(|k| ([-0.5 + 0.01 * k as f64, 0.2 + 0.004 * k as f64], Some(k / 20))).collect();
     let lines = vec!["C3  stage 2/3".to_string(), "Q-module 1".to_string()];
     let footer = vec!["baseline seed 0 cycle 300, start 0".to_string()];
     let mut frame = painter.blank();

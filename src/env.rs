@@ -27,7 +27,7 @@ use crate::cmac::ACTIONS;
 use crate::engine::observe;
 use crate::engine::rollout::{park, Trial, TrialRules};
 use crate::experiment::{Experiment, ExperimentError};
-use crate::render::{Painter, Style, StyleError, View};
+use crate::render::{Painter, Style, StyleError, TrailPoint, View};
 use crate::rng::{stream, uniform};
 use crate::simd::W16;
 use crate::tasks::{self, Task};
@@ -426,7 +426,7 @@ impl VecEnv {
 pub struct Frames {
     painter: Painter,
     /// Per lane: the trial (its count) the trail belongs to, and the trail.
-    trails: Vec<(u64, Vec<([f64; 2], Option<usize>)>)>,
+    trails: Vec<(u64, Vec<TrailPoint>)>,
 }
 
 impl Frames {
@@ -456,7 +456,10 @@ impl Frames {
         }
         let lines = match lane.status {
             Status::New => vec!["not reset".to_string()],
-            _ => vec![format!("{}  stage {}/{}", task.name, task.stage(lane.trial.augm).min(task.stages.len() - 1) + 1, task.stages.len()), format!("step {}", lane.trial.steps)],
+            _ => vec![
+                format!("{}  stage {}/{}", task.name, task.stage(lane.trial.augm).min(task.stages.len() - 1) + 1, task.stages.len()),
+                format!("step {}", lane.trial.steps),
+            ],
         };
         let footer = [format!("env {i}")];
         let target = if lane.status == Status::Running { task.current(lane.trial.augm).map(usize::from) } else { None };

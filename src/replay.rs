@@ -15,7 +15,7 @@ use crate::engine::eval::{evaluate_task, EvalError, TaskEval};
 use crate::engine::{encoder_of, Run};
 use crate::experiment::Experiment;
 use crate::learner::Learner;
-use crate::render::{Frame, Painter, Style, StyleError, View};
+use crate::render::{Frame, Painter, Style, StyleError, TrailPoint, View};
 use crate::rundir::{atomic::write_with, OutputError, RunDir};
 
 /// Which learner an animation shows.
@@ -156,7 +156,7 @@ fn draw(painter: &Painter, exp: &Experiment, ti: usize, eval: &TaskEval, start: 
     for (k, (states, controls)) in eval.trajectories.iter().zip(&eval.controls).enumerate().skip(start) {
         let end = |z: &[f32; 4]| forward_kinematics(&exp.arm, z[0] as f64, z[2] as f64).1;
         let success = eval.succeeded[k];
-        let mut trail: Vec<([f64; 2], Option<usize>)> = vec![(end(&states[0]), None)];
+        let mut trail: Vec<TrailPoint> = vec![(end(&states[0]), None)];
         let mut modules = Vec::new();
         for (i, z) in states.iter().enumerate() {
             // Frame i shows the state after step i − 1 and who takes step i (the last frame:

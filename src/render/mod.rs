@@ -141,6 +141,10 @@ impl Frame {
     }
 }
 
+/// A point of the end effector's trail (x, y, m) and the module that moved it there (`None`:
+/// no learner, or the trial's start).
+pub type TrailPoint = ([f64; 2], Option<usize>);
+
 /// What one frame shows besides the world.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct View<'a> {
@@ -152,7 +156,7 @@ pub struct View<'a> {
     pub module: Option<usize>,
     /// The end effector's positions so far (x, y, m), each with the module that moved it
     /// there, drawn as a path in those colours.
-    pub trail: &'a [([f64; 2], Option<usize>)],
+    pub trail: &'a [TrailPoint],
     /// Lines of text at the top left.
     pub lines: &'a [String],
     /// Lines of text at the bottom left.
