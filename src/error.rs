@@ -37,6 +37,13 @@ pub enum Error {
     /// A command-line value that parsed but cannot be used.
     #[error("{0}")]
     Usage(String),
+    /// The process could not set itself up (signal handlers, its own path, its threads).
+    #[error("{what}: {source}")]
+    Process {
+        what: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("cannot write to standard output: {0}")]
     Stdout(std::io::Error),
     #[error("the state stopped being finite during period {0} (the last line holds the last finite state)")]

@@ -381,7 +381,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 if t == 0 {
                     return Err(Error::Usage("--threads must be at least 1".into()));
                 }
-                rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| Error::Usage(format!("--threads {t}: {e}")))?;
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build_global()
+                    .map_err(|e| Error::Process { what: format!("cannot start {t} threads"), source: std::io::Error::other(e) })?;
             }
             if dry_run {
                 let rate = cqlarm::sweep::plan::probe_rate(&plan)?;
@@ -401,8 +404,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                     time: slurm.time,
                     cpus_per_task: slurm.cpus_per_task,
                 };
-                let binary = std::env::current_exe().map_err(|e| Error::Usage(format!("cannot find this program's path: {e}")))?;
-                let out = std::path::absolute(&out).map_err(|e| Error::Usage(format!("--out: {e}")))?;
+                let binary = std::env::current_exe().map_err(|source| Error::Process { what: "cannot find this program's path".into(), source })?;
+                let out = std::path::absolute(&out).map_err(|source| Error::Process { what: format!("--out {}", out.display()), source })?;
                 let script = cqlarm::sweep::slurm::write(&binary, &plan, &out, &job)?;
                 let mut lines = vec![format!(
                     "wrote {} ({} tasks: shard k of {} learners into {}/shard-k)",
@@ -443,7 +446,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let decomposed = summaries.iter().filter(|s| s.all_decomposed()).count();
             eprintln!("wrote {} ({} learners, {decomposed} decomposed every composite)", out.join("summary.csv").display(), summaries.len());
             let csv = std::fs::read_to_string(out.join("summary.csv"))
-                .map_err(|e| Error::Usage(format!("cannot read {}: {e}", out.join("summary.csv").display())))?;
+                .map_err(|source| cqlarm::rundir::OutputError::Read { path: out.join("summary.csv").display().to_string(), source })?;
             emit(csv.trim_end())
         }
         Command::Report { dirs, judge: true, .. } => {
@@ -522,8 +525,9 @@ fn stop_on_signals() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, Er
     use signal_hook::consts::{SIGINT, SIGTERM};
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for (signal, code) in [(SIGTERM, 143), (SIGINT, 130)] {
-        signal_hook::flag::register_conditional_shutdown(signal, code, stop.clone()).map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
-        signal_hook::flag::register(signal, stop.clone()).map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
+        signal_hook::flag::register_conditional_shutdown(signal, code, stop.clone())
+            .map_err(|source| Error::Process { what: "cannot handle signals".into(), source })?;
+        signal_hook::flag::register(signal, stop.clone()).map_err(|source| Error::Process { what: "cannot handle signals".into(), source })?;
     }
     Ok(stop)
 }

@@ -13,7 +13,7 @@ use crate::cmac::index::LaneEncoder;
 use crate::cmac::table::{Cell, STRIDE};
 use crate::cmac::{QSource, QTable};
 
-pub use crate::cmac::{q_values_batch as cpu_q_values, OUT_STRIDE};
+pub use crate::cmac::OUT_STRIDE;
 
 /// Why the GPU path cannot run: one line.
 #[derive(Debug, thiserror::Error)]
@@ -143,7 +143,7 @@ impl GpuQ {
     }
 
     /// The Q-values of every state for every module, joint and action, in the layout of
-    /// [`cpu_q_values`].
+    /// [`crate::cmac::q_values_batch`], its CPU twin.
     pub fn q_values(&mut self, states: &[[f32; 4]]) -> Result<Vec<f32>, GpuError> {
         let per_state = (self.modules * 2 * OUT_STRIDE * 4) as u64;
         let chunk = (MAX_OUT_BYTES / per_state).max(1) as usize;

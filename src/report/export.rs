@@ -31,7 +31,7 @@ pub const CURVE_COLUMNS: [&str; 6] = ["trials", "successes", "collisions", "time
 /// Writes `array` as `.npy` at `path`, atomically.
 pub fn npy<A: WriteNpyExt>(path: &Path, array: &A) -> Result<(), OutputError> {
     let mut bytes = Vec::new();
-    array.write_npy(&mut bytes).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(path), message: e.to_string() })?;
+    array.write_npy(&mut bytes).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(path), source: std::io::Error::other(e) })?;
     write_atomic(path, &bytes)
 }
 
@@ -72,7 +72,7 @@ fn cell(v: f64) -> String {
 
 /// Writes every array and table into `dir` (created); returns the files written.
 pub fn export(dir: &Path, groups: &[(String, Vec<&RunData>)], evidence: &[(Group, PerSeed)]) -> Result<Vec<PathBuf>, OutputError> {
-    std::fs::create_dir_all(dir).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(dir), message: e.to_string() })?;
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(dir), source: e })?;
     let mut written = Vec::new();
     let mut tidy = String::from("variant,seed,cycle,phase");
     for c in CURVE_COLUMNS {

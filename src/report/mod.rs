@@ -68,7 +68,7 @@ impl Default for Options {
 /// returns the files written.
 pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<PathBuf>, ReportError> {
     let runs = load::load_runs(dirs)?;
-    std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(out), message: e.to_string() })?;
+    std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(out), source: e })?;
     let groups = load::by_variant(&runs);
     let evidence: Vec<(evidence::Group, evidence::PerSeed)> = groups
         .iter()

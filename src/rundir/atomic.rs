@@ -25,7 +25,7 @@ pub fn is_temporary(name: &str) -> bool {
 /// temporary file is removed and `path` is untouched.
 pub fn write_with(path: &Path, fill: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), OutputError> {
     let tmp = temporary(path);
-    let fail = |message: String| OutputError::Write { path: super::shown_path(path), message };
+    let fail = |message: String| OutputError::Write { path: super::shown_path(path), source: std::io::Error::other(message) };
     let result = fill(&tmp).and_then(|()| {
         let sync = |p: &Path| std::fs::File::open(p).and_then(|f| f.sync_all());
         sync(&tmp).map_err(|e| e.to_string())?;

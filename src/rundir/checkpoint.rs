@@ -109,7 +109,7 @@ impl RunDir {
     /// The run and its metrics from `checkpoint.bin`.
     pub fn read_checkpoint(&self, exp: &Experiment) -> Result<(Run, Vec<CycleMetrics>), OutputError> {
         let path = self.file("checkpoint.bin");
-        let bytes = std::fs::read(&path).map_err(|e| OutputError::Read { path: shown_path(&path), message: e.to_string() })?;
+        let bytes = std::fs::read(&path).map_err(|e| OutputError::Read { path: shown_path(&path), source: e })?;
         decode(&bytes, exp).map_err(|message| OutputError::Invalid { path: shown_path(&path), message })
     }
 }

@@ -25,10 +25,20 @@ pub const GIT_COMMIT: &str = env!("CQLARM_GIT_COMMIT");
 /// A file that could not be read or written: names it.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    #[error("cannot write {path}: {message}")]
-    Write { path: String, message: String },
-    #[error("cannot read {path}: {message}")]
-    Read { path: String, message: String },
+    /// Writing failed; `source` is the I/O error (or, for a file whose content could not be
+    /// made, an `io::Error::other` carrying why).
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{path}: {message}")]
     Invalid { path: String, message: String },
 }
@@ -114,7 +124,7 @@ impl RunDir {
         if dir.file("manifest.json").exists() {
             return Err(OutputError::Invalid { path: shown_path(path), message: "already holds a run (manifest.json); choose another --out".into() });
         }
-        std::fs::create_dir_all(path).map_err(|e| OutputError::Write { path: shown_path(path), message: e.to_string() })?;
+        std::fs::create_dir_all(path).map_err(|e| OutputError::Write { path: shown_path(path), source: e })?;
         Ok(dir)
     }
 
@@ -135,7 +145,7 @@ impl RunDir {
 
     fn read_text(&self, name: &str) -> Result<String, OutputError> {
         let path = self.file(name);
-        std::fs::read_to_string(&path).map_err(|e| OutputError::Read { path: shown_path(&path), message: e.to_string() })
+        std::fs::read_to_string(&path).map_err(|e| OutputError::Read { path: shown_path(&path), source: e })
     }
 
     /// `manifest.json`, its experiment checked as strictly as `train` and `sweep` check their

@@ -22,7 +22,7 @@ impl DirLock {
     /// have passed, so that a refused `--resume` leaves the file as it was.
     pub fn claim(&mut self) -> Result<(), SweepError> {
         let path = &self.path;
-        let fail = |e: std::io::Error| SweepError::Output(OutputError::Write { path: shown_path(path), message: e.to_string() });
+        let fail = |e: std::io::Error| SweepError::Output(OutputError::Write { path: shown_path(path), source: e });
         self.file.set_len(0).map_err(fail)?;
         self.file.rewind().map_err(fail)?;
         write!(self.file, "pid {} on {}", std::process::id(), host()).map_err(fail)?;
@@ -39,7 +39,7 @@ pub fn host() -> String {
 /// then writes the holder.
 pub fn acquire(dir: &Path) -> Result<DirLock, SweepError> {
     let path = dir.join(".lock");
-    let fail = |e: std::io::Error| SweepError::Output(OutputError::Write { path: shown_path(&path), message: e.to_string() });
+    let fail = |e: std::io::Error| SweepError::Output(OutputError::Write { path: shown_path(&path), source: e });
     let mut file = OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).map_err(fail)?;
     match file.try_lock() {
         Ok(()) => {}

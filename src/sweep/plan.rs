@@ -135,8 +135,7 @@ impl Plan {
     pub fn from_job_file(path: &std::path::Path, shard: Option<Shard>) -> Result<Plan, SweepError> {
         let shown = crate::rundir::shown_path(path);
         let invalid = |message: String| SweepError::Output(crate::rundir::OutputError::Invalid { path: shown.clone(), message });
-        let text =
-            std::fs::read_to_string(path).map_err(|e| SweepError::Output(crate::rundir::OutputError::Read { path: shown.clone(), message: e.to_string() }))?;
+        let text = std::fs::read_to_string(path).map_err(|e| SweepError::Output(crate::rundir::OutputError::Read { path: shown.clone(), source: e }))?;
         let whole: Plan = serde_json::from_str(&text).map_err(|e| invalid(e.to_string()))?;
         whole.check().map_err(invalid)?;
         if whole.shard.is_some() {

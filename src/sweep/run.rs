@@ -84,7 +84,7 @@ fn open_sweep(plan: &Plan, out: &Path, resume: bool) -> Result<RunDir, SweepErro
         if top.file("manifest.json").exists() {
             return Err(SweepError::Exists(shown));
         }
-        std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: shown.clone(), message: e.to_string() })?;
+        std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: shown.clone(), source: e })?;
         top.write_json(
             "manifest.json",
             &SweepManifest {
@@ -166,7 +166,7 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
                 }
                 checkpoint
             } else {
-                std::fs::create_dir_all(&dir.path).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(&dir.path), message: e.to_string() })?;
+                std::fs::create_dir_all(&dir.path).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(&dir.path), source: e })?;
                 dir.write_json("manifest.json", &Manifest::new(exp, l.seed))?;
                 (Run::new(exp, l.seed), Vec::new())
             };

@@ -77,7 +77,7 @@ pub fn write(binary: &Path, plan: &Plan, out: &Path, job: &Job) -> Result<PathBu
     }
     for k in 0..job.tasks {
         let d = out.join(format!("shard-{k}"));
-        std::fs::create_dir_all(&d).map_err(|e| OutputError::Write { path: shown_path(&d), message: e.to_string() })?;
+        std::fs::create_dir_all(&d).map_err(|e| OutputError::Write { path: shown_path(&d), source: e })?;
     }
     let mut text = serde_json::to_string_pretty(plan).expect("serialisable");
     text.push('\n');

@@ -6,8 +6,8 @@
 #![cfg(feature = "gpu")]
 
 use cqlarm::arm::World;
-use cqlarm::cmac::{Encoder, QTable};
-use cqlarm::gpu::{cpu_q_values, GpuError, GpuQ, OUT_STRIDE};
+use cqlarm::cmac::{q_values_batch as cpu_q_values, Encoder, QTable};
+use cqlarm::gpu::{GpuError, GpuQ, OUT_STRIDE};
 use cqlarm::rng::{stream, uniform};
 
 fn open(table: &QTable) -> Option<GpuQ> {
