@@ -24,8 +24,8 @@ use crate::arm::lanes::{ArmBatch, LaneKernel};
 use crate::arm::sampler::{self, NoFreeStart};
 use crate::arm::{code, ArmParams, World};
 use crate::cmac::ACTIONS;
-use crate::engine::observe;
 use crate::engine::rollout::{park, Trial, TrialRules};
+use crate::engine::{eval, observe};
 use crate::experiment::{Experiment, ExperimentError};
 use crate::render::{Painter, Style, StyleError, TrailPoint, View};
 use crate::rng::{stream, uniform};
@@ -381,11 +381,35 @@ impl VecEnv {
                 lane.rng = stream(s[i], &[LANE]);
             }
             let obs = start(&self.rules, lane, &mut shard.batch, i % len)?;
-            out.obs[i * OBS..(i + 1) * OBS].copy_from_slice(&obs);
-            out.reward[i] = 0.0;
-            out.terminated[i] = false;
-            out.truncated[i] = false;
-            out.info.set(i, code::NONE, &lane.trial, false);
+            write_start(&mut out, i, &obs, &lane.trial);
+        }
+        Ok(())
+    }
+
+    /// Starts a new trial on every lane in `mask` (all when `None`) from `cqlarm eval`'s
+    /// held-out starts: lane i draws its task (a fixed task: no draw), then takes that task's
+    /// held-out start `first + i` and its sensor-noise stream from there on
+    /// ([`eval::held_out_start`], [`eval::held_out_noise`]). A learner's greedy actions on
+    /// these trials are the trials of its greedy evaluation, step for step.
+    pub fn reset_held_out(&mut self, first: usize, mask: Option<&[bool]>, mut out: Out<'_>) -> Result<(), EnvError> {
+        out.check(self.len)?;
+        self.check_mask(mask)?;
+        if first.checked_add(self.len).is_none() {
+            return Err(EnvError::Argument(format!("held-out start {first} for {} envs is out of range", self.len)));
+        }
+        let len = self.shard_len;
+        for i in 0..self.len {
+            if mask.is_some_and(|m| !m[i]) {
+                continue;
+            }
+            let shard = &mut self.shards[i / len];
+            let lane = &mut shard.lanes[i % len];
+            let t = lane.choice.draw(&mut lane.rng) as usize;
+            let task = &self.rules.trial.tasks[t];
+            let z = eval::held_out_start(&self.rules.experiment, task.stages[0], first + i)?;
+            lane.rng = eval::held_out_noise(task, first + i);
+            let obs = begin(&self.rules, lane, &mut shard.batch, i % len, t, z);
+            write_start(&mut out, i, &obs, &lane.trial);
         }
         Ok(())
     }
@@ -476,11 +500,27 @@ fn start(rules: &Rules, lane: &mut Lane, batch: &mut ArmBatch, k: usize) -> Resu
     let task = lane.choice.draw(&mut lane.rng) as usize;
     let first = rules.trial.tasks[task].stages[0];
     let z = sampler::start_state(&mut lane.rng, &rules.arm, &rules.world, first)?;
+    Ok(begin(rules, lane, batch, k, task, z))
+}
+
+/// Starts a trial of task `task` on `lane` at state `z` (in `batch` lane `k`); returns its
+/// observation.
+fn begin(rules: &Rules, lane: &mut Lane, batch: &mut ArmBatch, k: usize, task: usize, z: [f64; 4]) -> [f32; OBS] {
     batch.set_state(k, z.map(|v| v as f32));
     lane.trial = Trial::new(task, 0);
     lane.status = Status::Running;
     lane.trials += 1;
-    Ok(observation(rules, lane, batch.state(k)))
+    observation(rules, lane, batch.state(k))
+}
+
+/// A reset's outputs for lane `i`: its start observation, reward 0, neither terminated nor
+/// truncated, no event.
+fn write_start(out: &mut Out<'_>, i: usize, obs: &[f32; OBS], trial: &Trial) {
+    out.obs[i * OBS..(i + 1) * OBS].copy_from_slice(obs);
+    out.reward[i] = 0.0;
+    out.terminated[i] = false;
+    out.truncated[i] = false;
+    out.info.set(i, code::NONE, trial, false);
 }
 
 /// The observation row of `lane` at true state `z`: sensed (its noise drawn from the lane's

@@ -22,9 +22,12 @@
 //! 10. [`rundir`]: the run directory's files, written atomically;
 //! 11. [`train`], [`sweep`], [`simulate`], [`replay`]: the commands' logic; [`env`](mod@env): the arm and its tasks
 //!     as a batched environment for outside learners (the Python face);
-//! 12. [`report`]: tables, statistics, claims and figures from run and sweep directories;
-//! 13. [`error`]: the crate-level error the command line prints.
+//! 12. [`agent`]: a trained learner as a policy for a loop outside cqlarm (the Python face's
+//!     `Learner`);
+//! 13. [`report`]: tables, statistics, claims and figures from run and sweep directories;
+//! 14. [`error`]: the crate-level error the command line prints.
 
+pub mod agent;
 pub mod arm;
 pub mod cmac;
 pub mod engine;

@@ -10,9 +10,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::arm::world::forward_kinematics;
-use crate::cmac::CpuQ;
-use crate::engine::eval::{evaluate_task, EvalError, TaskEval};
-use crate::engine::{encoder_of, Run};
+use crate::engine::eval::{evaluate_task_cpu, TaskEval};
+use crate::engine::Run;
 use crate::experiment::Experiment;
 use crate::learner::Learner;
 use crate::render::{Frame, Painter, Style, StyleError, TrailPoint, View};
@@ -120,7 +119,7 @@ pub fn film(req: &Request) -> Result<Film, ReplayError> {
     let mut episodes = Vec::new();
     for (learner, cycle) in &learners {
         let label = format!("{} seed {} cycle {}", manifest.experiment.variant, manifest.seed, cycle);
-        let eval = greedy(&exp, learner, ti, req.start + req.episodes)?;
+        let eval = evaluate_task_cpu(&exp, learner, ti, req.start + req.episodes).map_err(|e| ReplayError::Engine(e.to_string()))?;
         let (frames, eps) = draw(&painter, &exp, ti, &eval, req.start, &label);
         sides.push(frames);
         episodes.push(eps);
@@ -137,14 +136,6 @@ pub fn write_gif(film: &Film, path: &Path) -> Result<(), OutputError> {
         let mut out = std::io::BufWriter::new(file);
         crate::render::gif::write(&mut out, &film.frames, film.delay_cs).map_err(|e| e.to_string())?;
         std::io::Write::flush(&mut out).map_err(|e| e.to_string())
-    })
-}
-
-fn greedy(exp: &Experiment, learner: &Learner, ti: usize, record: usize) -> Result<TaskEval, ReplayError> {
-    let mut source = CpuQ::new(encoder_of(exp));
-    evaluate_task(exp, learner, &mut source, ti, record).map_err(|e| match e {
-        EvalError::NoFreeStart(e) => ReplayError::Engine(e.to_string()),
-        EvalError::Source(never) => match never {},
     })
 }
 

@@ -6,6 +6,7 @@ sweeps, and a run's or a sweep's results as pandas and numpy.
     env = gym.make("cqlarm/Arm-v0", task="C1")            # one arm
     cqlarm.sweep(out="runs/nb", presets=["baseline"], seeds=4)
     res = cqlarm.load("runs/nb")                          # summary, runs' metrics, report arrays
+    learner = cqlarm.Learner.load("runs/nb/baseline/seed-0")  # a trained learner as a policy
 
 Everything that moves, pays or ends a trial is the Rust core's (`cqlarm::env`, the code
 training runs); this package converts and adapts.
@@ -14,33 +15,16 @@ training runs); this package converts and adapts.
 import gymnasium as _gym
 
 from . import _cqlarm
+from .reports import report
 from .results import load
-from .runner import sweep
+from .simulation import simulate
+from .sweeps import sweep
 from .vector import ArmVectorEnv, TASKS, EVENTS
 from .env import ArmEnv
+from .learner import Learner
 
 __version__ = _cqlarm.VERSION
-__all__ = ["ArmVectorEnv", "ArmEnv", "TASKS", "EVENTS", "load", "sweep", "report", "simulate"]
-
-
-def simulate(case, precision="f64"):
-    """`cqlarm simulate` on a case (a dict or a JSON string): a list of dicts, one per control
-    period, period 0 the initial state (the same code as the command)."""
-    import json
-
-    text = case if isinstance(case, str) else json.dumps(case)
-    return [json.loads(line) for line in _cqlarm.simulate(text, precision)]
-
-
-def report(dirs, out=None):
-    """`cqlarm report` over run and sweep directories (one or a list), into `out` (default
-    `<first dir>/report`); returns `cqlarm.load(out)`."""
-    from pathlib import Path
-
-    dirs = [dirs] if isinstance(dirs, (str, Path)) else list(dirs)
-    out = Path(out) if out is not None else Path(dirs[0]) / "report"
-    _cqlarm.report([str(d) for d in dirs], str(out))
-    return load(out)
+__all__ = ["ArmVectorEnv", "ArmEnv", "Learner", "TASKS", "EVENTS", "load", "sweep", "report", "simulate"]
 
 
 if "cqlarm/Arm-v0" not in _gym.registry:

@@ -14,7 +14,7 @@ from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode
 class ArmEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, task="C1", world=None, sensor_noise=0.0, set=None, render_mode=None, render_width=256, render_height=256):
+    def __init__(self, task="C1", world=None, sensor_noise=None, set=None, render_mode=None, render_width=256, render_height=256, experiment=None):
         _check_render_mode(render_mode)
         self._vec = ArmVectorEnv(
             1,
@@ -22,6 +22,7 @@ class ArmEnv(gym.Env):
             world=world,
             sensor_noise=sensor_noise,
             set=set,
+            experiment=experiment,
             threads=1,
             autoreset_mode=AutoresetMode.DISABLED,
             copy=True,
@@ -38,10 +39,12 @@ class ArmEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        if seed is None and not self._started:
+        held_out = (options or {}).get("held_out_start") is not None
+        if seed is None and not self._started and not held_out:
             # The first reset without a seed: one from the env's np_random (seeded from the OS).
             seed = int(self.np_random.integers(0, 2**63 - 1))
         obs, info = self._vec.reset(seed=None if seed is None else [seed], options=options)
+        # A held-out start is not a seed: the next reset without one goes on from its stream.
         self._started = True
         return obs[0], self._one(info)
 

@@ -21,6 +21,7 @@ step): an array you keep across steps must be copied (`obs.copy()`), or construc
 
 from __future__ import annotations
 
+import json as _json
 from typing import Any
 
 import numpy as np
@@ -92,11 +93,15 @@ class ArmVectorEnv(VectorEnv):
         dict {name: weight} drawn from at every reset (a sampler; curriculum: change it with
         `set_task` or `reset(options={"task": ...})`).
     world: a world file (TOML); the paper's world without one.
-    sensor_noise: σ of the Gaussian noise on each sensed component (0: none).
+    sensor_noise: σ of the Gaussian noise on each sensed component (default: the experiment's;
+        the paper's baseline has none).
     threads: the rayon pool's size (default: every core).
     autoreset_mode: gymnasium's NEXT_STEP (default), SAME_STEP or DISABLED.
     set: {"rewards.step_cost": 0.05, ...}: any experiment parameter (`cqlarm sweep --set`).
     copy: return fresh arrays each step instead of the persistent buffers.
+    experiment: the experiment to take the arm, world, rewards, step limits and noise from (a
+        manifest's `experiment`, e.g. `Learner.experiment`); the paper's baseline without one.
+        `world`, `sensor_noise` and `set` apply on top of it.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 20}
@@ -106,7 +111,7 @@ class ArmVectorEnv(VectorEnv):
         num_envs: int,
         task: Any = "C1",
         world: str | None = None,
-        sensor_noise: float = 0.0,
+        sensor_noise: float | None = None,
         threads: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         set: dict | None = None,
@@ -114,6 +119,7 @@ class ArmVectorEnv(VectorEnv):
         render_mode: str | None = None,
         render_width: int = 256,
         render_height: int = 256,
+        experiment: dict | None = None,
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an int, got {num_envs!r}")
@@ -125,10 +131,11 @@ class ArmVectorEnv(VectorEnv):
         self._core = _cqlarm.VecEnv(
             int(num_envs),
             autoreset=mode.value,
-            sensor_noise=float(sensor_noise),
+            sensor_noise=None if sensor_noise is None else float(sensor_noise),
             world=None if world is None else str(world),
             sets=sets,
             threads=threads,
+            experiment_json=None if experiment is None else _json.dumps(experiment),
             **first,
         )
         if "task" in spec and len(spec["task"]) > 1:
@@ -142,9 +149,7 @@ class ArmVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.joint_actions = np.array(self._core.actions, dtype=np.float32)
-        import json
-
-        self.experiment = json.loads(self._core.experiment_json)
+        self.experiment = _json.loads(self._core.experiment_json)
         """The arm, world, rewards, step limits and noise the envs run (as a manifest's experiment)."""
         # Frames at the control rate: one a step, in the arm's real time.
         fps = 1.0 / self.experiment["arm"]["control_period"]
@@ -159,14 +164,24 @@ class ArmVectorEnv(VectorEnv):
         """Starts a trial on every env (or those of `options["reset_mask"]`). `seed`: an int
         (env i gets seed + i), or one int per env; without one a lane's stream goes on (the first
         reset draws seeds from the OS). `options["task"]`: as the constructor's `task`, for the
-        envs reset."""
-        seeds = self._seeds(seed)
-        super().reset(seed=seed if isinstance(seed, int) else None)
+        envs reset. `options["held_out_start"]`: k puts env i on `cqlarm eval`'s held-out start
+        k + i of its task, with eval's sensor noise (instead of a seed): a learner's greedy
+        actions then run eval's trials (`cqlarm.Learner`)."""
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         task = options.pop("task", None)
+        held_out = options.pop("held_out_start", None)
         if options:
-            raise ValueError(f"unknown reset options {sorted(options)}: reset_mask and task")
+            raise ValueError(f"unknown reset options {sorted(options)}: reset_mask, task and held_out_start")
+        if held_out is not None:
+            if seed is not None:
+                raise ValueError("reset: give a seed or options['held_out_start'], not both")
+            if isinstance(held_out, bool) or not isinstance(held_out, (int, np.integer)) or held_out < 0:
+                raise ValueError(f"options['held_out_start'] must be a non-negative int, got {held_out!r}")
+            seeds = None
+        else:
+            seeds = self._seeds(seed)
+        super().reset(seed=seed if isinstance(seed, int) else None)
         if mask is not None:
             mask = np.asarray(mask)
             if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
@@ -174,7 +189,10 @@ class ArmVectorEnv(VectorEnv):
             mask = np.ascontiguousarray(mask)
         if task is not None:
             self.set_task(task, mask)
-        self._core.reset(seeds=seeds, mask=mask)
+        if held_out is not None:
+            self._core.reset(mask=mask, held_out_start=int(held_out))
+        else:
+            self._core.reset(seeds=seeds, mask=mask)
         self._seeded = True
         b = self._buf
         which = self._all if mask is None else mask

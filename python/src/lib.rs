@@ -29,12 +29,19 @@ fn env_error(e: EnvError) -> PyErr {
 }
 
 /// The experiment an environment takes its arm, world, rewards, step limits, action set and
-/// sensor noise from: the paper's baseline with a world file and `KEY=VALUE` overrides.
-fn experiment(world: Option<PathBuf>, sensor_noise: f32, sets: Vec<String>) -> Result<Experiment, PyErr> {
-    let mut exp = Experiment::baseline(Scale::Paper);
+/// sensor noise from: `base` (a manifest's experiment as JSON, e.g. a learner's) or the
+/// paper's baseline, with a world file, the sensor noise and `KEY=VALUE` overrides.
+fn experiment(base: Option<&str>, world: Option<PathBuf>, sensor_noise: Option<f32>, sets: Vec<String>) -> Result<Experiment, PyErr> {
+    let mut exp = match base {
+        Some(json) => serde_json::from_str(json).map_err(|e| value_error(format!("experiment: {e}")))?,
+        None => Experiment::baseline(Scale::Paper),
+    };
     let mut sets = sets;
-    sets.insert(0, format!("learner.sensor_noise={sensor_noise}"));
+    if let Some(sigma) = sensor_noise {
+        sets.insert(0, format!("learner.sensor_noise={sigma}"));
+    }
     Overrides { world, sets, ..Default::default() }.apply(&mut exp).map_err(value_error)?;
+    exp.validate().map_err(|e| value_error(format!("experiment: {e}")))?;
     Ok(exp)
 }
 
@@ -137,10 +144,10 @@ impl VecEnv {
 
 #[pymethods]
 impl VecEnv {
-    /// VecEnv(num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=0.0,
-    /// world=None, sets=[], threads=None)
+    /// VecEnv(num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=None,
+    /// world=None, sets=[], threads=None, experiment_json=None)
     #[new]
-    #[pyo3(signature = (num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=0.0, world=None, sets=Vec::new(), threads=None))]
+    #[pyo3(signature = (num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=None, world=None, sets=Vec::new(), threads=None, experiment_json=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -148,10 +155,11 @@ impl VecEnv {
         task: Option<u8>,
         weights: Option<Vec<f64>>,
         autoreset: &str,
-        sensor_noise: f32,
+        sensor_noise: Option<f32>,
         world: Option<PathBuf>,
         sets: Vec<String>,
         threads: Option<usize>,
+        experiment_json: Option<String>,
     ) -> PyResult<Self> {
         if num_envs < 1 {
             return Err(value_error(format!("num_envs must be at least 1, got {num_envs}")));
@@ -167,7 +175,7 @@ impl VecEnv {
         };
         let mode = self::autoreset(autoreset)?;
         let choice = choice(task, weights)?;
-        let exp = experiment(world, sensor_noise, sets)?;
+        let exp = experiment(experiment_json.as_deref(), world, sensor_noise, sets)?;
         let env = env::VecEnv::new(&exp, n, choice, mode, threads).map_err(env_error)?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -216,12 +224,24 @@ impl VecEnv {
         self.env.len()
     }
 
-    /// reset(seeds=None, mask=None): seeds (uint64, one per env) reseed the lanes reset.
-    #[pyo3(signature = (seeds=None, mask=None))]
-    fn reset(&mut self, py: Python<'_>, seeds: Option<PyReadonlyArray1<u64>>, mask: Option<PyReadonlyArray1<bool>>) -> PyResult<()> {
+    /// reset(seeds=None, mask=None, held_out_start=None): seeds (uint64, one per env) reseed
+    /// the lanes reset; held_out_start k puts lane i on `cqlarm eval`'s held-out start k + i
+    /// of its task, with eval's sensor-noise stream (`cqlarm::env::VecEnv::reset_held_out`).
+    #[pyo3(signature = (seeds=None, mask=None, held_out_start=None))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        seeds: Option<PyReadonlyArray1<u64>>,
+        mask: Option<PyReadonlyArray1<bool>>,
+        held_out_start: Option<usize>,
+    ) -> PyResult<()> {
         let seeds: Option<Vec<u64>> = seeds.map(|s| s.as_array().to_vec());
         let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
-        self.with_out(py, move |env, out| env.reset(seeds.as_deref(), mask.as_deref(), out))?.map_err(env_error)
+        match (held_out_start, seeds) {
+            (Some(_), Some(_)) => Err(value_error("give seeds or a held-out start, not both")),
+            (Some(k), None) => self.with_out(py, move |env, out| env.reset_held_out(k, mask.as_deref(), out))?.map_err(env_error),
+            (None, seeds) => self.with_out(py, move |env, out| env.reset(seeds.as_deref(), mask.as_deref(), out))?.map_err(env_error),
+        }
     }
 
     /// step(actions): actions an int64 array of shape (num_envs, 2), C-contiguous.
@@ -289,6 +309,69 @@ impl VecEnv {
         d.set_item("final_obs", self.final_obs.bind(py))?;
         d.set_item("final_mask", self.final_mask.bind(py))?;
         Ok(d)
+    }
+}
+
+/// The joint actions (n, 2) and the modules (n,) of `Learner.act`.
+type Choices<'py> = (Bound<'py, PyArray2<i64>>, Bound<'py, PyArray1<i64>>);
+
+/// A run directory's trained learner as a policy (`cqlarm::agent::Agent`).
+#[pyclass(module = "cqlarm._cqlarm", name = "Learner")]
+struct Learner {
+    agent: cqlarm::agent::Agent,
+}
+
+#[pymethods]
+impl Learner {
+    /// Learner(run_dir, seed=0): the learner at the run's checkpoint, read with `cqlarm eval`'s
+    /// validation; `seed` seeds the soft-max draws.
+    #[new]
+    #[pyo3(signature = (run_dir, seed=0))]
+    fn new(py: Python<'_>, run_dir: PathBuf, seed: u64) -> PyResult<Self> {
+        let agent = py.detach(|| cqlarm::agent::Agent::load(&run_dir, seed)).map_err(value_error)?;
+        Ok(Learner { agent })
+    }
+
+    /// act(obs, explore=False) -> (actions (n, 2) int64, modules (n,) int64): obs a
+    /// C-contiguous (n, OBS) float32 array of the environment's observation rows.
+    #[pyo3(signature = (obs, explore=false))]
+    fn act<'py>(&mut self, py: Python<'py>, obs: PyReadonlyArray2<f32>, explore: bool) -> PyResult<Choices<'py>> {
+        if obs.shape().len() != 2 || obs.shape()[1] != OBS {
+            return Err(value_error(format!("obs must have shape (n, {OBS}), got {:?}", obs.shape())));
+        }
+        let n = obs.shape()[0];
+        let rows = obs.as_slice().map_err(|_| value_error("obs must be C-contiguous"))?;
+        let choice = if explore { cqlarm::agent::Choice::SoftMax } else { cqlarm::agent::Choice::Greedy };
+        let (mut actions, mut modules) = (vec![0i64; 2 * n], vec![0i64; n]);
+        self.agent.act(rows, choice, &mut actions, &mut modules).map_err(value_error)?;
+        Ok((PyArray1::from_vec(py, actions).reshape([n, 2])?, PyArray1::from_vec(py, modules)))
+    }
+
+    /// The experiment the learner was trained in, as JSON (a manifest's `experiment`).
+    #[getter]
+    fn experiment_json(&self) -> String {
+        serde_json::to_string(self.agent.experiment()).expect("serialisable")
+    }
+
+    /// The tasks the learner was trained on, in its order.
+    #[getter]
+    fn tasks(&self) -> Vec<String> {
+        self.agent.experiment().tasks().into_iter().map(|t| t.name).collect()
+    }
+
+    #[getter]
+    fn cycles_done(&self) -> u32 {
+        self.agent.cycles_done()
+    }
+
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.agent.seed()
+    }
+
+    #[getter]
+    fn beta(&self) -> f32 {
+        self.agent.beta()
     }
 }
 
@@ -414,6 +497,7 @@ fn task_index(name: &str) -> PyResult<u8> {
 #[pymodule]
 fn _cqlarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
+    m.add_class::<Learner>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(task_index, m)?)?;

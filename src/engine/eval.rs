@@ -32,6 +32,21 @@ pub fn held_out_start(exp: &Experiment, first: u8, k: usize) -> Result<[f64; 4],
     sampler::start_state(&mut stream(EVAL_SEED, &[first as u64, k as u64]), &exp.arm, &exp.world, first)
 }
 
+/// The sensor-noise stream of held-out trial k of `task`.
+pub fn held_out_noise(task: &Task, k: usize) -> Xoshiro256PlusPlus {
+    stream(EVAL_SEED, &[1000 + task_code(task), k as u64])
+}
+
+/// The greedy choice of row `row` of a batch of Q-values (laid out as
+/// [`QSource::q_values`] writes them) in a trial of task `task` at bits `augm`: the gating's
+/// argmax module, and that module's argmax action per joint.
+#[inline]
+pub fn greedy_choice(learner: &Learner, q: &[f32], row: usize, task: usize, augm: u8) -> (usize, [usize; 2]) {
+    let module = learner.greedy_module(task, augm);
+    let at = |j: usize| ((row * learner.q.modules() + module) * 2 + j) * OUT_STRIDE;
+    (module, [argmax(&q[at(0)..at(0) + ACTIONS]), argmax(&q[at(1)..at(1) + ACTIONS])])
+}
+
 /// Why a greedy evaluation failed: no start state, or the Q-value source.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError<E: std::error::Error + 'static> {
@@ -114,11 +129,8 @@ impl<S: QSource> Policy for Greedy<'_, S> {
         self.batch_observations.clear();
         self.batch_observations.extend(trials.iter().zip(&self.observations).filter(|(t, _)| t.is_some()).map(|(_, o)| *o));
         self.source.q_values(&self.learner.q, &self.batch_observations, &mut self.q).map_err(EvalError::Source)?;
-        let m = self.learner.q.modules();
         for (i, t) in trials.iter_mut().flatten().enumerate() {
-            t.module = self.learner.greedy_module(t.task, t.augm);
-            let at = |j: usize| ((i * m + t.module) * 2 + j) * OUT_STRIDE;
-            t.actions = [argmax(&self.q[at(0)..at(0) + ACTIONS]), argmax(&self.q[at(1)..at(1) + ACTIONS])];
+            (t.module, t.actions) = greedy_choice(self.learner, &self.q, i, t.task, t.augm);
         }
         Ok(())
     }
@@ -160,7 +172,7 @@ pub fn evaluate_task<S: QSource>(exp: &Experiment, learner: &Learner, source: &m
         source,
         task: ti,
         first: task.stages[0],
-        noise: (0..n).map(|k| stream(EVAL_SEED, &[1000 + task_code(task), k as u64])).collect(),
+        noise: (0..n).map(|k| held_out_noise(task, k)).collect(),
         started: vec![false; n],
         observations: vec![[0.0; 4]; n],
         batch_observations: Vec::with_capacity(n),
@@ -229,6 +241,15 @@ pub fn random_success(exp: &Experiment, seed: u64) -> Result<Vec<f64>, NoFreeSta
             Ok(policy.successes as f64 / n as f64)
         })
         .collect()
+}
+
+/// [`evaluate_task`] with Q-values from the CPU.
+pub fn evaluate_task_cpu(exp: &Experiment, learner: &Learner, ti: usize, record: usize) -> Result<TaskEval, NoFreeStart> {
+    let mut source = CpuQ::new(encoder_of(exp));
+    evaluate_task(exp, learner, &mut source, ti, record).map_err(|e| match e {
+        EvalError::NoFreeStart(e) => e,
+        EvalError::Source(never) => match never {},
+    })
 }
 
 /// Greedy success rate of each task of the experiment, with Q-values from `source`.

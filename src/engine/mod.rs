@@ -34,7 +34,7 @@ use crate::rng::{stream, uniform};
 use crate::simd::{F32s, W};
 use crate::tasks::{Task, AUGM_STATES};
 
-pub use metrics::{arrival_columns, bias_columns, gating_columns, CycleMetrics, MetricsTable};
+pub use metrics::{arrival_column, arrival_columns, bias_column, bias_columns, gating_column, gating_columns, CycleMetrics, MetricsTable};
 use rollout::{Lanes, Policy, Step, Trial, TrialRules};
 pub use scheduler::{run_engines, Alone, Boundary, Timing};
 
@@ -102,7 +102,7 @@ impl Run {
 
     /// β for a trial started now: geometric from β_start to β_end over phase 1's trials,
     /// β_end in phase 2.
-    fn beta(&self, exp: &Experiment) -> f32 {
+    pub fn beta(&self, exp: &Experiment) -> f32 {
         let s = &exp.schedule;
         let c = &exp.learner;
         if s.phase(self.cycles_done) == Phase::Two || s.cycles_elemental == 0 {

@@ -16,8 +16,7 @@ use super::load::RunData;
 use super::world::{scene, DESTINATION_COLOURS};
 use super::ReportError;
 use crate::arm::world::forward_kinematics;
-use crate::engine::encoder_of;
-use crate::engine::eval::{evaluate_task, Evaluator};
+use crate::engine::eval::{evaluate_task_cpu, Evaluator};
 use crate::learner::Learner;
 use crate::rundir::RunDir;
 
@@ -156,14 +155,10 @@ pub struct Trajectories {
 pub fn trajectories(run: &RunData, learner: &Learner, starts: usize) -> Result<Trajectories, ReportError> {
     let mut exp = run.manifest.experiment.clone();
     exp.eval_starts = starts.max(1);
-    let mut source = crate::cmac::CpuQ::new(encoder_of(&exp));
     let mut out = Trajectories { tasks: Vec::new(), states: Vec::new(), successes: Vec::new() };
     let tasks = exp.tasks();
     for (ti, task) in tasks.iter().enumerate() {
-        let r = evaluate_task(&exp, learner, &mut source, ti, starts).map_err(|e| match e {
-            crate::engine::eval::EvalError::NoFreeStart(e) => ReportError::Engine(e.into()),
-            crate::engine::eval::EvalError::Source(never) => match never {},
-        })?;
+        let r = evaluate_task_cpu(&exp, learner, ti, starts).map_err(|e| ReportError::Engine(e.into()))?;
         out.tasks.push(task.name.clone());
         out.successes.push(r.successes);
         out.states.push(r.trajectories);

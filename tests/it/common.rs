@@ -55,3 +55,17 @@ pub fn ok(o: &Output) {
 pub fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
+
+/// A quick-scale learner (seed 5, 30 + 6 cycles of 1,000 trials, 40 held-out starts) trained
+/// into `dir/run`, with `extra` train options; returns the run directory. It succeeds on part
+/// of its starts (greedy T1 0.775, C1 0.55 without noise), so that a comparison of successes
+/// can fail.
+pub fn trained(dir: &Path, extra: &[&str]) -> std::path::PathBuf {
+    let run = dir.join("run");
+    let mut args = vec!["train", "--seed", "5", "--scale", "quick", "--trials-per-cycle", "1000"];
+    args.extend(["--cycles-elemental", "30", "--cycles-composite", "6", "--eval-starts", "40", "--quiet"]);
+    args.extend(["--out", run.to_str().unwrap()]);
+    args.extend_from_slice(extra);
+    ok(&cqlarm(&args));
+    run
+}

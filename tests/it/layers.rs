@@ -18,6 +18,7 @@ const LAYERS: &[&[&str]] = &[
     &["summary"],
     &["rundir"],
     &["train", "sweep", "simulate", "replay", "env"],
+    &["agent"],
     &["report"],
     &["error"],
 ];

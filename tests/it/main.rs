@@ -1,6 +1,7 @@
 //! The integration tests, one binary of modules (one link instead of sixteen). Only
 //! `tests/allocations.rs` stands apart: it installs a counting global allocator.
 
+mod agent;
 mod checkpoint;
 mod cli;
 mod common;

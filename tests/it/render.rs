@@ -1,31 +1,9 @@
 //! `cqlarm render`: a learner's greedy episodes as an animated GIF.
 
-use crate::common::{cqlarm, ok, one_line_failure, scratch};
+use crate::common::{cqlarm, ok, one_line_failure, scratch, trained};
 
-/// A quick-scale learner that succeeds on part of its starts (T1 ≈ 0.8, C1 ≈ 0.5 on seed 5
-/// with 40 held-out starts: neither all nor none, so the comparison below can fail).
-fn trained(dir: &std::path::Path) -> std::path::PathBuf {
-    let run = dir.join("run");
-    let o = cqlarm(&[
-        "train",
-        "--seed",
-        "5",
-        "--scale",
-        "quick",
-        "--trials-per-cycle",
-        "1000",
-        "--cycles-elemental",
-        "30",
-        "--cycles-composite",
-        "6",
-        "--eval-starts",
-        "40",
-        "--quiet",
-        "--out",
-        run.to_str().unwrap(),
-    ]);
-    ok(&o);
-    run
+fn trained_run(dir: &std::path::Path) -> std::path::PathBuf {
+    trained(dir, &[])
 }
 
 fn stdout(o: &std::process::Output) -> String {
@@ -39,7 +17,7 @@ fn stdout(o: &std::process::Output) -> String {
 #[test]
 fn the_episodes_rendered_are_evals_trials() {
     let dir = scratch("render", "eval");
-    let run = trained(&dir);
+    let run = trained_run(&dir);
     let eval = cqlarm(&["eval", run.to_str().unwrap()]);
     ok(&eval);
     let summary: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
@@ -75,7 +53,7 @@ fn the_episodes_rendered_are_evals_trials() {
 #[test]
 fn compare_untrained_and_size_shape_the_animation() {
     let dir = scratch("render", "shape");
-    let run = trained(&dir);
+    let run = trained_run(&dir);
     let r = run.to_str().unwrap();
     let o = cqlarm(&["render", r, "--compare", "--episodes", "1"]);
     ok(&o);
@@ -93,7 +71,7 @@ fn compare_untrained_and_size_shape_the_animation() {
 #[test]
 fn bad_render_requests_get_one_line() {
     let dir = scratch("render", "bad");
-    let run = trained(&dir);
+    let run = trained_run(&dir);
     let r = run.to_str().unwrap();
     let missing = dir.join("nothing");
     for (args, says) in [

@@ -1,0 +1,17 @@
+"""`cqlarm.report(dirs)`: `cqlarm report` over run and sweep directories, then its results."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import _cqlarm
+from .results import load
+
+
+def report(dirs, out=None):
+    """`cqlarm report` over run and sweep directories (one or a list), into `out` (default
+    `<first dir>/report`); returns `cqlarm.load(out)`."""
+    dirs = [dirs] if isinstance(dirs, (str, Path)) else list(dirs)
+    out = Path(out) if out is not None else Path(dirs[0]) / "report"
+    _cqlarm.report([str(d) for d in dirs], str(out))
+    return load(out)

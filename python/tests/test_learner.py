@@ -1,0 +1,92 @@
+"""`cqlarm.Learner`: a trained learner as a policy, driven through `ArmVectorEnv`."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import cqlarm
+
+
+@pytest.fixture(scope="module")
+def run(cli, tmp_path_factory):
+    """A quick learner (seed 5, 30 + 6 cycles of 1,000 trials, 40 held-out starts) that
+    succeeds on part of its starts (greedy T1 0.775, C1 0.55)."""
+    out = tmp_path_factory.mktemp("learner") / "run"
+    args = [cli, "train", "--seed", "5", "--scale", "quick", "--trials-per-cycle", "1000"]
+    args += ["--cycles-elemental", "30", "--cycles-composite", "6", "--eval-starts", "40", "--quiet", "--out", str(out)]
+    subprocess.run(args, check=True, capture_output=True)
+    return out
+
+
+def outside_loop(learner, task, n):
+    """Each env's first trial from eval's held-out starts 0..n-1, greedy: its success."""
+    envs = cqlarm.ArmVectorEnv(n, task=task, experiment=learner.experiment, copy=True)
+    obs, _ = envs.reset(options={"held_out_start": 0})
+    done = np.zeros(n, dtype=bool)
+    success = np.zeros(n, dtype=bool)
+    while not done.all():
+        actions, modules = learner.act(obs)
+        assert actions.shape == (n, 2) and modules.shape == (n,)
+        obs, _, terminated, truncated, info = envs.step(actions)
+        ends = (terminated | truncated) & ~done
+        success[ends] = info["success"][ends]
+        done |= ends
+    envs.close()
+    return success
+
+
+def test_a_python_loop_finds_evals_greedy_success(cli, run):
+    """Property: Learner.load(...).act stepped through ArmVectorEnv from the held-out starts
+    succeeds on exactly as many of the 40 starts as `cqlarm eval` counts, on an elemental and
+    a composite task where the learner succeeds on some starts but not all."""
+    summary = json.loads(subprocess.run([cli, "eval", str(run)], check=True, capture_output=True, text=True).stdout)
+    learner = cqlarm.Learner.load(run)
+    assert learner.tasks == ("T1", "T2", "T3", "C1", "C2", "C3") and learner.cycles_done == 36 and learner.seed == 5
+    for task in ["T1", "C1"]:
+        rate = summary["greedy_success"][task]
+        assert 0 < rate < 1, (task, rate)
+        ours = outside_loop(learner, task, 40)
+        assert ours.sum() == round(rate * 40), f"{task}: the loop succeeded {ours.sum()}/40, eval {rate}"
+
+
+def test_act_on_one_observation_and_exploring(run):
+    """One observation gives a (2,) action and an int module; explore=True draws (seeded: the
+    same seed, the same draws) and mostly agrees with the greedy action at the checkpoint's β."""
+    learner = cqlarm.Learner.load(run, seed=3)
+    env = cqlarm.ArmEnv(task="C1", experiment=learner.experiment)
+    obs, _ = env.reset(options={"held_out_start": 7})
+    a, m = learner.act(obs)
+    assert a.shape == (2,) and isinstance(m, int) and 0 <= m < 3
+    envs = cqlarm.ArmVectorEnv(300, task="C1", experiment=learner.experiment)
+    batch, _ = envs.reset(seed=1)
+    greedy, _ = learner.act(batch)
+    soft, _ = learner.act(batch, explore=True)
+    again, _ = cqlarm.Learner.load(run, seed=3).act(batch, explore=True)
+    assert (soft == again).all()
+    differ = (soft != greedy).sum()
+    assert 0 < differ < greedy.size / 2, differ
+
+
+def test_bad_learner_input_is_refused_in_one_line(run, tmp_path):
+    learner = cqlarm.Learner.load(run)
+    with pytest.raises(ValueError, match="cannot read"):
+        cqlarm.Learner.load(tmp_path / "none")
+    with pytest.raises(ValueError, match="seed"):
+        cqlarm.Learner.load(run, seed=-1)
+    obs = np.zeros((1, cqlarm._cqlarm.OBS), dtype=np.float32)
+    with pytest.raises(ValueError, match="not a single 1"):
+        learner.act(obs)
+    obs[0, 4 + cqlarm.TASKS.index("T2T1")] = 1
+    with pytest.raises(ValueError, match="T2T1 — the learner was trained on"):
+        learner.act(obs)
+    with pytest.raises(TypeError, match="float"):
+        learner.act(np.zeros((1, cqlarm._cqlarm.OBS), dtype=np.int64))
+    with pytest.raises(ValueError, match="shape"):
+        learner.act(np.zeros((1, 5), dtype=np.float32))
+    envs = cqlarm.ArmVectorEnv(2, task="C1")
+    with pytest.raises(ValueError, match="not both"):
+        envs.reset(seed=1, options={"held_out_start": 0})
+    with pytest.raises(ValueError, match="held_out_start"):
+        envs.reset(options={"held_out_start": -1})
