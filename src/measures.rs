@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::MetricsTable;
+use crate::engine::{gating_column, MetricsTable};
 use crate::experiment::Experiment;
 use crate::tasks::augm_name;
 
@@ -59,7 +59,7 @@ pub fn checkpoints(e: u32, c: u32) -> Vec<u32> {
 
 /// The gating outputs of row (task, augm) per module: `columns[module][cycle]`.
 fn row<'a>(table: &'a MetricsTable, task: &str, augm: u8, modules: usize) -> Vec<&'a [f64]> {
-    (1..=modules).map(|m| table.column(&format!("s_{task}_{}_m{m}", augm_name(augm)))).collect()
+    (1..=modules).map(|m| table.column(&gating_column(task, augm, m))).collect()
 }
 
 /// The leader of a row at cycle index `c` (the first of equals) and its lead over the

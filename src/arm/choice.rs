@@ -35,6 +35,17 @@ impl std::fmt::Display for Chosen {
     }
 }
 
+impl LaneKernel {
+    /// The kernel for this arm; without a world there are no events but
+    /// [`code::NON_FINITE`](super::code::NON_FINITE). `arm` must be validated
+    /// ([`ArmParams::validate`]). It runs this machine's [`chosen`] instruction set and lane
+    /// width (defined here, beside the measurement, which runs the kernel).
+    pub fn new(arm: &ArmParams, world: Option<&World>) -> Self {
+        let chosen = chosen();
+        Self::with_choice_of(arm, world, chosen.choice).with_solo(chosen.solo)
+    }
+}
+
 /// The choice every kernel and engine of this process uses: `CQLARM_SIMD` where set to a
 /// choice this CPU can run, else the fastest by [`calibrate`] (made once, ≈ 20 ms). The CLI
 /// refuses an invalid `CQLARM_SIMD` before any work; here it is ignored.

@@ -203,7 +203,8 @@ pub struct LaneKernel {
     choice: Choice,
     /// A batch (or the lanes in use of [`LaneKernel::step_some`]) of at most this many lanes
     /// runs them one at a time in the width-1 build: a lone arm need not pay for a chunk's
-    /// other lanes. Measured at start-up ([`super::choice::Chosen::solo`]).
+    /// other lanes. Measured at start-up (`arm::choice`, which also gives `LaneKernel::new`:
+    /// the measurement runs this kernel, so the choice is made above it).
     solo: usize,
 }
 
@@ -211,14 +212,6 @@ pub struct LaneKernel {
 const MIN_SPLIT: usize = 4 * W16;
 
 impl LaneKernel {
-    /// The kernel for this arm; without a world there are no events but [`code::NON_FINITE`].
-    /// `arm` must be validated ([`ArmParams::validate`]). It runs this machine's [`chosen`](super::choice::chosen)
-    /// instruction set and lane width.
-    pub fn new(arm: &ArmParams, world: Option<&World>) -> Self {
-        let chosen = super::choice::chosen();
-        Self::with_choice_of(arm, world, chosen.choice).with_solo(chosen.solo)
-    }
-
     /// The kernel for this arm, run with `choice` (one this CPU can run).
     pub(crate) fn with_choice_of(arm: &ArmParams, world: Option<&World>, choice: Choice) -> Self {
         let p = arm;
@@ -659,7 +652,7 @@ mod tests {
         let mut rng = crate::rng::stream(0x11CC, &[]);
         let mut u = |lo: f32, hi: f32| lo + (hi - lo) * crate::rng::uniform(&mut rng) as f32;
         for (world, skipped, probe) in [(World::default(), 2, None), (near, 2, Some(added))] {
-            let built = LaneKernel::with_choice_of(&arm, Some(&world), crate::arm::choice::chosen().choice);
+            let built = LaneKernel::new(&arm, Some(&world));
             let g = built.geometry.as_ref().unwrap();
             assert_eq!(g.circles.len() - g.link1_circles.len(), skipped, "circles link 1 cannot reach");
             let mut every = built.clone();

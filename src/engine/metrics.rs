@@ -48,6 +48,11 @@ pub fn gating_column(task: &str, augm: u8, module: usize) -> String {
     format!("s_{task}_{}_m{module}", tasks::augm_name(augm))
 }
 
+/// The column of joint `joint`'s (1-based) bias b in row (task, augm).
+pub fn bias_column(task: &str, augm: u8, joint: usize) -> String {
+    format!("b_{task}_{}_j{joint}", tasks::augm_name(augm))
+}
+
 /// The column of row (task, augm)'s arrivals per cycle.
 pub fn arrival_column(task: &str, augm: u8) -> String {
     format!("a_{task}_{}", tasks::augm_name(augm))
@@ -81,11 +86,10 @@ pub fn bias_columns(exp: &Experiment) -> Vec<String> {
     if exp.learner.architecture == crate::learner::Architecture::Monolithic {
         return out;
     }
-    for t in exp.tasks().iter().filter(|t| t.is_composite()) {
-        for u in t.stage_augms() {
-            for j in 1..=2 {
-                out.push(format!("b_{}_{}_j{}", t.name, tasks::augm_name(u), j));
-            }
+    let tasks = exp.tasks();
+    for (_, t, u) in exp.gating_rows().into_iter().filter(|(ti, _, _)| tasks[*ti].is_composite()) {
+        for j in 1..=2 {
+            out.push(bias_column(&t, u, j));
         }
     }
     out
@@ -166,4 +170,61 @@ pub fn parse_csv(text: &str) -> Result<MetricsTable, String> {
         rows += 1;
     }
     Ok(MetricsTable { columns, rows })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::Scale;
+
+    /// Property: the header of `metrics.csv` is the schema's — the fixed columns, then per
+    /// task, then `gating_column` for every gating row and module, `bias_column` for every
+    /// composite stage and joint, `arrival_column` for every gating row, nothing else and in
+    /// that order — and each named column reads back the value written into its place, for
+    /// the baseline, twelve composites, six modules and the monolithic learner (no gating).
+    #[test]
+    fn the_header_round_trips_through_the_column_names() {
+        for preset in ["baseline", "twelve-composites", "six-modules", "monolithic"] {
+            let exp = Experiment::preset(preset, Scale::Quick).unwrap();
+            let rows = exp.gating_rows();
+            let gated = exp.learner.architecture != crate::learner::Architecture::Monolithic;
+            let modules = if gated { exp.learner.modules } else { 0 };
+            let composite_rows: Vec<(String, u8)> =
+                exp.tasks().iter().filter(|t| t.is_composite()).flat_map(|t| t.stage_augms().into_iter().map(|u| (t.name.clone(), u))).collect();
+            let mut m = CycleMetrics { cycle: 1, phase: 2, trials: 10, steps: 100, ..Default::default() };
+            m.task_trials = (0..exp.tasks().len() as u32).collect();
+            m.task_successes = vec![0; exp.tasks().len()];
+            m.gating = (0..rows.len() * modules).map(|i| i as f32 + 0.5).collect();
+            m.bias = (0..if gated { composite_rows.len() * 2 } else { 0 }).map(|i| -(i as f32) - 0.25).collect();
+            m.arrivals = (0..rows.len() as u32).map(|i| 7 * i).collect();
+            let text = render_csv(&exp, std::slice::from_ref(&m));
+            let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+            let mut expected: Vec<String> =
+                ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "max_abs_weight"].map(String::from).to_vec();
+            expected.extend(exp.tasks().iter().map(|t| format!("trials_{}", t.name)));
+            expected.extend(exp.tasks().iter().map(|t| format!("successes_{}", t.name)));
+            for (_, t, u) in &rows {
+                expected.extend((1..=modules).map(|k| gating_column(t, *u, k)));
+            }
+            if gated {
+                for (t, u) in &composite_rows {
+                    expected.extend((1..=2).map(|j| bias_column(t, *u, j)));
+                }
+            }
+            expected.extend(rows.iter().map(|(_, t, u)| arrival_column(t, *u)));
+            assert_eq!(header, expected, "{preset}");
+            let table = parse_csv(&text).unwrap();
+            for (r, (_, t, u)) in rows.iter().enumerate() {
+                for k in 1..=modules {
+                    assert_eq!(table.column(&gating_column(t, *u, k)), [m.gating[r * modules + k - 1] as f64], "{preset} {t} {u} m{k}");
+                }
+                assert_eq!(table.column(&arrival_column(t, *u)), [m.arrivals[r] as f64]);
+            }
+            for (r, (t, u)) in composite_rows.iter().enumerate().filter(|_| gated) {
+                for j in 1..=2 {
+                    assert_eq!(table.column(&bias_column(t, *u, j)), [m.bias[r * 2 + j - 1] as f64]);
+                }
+            }
+        }
+    }
 }

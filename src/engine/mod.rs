@@ -142,14 +142,15 @@ impl Run {
         self.started = 0;
         let mut m = std::mem::take(&mut self.counts);
         m.max_abs_weight = self.learner.q.max_abs();
-        for (ti, t) in exp.tasks().iter().enumerate() {
-            for u in t.stage_augms() {
-                let arrivals = &mut self.arrivals[ti * AUGM_STATES + u as usize];
-                m.arrivals.push(std::mem::take(arrivals));
-                m.gating.extend_from_slice(self.learner.gating_outputs(ti, u));
-                if t.is_composite() && !self.learner.monolithic() {
-                    m.bias.extend_from_slice(&self.learner.bias(ti, u));
-                }
+        // In the metrics' column order (`metrics::gating_columns`, `bias_columns`,
+        // `arrival_columns`): the gating rows.
+        let tasks = exp.tasks();
+        for (ti, _, u) in exp.gating_rows() {
+            let arrivals = &mut self.arrivals[ti * AUGM_STATES + u as usize];
+            m.arrivals.push(std::mem::take(arrivals));
+            m.gating.extend_from_slice(self.learner.gating_outputs(ti, u));
+            if tasks[ti].is_composite() && !self.learner.monolithic() {
+                m.bias.extend_from_slice(&self.learner.bias(ti, u));
             }
         }
         self.cycles_done += 1;

@@ -5,10 +5,10 @@
 use ndarray::Array2;
 
 use super::load::RunData;
+use crate::engine::gating_column;
 use crate::experiment::Experiment;
 use crate::measures::{self, Timing};
 use crate::stats::{self, Interval, MannWhitney, TTest};
-use crate::tasks::augm_name;
 
 /// Resamples of every bootstrap interval in the tables.
 pub const RESAMPLES: usize = 4000;
@@ -75,14 +75,11 @@ pub struct PerSeed {
 fn modules_used(exp: &Experiment, run: &RunData) -> f64 {
     let modules = exp.modules();
     let mut used = vec![false; modules];
-    for t in exp.tasks() {
-        for u in t.stage_augms() {
-            let last: Vec<f64> =
-                (1..=modules).map(|m| run.column(&format!("s_{}_{}_m{m}", t.name, augm_name(u))).last().copied().unwrap_or(f64::NAN)).collect();
-            if last.iter().all(|v| v.is_finite()) {
-                let best = (0..modules).fold(0, |b, i| if last[i] > last[b] { i } else { b });
-                used[best] = true;
-            }
+    for (_, t, u) in exp.gating_rows() {
+        let last: Vec<f64> = (1..=modules).map(|m| run.column(&gating_column(&t, u, m)).last().copied().unwrap_or(f64::NAN)).collect();
+        if last.iter().all(|v| v.is_finite()) {
+            let best = (0..modules).fold(0, |b, i| if last[i] > last[b] { i } else { b });
+            used[best] = true;
         }
     }
     used.iter().filter(|&&u| u).count() as f64

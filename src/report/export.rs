@@ -23,6 +23,7 @@ use super::evidence::{Group, PerSeed};
 use super::figures::{gating_rows, gating_series};
 use super::load::RunData;
 use super::table::SeedTable;
+use crate::engine::gating_column;
 use crate::rundir::{write_atomic, OutputError};
 
 /// The metrics columns of `tidy.csv` and `<variant>_curves.npy`, in order.
@@ -48,10 +49,10 @@ fn curves(dir: &Path, name: &str, runs: &[&RunData], written: &mut Vec<PathBuf>)
     npy(&path, &c)?;
     written.push(path);
     let rows = gating_rows(runs);
-    if rows.is_empty() || runs[0].column(&format!("s_{}_{}_m1", rows[0].0, rows[0].1)).is_empty() {
+    if rows.is_empty() || runs[0].column(&gating_column(&rows[0].0, rows[0].1, 1)).is_empty() {
         return Ok(());
     }
-    let series: Vec<Vec<(String, Vec<Vec<f64>>)>> = rows.iter().map(|(t, u)| gating_series(runs, t, u)).collect();
+    let series: Vec<Vec<(String, Vec<Vec<f64>>)>> = rows.iter().map(|(t, u)| gating_series(runs, t, *u)).collect();
     let slots = series[0].len();
     let g = Array4::from_shape_fn((runs.len(), cycles, rows.len(), slots), |(s, k, r, m)| {
         series[r].get(m).and_then(|x| x.1[s].get(k)).copied().unwrap_or(f64::NAN)

@@ -14,7 +14,8 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::load::RunData;
+use super::load::{RunData, PLOTTABLE};
+use crate::engine::gating_column;
 use crate::rundir::atomic::write_with;
 use crate::rundir::OutputError;
 use crate::stats;
@@ -22,8 +23,6 @@ use crate::stats;
 /// Bootstrap resamples of a band, per cycle.
 const BAND_RESAMPLES: usize = 1000;
 
-/// Values beyond this magnitude are treated as missing in figures.
-pub const PLOTTABLE: f64 = 1e12;
 
 /// One cycle of a series across runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -184,14 +183,15 @@ pub fn figure_6<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(Str
     root.present().map_err(|e| e.to_string())
 }
 
-/// The (task, augm) rows of a variant's gating table, as (task, augm name).
-pub fn gating_rows(runs: &[&RunData]) -> Vec<(String, String)> {
-    let exp = &runs[0].manifest.experiment;
-    exp.tasks().iter().flat_map(|t| t.stage_augms().into_iter().map(move |u| (t.name.clone(), crate::tasks::augm_name(u)))).collect()
+/// The (task, augm) rows of a variant's gating table ([`Experiment::gating_rows`]).
+///
+/// [`Experiment::gating_rows`]: crate::experiment::Experiment::gating_rows
+pub fn gating_rows(runs: &[&RunData]) -> Vec<(String, u8)> {
+    runs[0].manifest.experiment.gating_rows().into_iter().map(|(_, t, u)| (t, u)).collect()
 }
 
 /// The relabelled gating series of row (task, augm): per module slot, per run.
-pub fn gating_series(runs: &[&RunData], task: &str, augm: &str) -> Vec<(String, Vec<Vec<f64>>)> {
+pub fn gating_series(runs: &[&RunData], task: &str, augm: u8) -> Vec<(String, Vec<Vec<f64>>)> {
     let order = runs[0].module_order();
     order
         .iter()
@@ -201,7 +201,7 @@ pub fn gating_series(runs: &[&RunData], task: &str, augm: &str) -> Vec<(String, 
                 .iter()
                 .map(|r| {
                     let m = r.module_order().get(slot).map(|o| o.0).unwrap_or(slot + 1);
-                    r.column(&format!("s_{task}_{augm}_m{m}")).to_vec()
+                    r.column(&gating_column(task, augm, m)).to_vec()
                 })
                 .collect();
             (label.clone(), per_run)
@@ -217,8 +217,8 @@ pub fn figure_5<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, runs: &[&RunDa
     let rows = stages.len().div_ceil(cols);
     let panels = root.split_evenly((rows, cols));
     for (area, (task, augm)) in panels.iter().zip(&stages) {
-        let series: Vec<(String, Band)> = gating_series(runs, task, augm).into_iter().map(|(label, per_run)| (label, band(&per_run))).collect();
-        panel(area, &format!("{task}, augm {augm}"), "s", &series, phase_boundary(runs))?;
+        let series: Vec<(String, Band)> = gating_series(runs, task, *augm).into_iter().map(|(label, per_run)| (label, band(&per_run))).collect();
+        panel(area, &format!("{task}, augm {}", crate::tasks::augm_name(*augm)), "s", &series, phase_boundary(runs))?;
     }
     root.present().map_err(|e| e.to_string())
 }

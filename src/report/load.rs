@@ -8,6 +8,10 @@ use crate::engine::MetricsTable;
 use crate::rundir::{Manifest, RunDir};
 use crate::summary::Summary;
 
+/// Values beyond this magnitude are treated as missing: flagged when loaded, left out of
+/// figures.
+pub const PLOTTABLE: f64 = 1e12;
+
 /// One run directory's data.
 #[derive(Clone, Debug)]
 pub struct RunData {
@@ -39,7 +43,7 @@ impl RunData {
         self.summary.as_ref().is_some_and(|s| s.cycles as usize == done && (done == total as usize || s.diverged))
     }
 
-    /// Values of `metrics.csv` that are not finite or beyond ±`figures::PLOTTABLE`: per column,
+    /// Values of `metrics.csv` that are not finite or beyond ±[`PLOTTABLE`]: per column,
     /// how many and the first cycle.
     pub fn odd_values(&self) -> Vec<(String, usize, f64)> {
         let cycles = self.column("cycle");
@@ -47,7 +51,7 @@ impl RunData {
             .columns
             .iter()
             .filter_map(|(name, v)| {
-                let odd: Vec<usize> = (0..v.len()).filter(|&k| !(v[k].is_finite() && v[k].abs() <= super::figures::PLOTTABLE)).collect();
+                let odd: Vec<usize> = (0..v.len()).filter(|&k| !(v[k].is_finite() && v[k].abs() <= PLOTTABLE)).collect();
                 (!odd.is_empty()).then(|| (name.clone(), odd.len(), cycles.get(odd[0]).copied().unwrap_or(f64::NAN)))
             })
             .collect()

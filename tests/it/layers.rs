@@ -145,3 +145,106 @@ fn the_scan_refuses_an_upward_import_plain_or_grouped() {
     assert_eq!(checked, 2);
     assert_eq!(found, ["src/arm/mod.rs:3: arm (layer 1) uses engine (layer 7)"]);
 }
+
+/// The submodule of top-level module `top` that file `rel` (a path under `src/`) belongs to,
+/// and whether `super::` in it names `top` (a file directly under `top/`, or a submodule's
+/// own `mod.rs`).
+fn submodule_of(rel: &str) -> Option<(String, String, bool)> {
+    let parts: Vec<&str> = rel.split('/').collect();
+    match parts.as_slice() {
+        [top, file] if *file != "mod.rs" => Some((top.to_string(), file.trim_end_matches(".rs").to_string(), true)),
+        [top, sub, rest @ ..] if !rest.is_empty() => Some((top.to_string(), sub.to_string(), rest == ["mod.rs"])),
+        _ => None,
+    }
+}
+
+/// The edges between the submodules of each top-level module: (top, from, to) for every
+/// `super::<to>` (where super is `top`) and `crate::<top>::<to>` path in code.
+fn submodule_edges(files: &[(String, String)]) -> Vec<(String, String, String)> {
+    let siblings: std::collections::BTreeSet<(String, String)> = files.iter().filter_map(|(rel, _)| submodule_of(rel)).map(|(t, s, _)| (t, s)).collect();
+    let ident = |s: &str| -> String { s.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect() };
+    let mut edges = Vec::new();
+    for (rel, text) in files {
+        let Some((top, sub, super_is_top)) = submodule_of(rel) else { continue };
+        let code: String = text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
+        let mut targets = Vec::new();
+        if super_is_top {
+            targets.extend(code.match_indices("super::").map(|(i, _)| ident(&code[i + "super::".len()..])));
+            // `use super::{a::X, b}`: each item of the group.
+            for (i, _) in code.match_indices("super::{") {
+                let group = &code[i + "super::{".len()..];
+                let end = group.find('}').unwrap_or(group.len());
+                targets.extend(group[..end].split(',').map(|item| ident(item.trim_start())));
+            }
+        }
+        let prefix = format!("crate::{top}::");
+        targets.extend(code.match_indices(&prefix).map(|(i, _)| ident(&code[i + prefix.len()..])));
+        for to in targets {
+            if to != sub && siblings.contains(&(top.clone(), to.clone())) {
+                edges.push((top.clone(), sub.clone(), to));
+            }
+        }
+    }
+    edges.sort();
+    edges.dedup();
+    edges
+}
+
+/// A cycle among the edges, if there is one, as the modules on it.
+fn a_cycle(edges: &[(String, String, String)]) -> Option<Vec<String>> {
+    let mut next: std::collections::BTreeMap<String, Vec<String>> = Default::default();
+    for (top, from, to) in edges {
+        next.entry(format!("{top}::{from}")).or_default().push(format!("{top}::{to}"));
+    }
+    fn visit(n: &str, next: &std::collections::BTreeMap<String, Vec<String>>, path: &mut Vec<String>, done: &mut std::collections::BTreeSet<String>) -> Option<Vec<String>> {
+        if let Some(k) = path.iter().position(|p| p == n) {
+            return Some(path[k..].iter().cloned().chain([n.to_string()]).collect());
+        }
+        if done.contains(n) {
+            return None;
+        }
+        path.push(n.to_string());
+        for m in next.get(n).into_iter().flatten() {
+            if let Some(c) = visit(m, next, path, done) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        done.insert(n.to_string());
+        None
+    }
+    let mut done = Default::default();
+    next.keys().find_map(|n| visit(n, &next, &mut Vec::new(), &mut done))
+}
+
+/// Property: within each module, its submodules use one another without a circle (a circle
+/// would make neither the lower one).
+#[test]
+fn submodules_use_one_another_without_a_circle() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut paths = Vec::new();
+    rust_files(&src, &mut paths);
+    let files: Vec<(String, String)> =
+        paths.iter().map(|p| (p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/"), std::fs::read_to_string(p).unwrap())).collect();
+    let edges = submodule_edges(&files);
+    assert!(edges.len() > 30, "only {} edges between submodules found: the scan is broken", edges.len());
+    assert_eq!(a_cycle(&edges), None, "submodules in a circle");
+}
+
+#[test]
+fn the_submodule_scan_finds_a_circle() {
+    let files = vec![
+        ("report/figures.rs".to_string(), "use super::load::RunData;\n".to_string()),
+        ("report/load.rs".to_string(), "// super::figures in a comment\nlet x = super::figures::PLOTTABLE;\n".to_string()),
+        ("report/claims.rs".to_string(), "use super::{load::RunData, figures};\n".to_string()),
+        ("arm/lanes/mod.rs".to_string(), "use super::choice::chosen;\n".to_string()),
+        ("arm/choice.rs".to_string(), "use crate::arm::lanes::LaneKernel;\n".to_string()),
+    ];
+    let edges = submodule_edges(&files);
+    assert!(edges.contains(&("report".into(), "claims".into(), "figures".into())), "{edges:?}");
+    assert!(edges.contains(&("arm".into(), "lanes".into(), "choice".into())), "{edges:?}");
+    let cycle = a_cycle(&edges).expect("a circle");
+    assert_eq!(cycle, ["arm::choice", "arm::lanes", "arm::choice"]);
+    let without: Vec<_> = edges.into_iter().filter(|e| e.1 != "load" && e.1 != "lanes").collect();
+    assert_eq!(a_cycle(&without), None);
+}
