@@ -14,7 +14,7 @@ import warnings
 
 import numpy as np
 
-from bench_envpool import measure
+from timing import measure
 
 warnings.filterwarnings("ignore")
 
