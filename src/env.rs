@@ -362,28 +362,18 @@ impl VecEnv {
     /// `seeds[i]` when `seeds` is given (otherwise its stream goes on), draws its task and its
     /// start state, and senses it. Writes their observations and infos into `out` (reward 0,
     /// neither terminated nor truncated); the other lanes' entries are left as they are.
-    pub fn reset(&mut self, seeds: Option<&[u64]>, mask: Option<&[bool]>, mut out: Out<'_>) -> Result<(), EnvError> {
-        out.check(self.len)?;
-        self.check_mask(mask)?;
+    pub fn reset(&mut self, seeds: Option<&[u64]>, mask: Option<&[bool]>, out: Out<'_>) -> Result<(), EnvError> {
         if let Some(s) = seeds {
             if s.len() != self.len {
                 return Err(EnvError::Argument(format!("{} seeds for {} envs", s.len(), self.len)));
             }
         }
-        let len = self.shard_len;
-        for i in 0..self.len {
-            if mask.is_some_and(|m| !m[i]) {
-                continue;
-            }
-            let shard = &mut self.shards[i / len];
-            let lane = &mut shard.lanes[i % len];
+        self.reset_each(mask, out, |rules, lane, batch, i, k| {
             if let Some(s) = seeds {
                 lane.rng = stream(s[i], &[LANE]);
             }
-            let obs = start(&self.rules, lane, &mut shard.batch, i % len)?;
-            write_start(&mut out, i, &obs, &lane.trial);
-        }
-        Ok(())
+            start(rules, lane, batch, k)
+        })
     }
 
     /// Starts a new trial on every lane in `mask` (all when `None`) from `cqlarm eval`'s
@@ -391,12 +381,30 @@ impl VecEnv {
     /// held-out start `first + i` and its sensor-noise stream from there on
     /// ([`eval::held_out_start`], [`eval::held_out_noise`]). A learner's greedy actions on
     /// these trials are the trials of its greedy evaluation, step for step.
-    pub fn reset_held_out(&mut self, first: usize, mask: Option<&[bool]>, mut out: Out<'_>) -> Result<(), EnvError> {
-        out.check(self.len)?;
-        self.check_mask(mask)?;
+    pub fn reset_held_out(&mut self, first: usize, mask: Option<&[bool]>, out: Out<'_>) -> Result<(), EnvError> {
         if first.checked_add(self.len).is_none() {
             return Err(EnvError::Argument(format!("held-out start {first} for {} envs is out of range", self.len)));
         }
+        self.reset_each(mask, out, |rules, lane, batch, i, k| {
+            let t = lane.choice.draw(&mut lane.rng) as usize;
+            let task = &rules.trial.tasks[t];
+            let z = eval::held_out_start(&rules.experiment, task.stages[0], first + i)?;
+            lane.rng = eval::held_out_noise(task, first + i);
+            Ok(begin(rules, lane, batch, k, t, z))
+        })
+    }
+
+    /// Starts the trial of every lane `i` in `mask` (all when `None`) with `start(rules, lane,
+    /// its shard's batch, i, its index k there)`, which returns its observation, and writes the
+    /// reset's outputs; checks the outputs and the mask first.
+    fn reset_each(
+        &mut self,
+        mask: Option<&[bool]>,
+        mut out: Out<'_>,
+        mut start: impl FnMut(&Rules, &mut Lane, &mut ArmBatch, usize, usize) -> Result<[f32; OBS], EnvError>,
+    ) -> Result<(), EnvError> {
+        out.check(self.len)?;
+        self.check_mask(mask)?;
         let len = self.shard_len;
         for i in 0..self.len {
             if mask.is_some_and(|m| !m[i]) {
@@ -404,11 +412,7 @@ impl VecEnv {
             }
             let shard = &mut self.shards[i / len];
             let lane = &mut shard.lanes[i % len];
-            let t = lane.choice.draw(&mut lane.rng) as usize;
-            let task = &self.rules.trial.tasks[t];
-            let z = eval::held_out_start(&self.rules.experiment, task.stages[0], first + i)?;
-            lane.rng = eval::held_out_noise(task, first + i);
-            let obs = begin(&self.rules, lane, &mut shard.batch, i % len, t, z);
+            let obs = start(&self.rules, lane, &mut shard.batch, i, i % len)?;
             write_start(&mut out, i, &obs, &lane.trial);
         }
         Ok(())

@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 
 use cqlarm::arm::{ArmParams, World};
 use cqlarm::engine::eval::Backend;
-use cqlarm::experiment::{presets, Experiment, Overrides, PlanFile, Scale, Variant};
+use cqlarm::experiment::{presets, Experiment, Overrides, Scale};
 use cqlarm::simulate::{self, Precision};
 use cqlarm::Error;
 
@@ -360,17 +360,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let (plan, request) = match &from_plan {
                 Some(path) => (cqlarm::sweep::Plan::from_job_file(path, shard)?, None),
                 None => {
-                    let mut variants = match &plan {
-                        Some(path) => PlanFile::load(path)?.variants,
-                        None => Vec::new(),
-                    };
-                    let asked = if chosen.is_empty() && plan.is_none() { vec!["baseline".to_string()] } else { chosen };
-                    for name in asked {
-                        let names = if name == "all" { presets::names() } else { vec![name.as_str()] };
-                        for n in names {
-                            variants.push(Variant::preset(n)?);
-                        }
-                    }
+                    let variants = cqlarm::sweep::Request::variants(&chosen, plan.as_deref())?;
                     let seeds = seeds.expect("clap requires --seeds without --from-plan");
                     let request =
                         cqlarm::sweep::Request { seeds, first_seed, variants, scale: config.scale, overrides: config.overrides(), shard, checkpoint_every };
@@ -445,9 +435,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             let decomposed = summaries.iter().filter(|s| s.all_decomposed()).count();
             eprintln!("wrote {} ({} learners, {decomposed} decomposed every composite)", out.join("summary.csv").display(), summaries.len());
-            let csv = std::fs::read_to_string(out.join("summary.csv"))
-                .map_err(|source| cqlarm::rundir::OutputError::Read { path: out.join("summary.csv").display().to_string(), source })?;
-            emit(csv.trim_end())
+            emit(cqlarm::sweep::summary::csv(&plan, &summaries).trim_end())
         }
         Command::Report { dirs, judge: true, .. } => {
             let mut lines = Vec::new();

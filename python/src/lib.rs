@@ -411,23 +411,12 @@ fn sweep(
     checkpoint_every: u32,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
-    use cqlarm::experiment::{presets as known, Variant};
     let scale = match scale {
         "quick" => Scale::Quick,
         "paper" => Scale::Paper,
         other => return Err(value_error(format!("scale {other:?}: quick or paper"))),
     };
-    let mut variants = match &plan {
-        Some(path) => cqlarm::experiment::PlanFile::load(path).map_err(value_error)?.variants,
-        None => Vec::new(),
-    };
-    let asked = if presets.is_empty() && plan.is_none() { vec!["baseline".to_string()] } else { presets };
-    for name in asked {
-        let names = if name == "all" { known::names() } else { vec![name.as_str()] };
-        for n in names {
-            variants.push(Variant::preset(n).map_err(value_error)?);
-        }
-    }
+    let variants = cqlarm::sweep::Request::variants(&presets, plan.as_deref()).map_err(value_error)?;
     let overrides = Overrides { sets, ..Default::default() };
     let request = cqlarm::sweep::Request { seeds, first_seed, variants, scale, overrides, shard: None, checkpoint_every };
     let plan = cqlarm::sweep::Plan::build(&request).map_err(value_error)?;

@@ -16,10 +16,10 @@
 //! joint (sin(θ1+θ2) and cos(θ1+θ2) follow from the sum formulas), and the values at the
 //! end of a substep serve both its collision check and the first RK4 stage of the next.
 
-use crate::multiversion;
+use crate::simd::multiversion;
 
 #[cfg(target_arch = "x86_64")]
-use crate::simd::zmm::Zmm;
+use crate::simd::zmm::{Avx512, Zmm};
 use crate::simd::{sincos, Choice, F32s, Isa, LaneMask, Lanes, W, W16};
 use std::ops::BitOr;
 
@@ -330,10 +330,10 @@ impl LaneKernel {
 fn period_dispatch(kernel: &LaneKernel, view: View<'_>) {
     match kernel.choice.lanes {
         #[cfg(target_arch = "x86_64")]
-        W16 if kernel.choice.isa == Isa::Avx512 && crate::simd::zmm::available() => {
-            // SAFETY: the CPU was checked to have AVX-512.
-            unsafe { period_zmm(kernel, view) }
-        }
+        W16 if kernel.choice.isa == Isa::Avx512 => match Avx512::detect() {
+            Some(cpu) => period_zmm(cpu, kernel, view),
+            None => period_x16(kernel.choice.isa, kernel, view),
+        },
         W16 => period_x16(kernel.choice.isa, kernel, view),
         _ => period_x8(kernel.choice.isa, kernel, view),
     }
@@ -364,9 +364,13 @@ fn period_all16(kernel: &LaneKernel, view: View<'_>) {
 /// lane arrays, `tests/it/physics.rs`), which keep every value of a chunk's RK4 chain in a
 /// register where LLVM's vectoriser keeps the 16-lane arrays in memory.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
-fn period_zmm(kernel: &LaneKernel, view: View<'_>) {
-    period_all::<W16, Zmm>(kernel, view)
+fn period_zmm(_cpu: Avx512, kernel: &LaneKernel, view: View<'_>) {
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+    fn build(kernel: &LaneKernel, view: View<'_>) {
+        period_all::<W16, Zmm>(kernel, view)
+    }
+    // SAFETY: the token proves that the CPU has the features `build` is compiled for.
+    unsafe { build(kernel, view) }
 }
 
 #[inline(always)]

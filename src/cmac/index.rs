@@ -218,8 +218,8 @@ impl LaneEncoder {
     }
 }
 
-crate::multiversion!(fn encode_x8(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all8);
-crate::multiversion!(fn encode_x16(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all16);
+crate::simd::multiversion!(fn encode_x8(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all8);
+crate::simd::multiversion!(fn encode_x16(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) => encode_all16);
 
 #[inline(always)]
 fn encode_all8(encoder: &LaneEncoder, x: &[[f32; 4]], out: &mut [[u32; TILINGS]]) {

@@ -20,7 +20,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::{group_periods, Engine, EngineError, Group, Run};
+use super::training::{group_periods, Engine, Group};
+use super::{EngineError, Run};
 use crate::arm::lanes::LaneKernel;
 use crate::cmac::index::LaneEncoder;
 use crate::engine::metrics::CycleMetrics;

@@ -23,7 +23,6 @@ use crate::stats;
 /// Bootstrap resamples of a band, per cycle.
 const BAND_RESAMPLES: usize = 1000;
 
-
 /// One cycle of a series across runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BandPoint {

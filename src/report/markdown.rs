@@ -306,9 +306,10 @@ pub fn report_md(
         match f {
             Ok((file, seed)) => {
                 let action = figures.fig7_action.iter().find(|(n, _)| n == name).map_or("?".to_string(), |(_, a)| a.to_string());
+                let velocity = super::surfaces::VELOCITY;
                 let _ = writeln!(
                     w,
-                    "Figure 7 ({name}, seed {seed}) — joint 2's Q-value of Δθ2 = {action} rad over (θ1, θ2) at θ̇1 = θ̇2 = 0.5 rad/s, per module; crosses: each destination's collision-free inverse-kinematic solutions.\n\n![Figure 7 {name}]({file})\n"
+                    "Figure 7 ({name}, seed {seed}) — joint 2's Q-value of Δθ2 = {action} rad over (θ1, θ2) at θ̇1 = θ̇2 = {velocity} rad/s, per module; crosses: each destination's collision-free inverse-kinematic solutions.\n\n![Figure 7 {name}]({file})\n"
                 );
             }
             Err(why) => {

@@ -138,7 +138,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         let s = surfaces::surface(run, &learner, &mut evaluator, options.grid)?;
         let cols = s.modules.len().min(4) as u32;
         let rows = s.modules.len().div_ceil(4) as u32;
-        let title = format!("Figure 7 — {}, seed {seed}: Q-network of joint 2, action Δθ2 = {} rad, at dθ1/dt = dθ2/dt = 0.5 rad/s", g.name, s.action.1);
+        let title = format!("Figure 7 — {}, seed {seed}: Q-network of joint 2, action Δθ2 = {} rad, at dθ1/dt = dθ2/dt = {} rad/s", g.name, s.action.1, surfaces::VELOCITY);
         let f7 = figure(&format!("fig7_q_{}_seed{seed}.png", g.name), (420 * cols + 110, 400 * rows + 50), &|root| surfaces::figure_7(root, run, &s, &title))?;
         let path = data.join(format!("fig7_{}_seed{seed}.npy", g.name));
         export::npy(&path, &s.values)?;

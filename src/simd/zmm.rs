@@ -5,10 +5,11 @@
 //! stages then waits on loads and stores. A [`Zmm`] is an `__m512` from start to end, so one
 //! chunk of 16 arms takes the instructions and the latency of one chunk of 8.
 //!
-//! A `Zmm` may only be made and used where the CPU has AVX-512 F (the engine's
-//! `arm::lanes::period_zmm`, reached only after [`Isa::available`](super::Isa::available)
-//! found it, and tests that check first): every method runs AVX-512 instructions. So the
-//! module is private to the crate, and the constructors check it in debug builds.
+//! A `Zmm` may only be made and used where the CPU has AVX-512 F: every method runs AVX-512
+//! instructions. The proof is an [`Avx512`] token, which only [`Avx512::detect`] makes: the
+//! engine's `arm::lanes::period_zmm`, the one place that computes on `Zmm`, takes one, and
+//! the tests get one before they start. The module is private to the crate, and the
+//! constructors check it again in debug builds.
 
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
@@ -24,8 +25,20 @@ pub struct Zmm(__m512);
 pub struct ZmmMask(__mmask16);
 
 /// Whether this CPU runs [`Zmm`].
-pub fn available() -> bool {
+fn available() -> bool {
     super::Isa::available_cached().avx512
+}
+
+/// Proof that this CPU has what a [`Zmm`] and the AVX-512 build need (AVX-512 F, VL, DQ and BW,
+/// with AVX2 and FMA: [`Isa::Avx512`](super::Isa::Avx512)): only [`Avx512::detect`] makes one.
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512(());
+
+impl Avx512 {
+    /// The token, where this CPU has the features.
+    pub fn detect() -> Option<Avx512> {
+        available().then_some(Avx512(()))
+    }
 }
 
 macro_rules! binary {
@@ -194,6 +207,14 @@ impl LaneMask<16> for ZmmMask {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The token is made exactly where the start-up detection finds AVX-512 (the choice
+    /// `avx512x16` is offered), and nowhere else.
+    #[test]
+    fn the_token_is_made_where_the_cpu_has_avx512() {
+        assert_eq!(Avx512::detect().is_some(), crate::simd::Isa::available().contains(&crate::simd::Isa::Avx512));
+    }
+
     use crate::simd::testing::{xorshift, SPECIALS};
     use crate::simd::F32s;
 
@@ -201,9 +222,7 @@ mod tests {
     /// arrays.
     #[test]
     fn zmm_gives_the_bits_of_the_lane_arrays() {
-        if !available() {
-            return;
-        }
+        let Some(_cpu) = Avx512::detect() else { return };
         let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         let same = |a: [f32; 16], b: [f32; 16]| a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
         for case in 0..20_000 {

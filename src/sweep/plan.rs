@@ -1,12 +1,14 @@
 //! What a sweep runs: its variants' experiments, its seeds, and the learners of this shard —
 //! built from a request and checked before any work, with its description for `--dry-run`.
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 
 use super::SweepError;
 use crate::cmac::table::{Cell, JOINTS};
 use crate::cmac::{CELLS, TILINGS};
-use crate::experiment::{Experiment, Overrides, Scale, Variant};
+use crate::experiment::{Experiment, Overrides, PlanFile, Scale, Variant};
 
 /// Which part of the learners this process runs: shard `index` of `count` (0-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -82,6 +84,24 @@ pub struct Request {
 }
 
 impl Request {
+    /// The variants a sweep is asked for by name and plan file, in order: the plan's, then
+    /// each preset of `presets` ("all": every preset); the baseline when neither is given.
+    pub fn variants(presets: &[String], plan: Option<&Path>) -> Result<Vec<Variant>, SweepError> {
+        let mut variants = match plan {
+            Some(path) => PlanFile::load(path)?.variants,
+            None => Vec::new(),
+        };
+        let baseline = ["baseline".to_string()];
+        let asked = if presets.is_empty() && plan.is_none() { &baseline[..] } else { presets };
+        for name in asked {
+            let names = if name == "all" { crate::experiment::presets::names() } else { vec![name.as_str()] };
+            for n in names {
+                variants.push(Variant::preset(n)?);
+            }
+        }
+        Ok(variants)
+    }
+
     /// The baseline with the request's command-line overrides: what every variant's
     /// difference is measured against.
     pub fn baseline(&self) -> Result<Experiment, SweepError> {

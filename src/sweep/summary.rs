@@ -11,6 +11,11 @@ use crate::summary::Summary;
 
 /// Writes `summary.csv` for `summaries` (in plan order) at `path`.
 pub fn write_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<(), OutputError> {
+    write_atomic(path, csv(plan, summaries).as_bytes())
+}
+
+/// `summary.csv`'s text for `summaries` (in plan order).
+pub fn csv(plan: &Plan, summaries: &[Summary]) -> String {
     let mut tasks: Vec<String> = Vec::new();
     let mut composites: Vec<String> = Vec::new();
     for e in &plan.experiments {
@@ -58,5 +63,5 @@ pub fn write_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<(), 
         row.push(format!("{:.1}", s.seconds));
         w.write_record(&row).expect("in memory");
     }
-    write_atomic(path, &w.into_inner().expect("in memory"))
+    String::from_utf8(w.into_inner().expect("in memory")).expect("CSV of UTF-8 names and numbers")
 }

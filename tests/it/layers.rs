@@ -23,14 +23,6 @@ const LAYERS: &[&[&str]] = &[
     &["error"],
 ];
 
-/// `multiversion!` is exported at the crate root but defined in `simd`.
-fn module_of_path(name: &str) -> &str {
-    match name {
-        "multiversion" => "simd",
-        other => other,
-    }
-}
-
 fn layer(module: &str) -> Option<usize> {
     LAYERS.iter().position(|l| l.contains(&module))
 }
@@ -104,7 +96,6 @@ fn violations(files: &[(String, String)]) -> (usize, Vec<String>) {
         let code: String =
             text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
         for (used, at) in crate_paths(&code) {
-            let used = module_of_path(&used).to_string();
             if used == first {
                 continue;
             }
@@ -166,7 +157,8 @@ fn submodule_edges(files: &[(String, String)]) -> Vec<(String, String, String)> 
     let mut edges = Vec::new();
     for (rel, text) in files {
         let Some((top, sub, super_is_top)) = submodule_of(rel) else { continue };
-        let code: String = text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
+        let code: String =
+            text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
         let mut targets = Vec::new();
         if super_is_top {
             targets.extend(code.match_indices("super::").map(|(i, _)| ident(&code[i + "super::".len()..])));
@@ -196,7 +188,12 @@ fn a_cycle(edges: &[(String, String, String)]) -> Option<Vec<String>> {
     for (top, from, to) in edges {
         next.entry(format!("{top}::{from}")).or_default().push(format!("{top}::{to}"));
     }
-    fn visit(n: &str, next: &std::collections::BTreeMap<String, Vec<String>>, path: &mut Vec<String>, done: &mut std::collections::BTreeSet<String>) -> Option<Vec<String>> {
+    fn visit(
+        n: &str,
+        next: &std::collections::BTreeMap<String, Vec<String>>,
+        path: &mut Vec<String>,
+        done: &mut std::collections::BTreeSet<String>,
+    ) -> Option<Vec<String>> {
         if let Some(k) = path.iter().position(|p| p == n) {
             return Some(path[k..].iter().cloned().chain([n.to_string()]).collect());
         }
