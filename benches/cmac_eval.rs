@@ -22,7 +22,13 @@ fn cmac_eval(c: &mut Criterion) {
     let mut rng = stream(8, &[]);
     let states: Vec<[f32; 4]> = (0..STATES)
         .map(|_| {
-            [0.8 + 4.7 * uniform(&mut rng), -8.0 + 16.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -8.0 + 16.0 * uniform(&mut rng)].map(|v| v as f32)
+            [
+                0.8 + 4.7 * uniform(&mut rng),
+                -8.0 + 16.0 * uniform(&mut rng),
+                -2.3 + 4.6 * uniform(&mut rng),
+                -8.0 + 16.0 * uniform(&mut rng),
+            ]
+            .map(|v| v as f32)
         })
         .collect();
     for modules in [3usize, 6] {

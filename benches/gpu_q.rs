@@ -29,16 +29,24 @@ fn gpu_q(c: &mut Criterion) {
     let mut rng = stream(4, &[]);
     let all: Vec<[f32; 4]> = (0..1_000_000)
         .map(|_| {
-            [0.8 + 4.7 * uniform(&mut rng), -8.0 + 16.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -8.0 + 16.0 * uniform(&mut rng)].map(|v| v as f32)
+            [
+                0.8 + 4.7 * uniform(&mut rng),
+                -8.0 + 16.0 * uniform(&mut rng),
+                -2.3 + 4.6 * uniform(&mut rng),
+                -8.0 + 16.0 * uniform(&mut rng),
+            ]
+            .map(|v| v as f32)
         })
         .collect();
-    let sizes: Vec<usize> =
-        std::env::var("CQLARM_GPU_Q_SIZES").map(|s| s.split(',').map(|v| v.parse().unwrap()).collect()).unwrap_or(vec![1_000, 10_000, 100_000, 1_000_000]);
+    let sizes: Vec<usize> = std::env::var("CQLARM_GPU_Q_SIZES")
+        .map(|s| s.split(',').map(|v| v.parse().unwrap()).collect())
+        .unwrap_or(vec![1_000, 10_000, 100_000, 1_000_000]);
     let mut group = c.benchmark_group("gpu_q_3_modules");
     for &n in &sizes {
         let states = &all[..n];
         group.throughput(Throughput::Elements(n as u64));
-        group.bench_function(BenchmarkId::new("cpu_simd", n), |b| b.iter(|| black_box(q_values_batch(&encoder, &table, black_box(states)))));
+        group
+            .bench_function(BenchmarkId::new("cpu_simd", n), |b| b.iter(|| black_box(q_values_batch(&encoder, &table, black_box(states)))));
         group.bench_function(BenchmarkId::new("gpu", n), |b| b.iter(|| black_box(gpu.q_values(black_box(states)).unwrap())));
     }
     group.finish();

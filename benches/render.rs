@@ -38,7 +38,8 @@ fn render(c: &mut Criterion) {
     });
     group.bench_function("frame_rgb", |b| {
         b.iter(|| {
-            let view = View { state: [2.0, 0.0, 0.7, 0.0], target: Some(1), module: Some(0), trail: &trail, lines: &lines, footer: &footer };
+            let view =
+                View { state: [2.0, 0.0, 0.7, 0.0], target: Some(1), module: Some(0), trail: &trail, lines: &lines, footer: &footer };
             painter.draw(black_box(&view), &mut frame);
             frame.write_rgb(&mut rgb);
             black_box(&rgb);

@@ -81,7 +81,10 @@ impl TaskChoice {
     /// A sampler over [`task_list`] with `weights` (non-negative, finite, not all 0).
     pub fn sampled(weights: &[f64]) -> Result<TaskChoice, EnvError> {
         if weights.len() != TASKS {
-            return Err(EnvError::Argument(format!("task weights: {} values, expected {TASKS} (one per task of task_list)", weights.len())));
+            return Err(EnvError::Argument(format!(
+                "task weights: {} values, expected {TASKS} (one per task of task_list)",
+                weights.len()
+            )));
         }
         if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
             return Err(EnvError::Argument(format!("task weights must be finite and non-negative, got {w}")));
@@ -103,7 +106,9 @@ impl TaskChoice {
     /// A fixed task must be one of [`task_list`]'s.
     fn check(&self) -> Result<(), EnvError> {
         match self {
-            TaskChoice::Fixed(t) if *t as usize >= TASKS => Err(EnvError::Argument(format!("task index {t} out of range (there are {TASKS} tasks)"))),
+            TaskChoice::Fixed(t) if *t as usize >= TASKS => {
+                Err(EnvError::Argument(format!("task index {t} out of range (there are {TASKS} tasks)")))
+            }
             _ => Ok(()),
         }
     }
@@ -126,7 +131,9 @@ impl TaskChoice {
 pub enum EnvError {
     #[error("{0}")]
     Argument(String),
-    #[error("env {lane} finished its trial and the autoreset mode is DISABLED: reset it (options={{\"reset_mask\": ...}}) before stepping it")]
+    #[error(
+        "env {lane} finished its trial and the autoreset mode is DISABLED: reset it (options={{\"reset_mask\": ...}}) before stepping it"
+    )]
     Finished { lane: usize },
     #[error("env {lane} has not been reset: call reset() before step()")]
     NotReset { lane: usize },
@@ -183,7 +190,14 @@ impl<'a> Out<'a> {
     }
 
     fn check(&self, n: usize) -> Result<(), EnvError> {
-        let lens = [self.obs.len() / OBS, self.reward.len(), self.terminated.len(), self.truncated.len(), self.final_obs.len() / OBS, self.final_mask.len()];
+        let lens = [
+            self.obs.len() / OBS,
+            self.reward.len(),
+            self.terminated.len(),
+            self.truncated.len(),
+            self.final_obs.len() / OBS,
+            self.final_mask.len(),
+        ];
         let infos = [&self.info, &self.final_info].map(|i| [i.event.len(), i.stage.len(), i.task.len(), i.success.len()]);
         if self.obs.len() != n * OBS || self.final_obs.len() != n * OBS || lens.iter().chain(infos.iter().flatten()).any(|&l| l != n) {
             return Err(EnvError::Argument(format!("output buffers must hold {n} envs")));
@@ -295,8 +309,15 @@ impl VecEnv {
                 Shard { batch: ArmBatch::new(n), lanes: vec![lane.clone(); n] }
             })
             .collect();
-        let rules =
-            Rules { experiment: exp.clone(), trial, kernel, arm: exp.arm.clone(), world: exp.world.clone(), noise: exp.learner.sensor_noise, autoreset };
+        let rules = Rules {
+            experiment: exp.clone(),
+            trial,
+            kernel,
+            arm: exp.arm.clone(),
+            world: exp.world.clone(),
+            noise: exp.learner.sensor_noise,
+            autoreset,
+        };
         Ok(VecEnv { rules, shards, shard_len, len: num_envs })
     }
 
@@ -657,7 +678,12 @@ impl Buffers {
             info: Info { event: &mut self.event, stage: &mut self.stage, task: &mut self.task, success: &mut self.success },
             final_obs: &mut self.final_obs,
             final_mask: &mut self.final_mask,
-            final_info: Info { event: &mut self.final_event, stage: &mut self.final_stage, task: &mut self.final_task, success: &mut self.final_success },
+            final_info: Info {
+                event: &mut self.final_event,
+                stage: &mut self.final_stage,
+                task: &mut self.final_task,
+                success: &mut self.final_success,
+            },
         }
     }
 

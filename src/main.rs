@@ -362,8 +362,15 @@ fn run(cli: Cli) -> Result<(), Error> {
                 None => {
                     let variants = cqlarm::sweep::Request::variants(&chosen, plan.as_deref())?;
                     let seeds = seeds.expect("clap requires --seeds without --from-plan");
-                    let request =
-                        cqlarm::sweep::Request { seeds, first_seed, variants, scale: config.scale, overrides: config.overrides(), shard, checkpoint_every };
+                    let request = cqlarm::sweep::Request {
+                        seeds,
+                        first_seed,
+                        variants,
+                        scale: config.scale,
+                        overrides: config.overrides(),
+                        shard,
+                        checkpoint_every,
+                    };
                     (cqlarm::sweep::Plan::build(&request)?, Some(request))
                 }
             };
@@ -394,8 +401,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                     time: slurm.time,
                     cpus_per_task: slurm.cpus_per_task,
                 };
-                let binary = std::env::current_exe().map_err(|source| Error::Process { what: "cannot find this program's path".into(), source })?;
-                let out = std::path::absolute(&out).map_err(|source| Error::Process { what: format!("--out {}", out.display()), source })?;
+                let binary =
+                    std::env::current_exe().map_err(|source| Error::Process { what: "cannot find this program's path".into(), source })?;
+                let out =
+                    std::path::absolute(&out).map_err(|source| Error::Process { what: format!("--out {}", out.display()), source })?;
                 let script = cqlarm::sweep::slurm::write(&binary, &plan, &out, &job)?;
                 let mut lines = vec![format!(
                     "wrote {} ({} tasks: shard k of {} learners into {}/shard-k)",
@@ -434,7 +443,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             };
             let decomposed = summaries.iter().filter(|s| s.all_decomposed()).count();
-            eprintln!("wrote {} ({} learners, {decomposed} decomposed every composite)", out.join("summary.csv").display(), summaries.len());
+            eprintln!(
+                "wrote {} ({} learners, {decomposed} decomposed every composite)",
+                out.join("summary.csv").display(),
+                summaries.len()
+            );
             emit(cqlarm::sweep::summary::csv(&plan, &summaries).trim_end())
         }
         Command::Report { dirs, judge: true, .. } => {
@@ -484,7 +497,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             write_gif(&film, &out)?;
             let bytes = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
             let f = &film.frames[0];
-            let mut lines = vec![format!("wrote {} ({} frames of {}×{}, {:.0} kB)", out.display(), film.frames.len(), f.width, f.height, bytes as f64 / 1e3)];
+            let mut lines = vec![format!(
+                "wrote {} ({} frames of {}×{}, {:.0} kB)",
+                out.display(),
+                film.frames.len(),
+                f.width,
+                f.height,
+                bytes as f64 / 1e3
+            )];
             let names = ["untrained", "trained"];
             for (k, eps) in film.episodes.iter().enumerate() {
                 let who = match stage {
@@ -515,7 +535,8 @@ fn stop_on_signals() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, Er
     for (signal, code) in [(SIGTERM, 143), (SIGINT, 130)] {
         signal_hook::flag::register_conditional_shutdown(signal, code, stop.clone())
             .map_err(|source| Error::Process { what: "cannot handle signals".into(), source })?;
-        signal_hook::flag::register(signal, stop.clone()).map_err(|source| Error::Process { what: "cannot handle signals".into(), source })?;
+        signal_hook::flag::register(signal, stop.clone())
+            .map_err(|source| Error::Process { what: "cannot handle signals".into(), source })?;
     }
     Ok(stop)
 }

@@ -108,7 +108,8 @@ pub fn timing(exp: &Experiment, table: &MetricsTable, margin: f64) -> Timing {
     let elemental_rows: Vec<Vec<&[f64]>> = exp.elemental.iter().map(|e| row(table, &e.name, 0, modules)).collect();
     // The module each elemental task strictly prefers at cycle c, if they are distinct.
     let elemental_modules = |c: usize| -> Option<Vec<usize>> {
-        let ms: Vec<usize> = elemental_rows.iter().map(|r| leader(r, c).filter(|(_, lead)| *lead > 0.0).map(|(m, _)| m)).collect::<Option<_>>()?;
+        let ms: Vec<usize> =
+            elemental_rows.iter().map(|r| leader(r, c).filter(|(_, lead)| *lead > 0.0).map(|(m, _)| m)).collect::<Option<_>>()?;
         let mut sorted = ms.clone();
         sorted.sort_unstable();
         sorted.dedup();
@@ -118,8 +119,12 @@ pub fn timing(exp: &Experiment, table: &MetricsTable, margin: f64) -> Timing {
         for u in comp.stage_augms() {
             t.stage_divergence.insert(format!("{}/{}", comp.name, augm_name(u)), divergence(table, &comp.name, u, modules, margin));
         }
-        let stages: Vec<(Option<usize>, Vec<&[f64]>)> =
-            comp.stages.iter().zip(comp.stage_augms()).map(|(&d, u)| (exp.elemental_index(d), row(table, &comp.name, u, modules))).collect();
+        let stages: Vec<(Option<usize>, Vec<&[f64]>)> = comp
+            .stages
+            .iter()
+            .zip(comp.stage_augms())
+            .map(|(&d, u)| (exp.elemental_index(d), row(table, &comp.name, u, modules)))
+            .collect();
         let decomposed = |c: usize| {
             let Some(ms) = elemental_modules(c) else { return false };
             stages.iter().all(|(e, r)| e.is_some_and(|e| leader(r, c).is_some_and(|(m, lead)| lead > 0.0 && m == ms[e])))
@@ -135,7 +140,12 @@ pub fn timing(exp: &Experiment, table: &MetricsTable, margin: f64) -> Timing {
         let before = rate(e - 1);
         t.recovery = (e..cycles.len()).find(|&c| rate(c) >= RECOVERY * before).map(|c| cycles[c] as u32);
     }
-    t.diverged_at = table.column("max_abs_weight").iter().zip(cycles).find(|(w, _)| !w.is_finite() || w.abs() > DIVERGENCE_BOUND).map(|(_, &c)| c as u32);
+    t.diverged_at = table
+        .column("max_abs_weight")
+        .iter()
+        .zip(cycles)
+        .find(|(w, _)| !w.is_finite() || w.abs() > DIVERGENCE_BOUND)
+        .map(|(_, &c)| c as u32);
     for k in checkpoints(exp.schedule.cycles_elemental, exp.schedule.cycles_composite) {
         if let Some(c) = cycles.iter().position(|&x| x as u32 == k) {
             t.success_at.insert(k, rate(c));

@@ -50,7 +50,13 @@ pub struct Work {
 impl Summary {
     /// Evaluates a learner (greedy success on `evaluator`'s backend, the decomposition) and
     /// measures its metrics.
-    pub fn evaluate(evaluator: &mut Evaluator, exp: &Experiment, learner: &Learner, work: Work, metrics: &MetricsTable) -> Result<Self, BackendError> {
+    pub fn evaluate(
+        evaluator: &mut Evaluator,
+        exp: &Experiment,
+        learner: &Learner,
+        work: Work,
+        metrics: &MetricsTable,
+    ) -> Result<Self, BackendError> {
         let success = evaluator.greedy_success(exp, learner)?;
         let d = decomposition(exp, learner);
         let timing = measures::timing(exp, metrics, measures::MARGIN);

@@ -23,8 +23,11 @@ fn exp8(x: [f32; N], clamp: bool) -> [f32; N] {
         let t = x * std::f32::consts::LOG2_E + MAGIC;
         let n = t - MAGIC;
         let r = (x - n * 0.693_359_4) - n * -2.121_944_4e-4;
-        let p =
-            (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r + 1.666_666_5e-1) * r + 5.000_000_1e-1) * (r * r) + r + 1.0;
+        let p = (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r + 1.666_666_5e-1) * r
+            + 5.000_000_1e-1)
+            * (r * r)
+            + r
+            + 1.0;
         let n = (t.to_bits() as i32 - MAGIC.to_bits() as i32).clamp(-126, 127);
         let y = p * f32::from_bits(((n + 127) as u32) << 23);
         let y = if x0 > 88.72 { f32::INFINITY } else { y };

@@ -257,7 +257,12 @@ impl VecEnv {
     /// set_task(mask=None, task=None, weights=None): the task choice of the lanes in mask (all
     /// without one) from their next reset: a task index (an int, or one per env) or weights.
     #[pyo3(signature = (mask=None, task=None, weights=None))]
-    fn set_task(&mut self, mask: Option<PyReadonlyArray1<bool>>, task: Option<PyReadonlyArray1<u8>>, weights: Option<Vec<f64>>) -> PyResult<()> {
+    fn set_task(
+        &mut self,
+        mask: Option<PyReadonlyArray1<bool>>,
+        task: Option<PyReadonlyArray1<u8>>,
+        weights: Option<Vec<f64>>,
+    ) -> PyResult<()> {
         let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
         match (task, weights) {
             (Some(t), None) => {

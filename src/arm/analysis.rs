@@ -57,7 +57,8 @@ impl Stability {
 pub fn closed_loop_stability(arm: &ArmParams, pose: [f64; 2]) -> Stability {
     let [th1, th2] = pose;
     let s12 = (th1 + th2).sin();
-    let gravity = [(arm.m1 * arm.lc1 + arm.m2 * arm.l1) * arm.g * th1.sin() + arm.m2 * arm.lc2 * arm.g * s12, arm.m2 * arm.lc2 * arm.g * s12];
+    let gravity =
+        [(arm.m1 * arm.lc1 + arm.m2 * arm.l1) * arm.g * th1.sin() + arm.m2 * arm.lc2 * arm.g * s12, arm.m2 * arm.lc2 * arm.g * s12];
     let sag = [gravity[0] / arm.k1[0], gravity[1] / arm.k1[1]];
     let th_ref = [th1 + sag[0], th2 + sag[1]];
     let at: State = [th1, 0.0, th2, 0.0];
@@ -84,8 +85,9 @@ pub fn closed_loop_stability(arm: &ArmParams, pose: [f64; 2]) -> Stability {
 /// path between two points inside them stays inside: only obstacles block it. `None` when
 /// no destination has a free solution.
 pub fn blocked_path_fraction(arm: &ArmParams, world: &World, starts: usize, seed: u64) -> Result<Option<f64>, NoFreeStart> {
-    let goals: Vec<(u8, [f64; 2])> =
-        (0..DESTINATIONS as u8).flat_map(|k| world.free_ik_solutions(arm, world.destinations[k as usize]).into_iter().map(move |g| (k, g))).collect();
+    let goals: Vec<(u8, [f64; 2])> = (0..DESTINATIONS as u8)
+        .flat_map(|k| world.free_ik_solutions(arm, world.destinations[k as usize]).into_iter().map(move |g| (k, g)))
+        .collect();
     let mut rng = stream(seed, &[]);
     let (mut blocked, mut total) = (0usize, 0usize);
     for _ in 0..starts {
@@ -191,8 +193,11 @@ impl WorldCheck {
                 out.push(format!("  warning: D{} cannot be reached without collision; training refuses tasks that use it", k + 1));
             }
             for st in &d.stability {
-                let eig: Vec<String> =
-                    st.eigenvalues.iter().map(|&(re, im)| if im.abs() < 1e-9 { format!("{re:.1}") } else { format!("{re:.1}{:+.1}i", im) }).collect();
+                let eig: Vec<String> = st
+                    .eigenvalues
+                    .iter()
+                    .map(|&(re, im)| if im.abs() < 1e-9 { format!("{re:.1}") } else { format!("{re:.1}{:+.1}i", im) })
+                    .collect();
                 out.push(format!(
                     "  held at ({:.3}, {:.3}): gravity sag {:.3} / {:.3} rad; closed-loop eigenvalues {} 1/s; h·|λ|max = {:.3} (RK4's real-axis limit {:.3}), |R(hλ)| ≤ {:.4}: {}",
                     st.pose[0],
@@ -212,7 +217,9 @@ impl WorldCheck {
             }
         }
         match self.blocked_paths {
-            Some(f) => out.push(format!("straight joint-space paths from {} random starts blocked by obstacles: {:.1}%", self.starts, 100.0 * f)),
+            Some(f) => {
+                out.push(format!("straight joint-space paths from {} random starts blocked by obstacles: {:.1}%", self.starts, 100.0 * f))
+            }
             None => out.push("straight joint-space paths: not measured (a destination without free solutions or free starts)".into()),
         }
         out

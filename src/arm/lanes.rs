@@ -149,8 +149,28 @@ impl<'a> View<'a> {
         let (eva, evb) = self.event.split_at_mut(mid);
         let (suba, subb) = self.substep.split_at_mut(mid);
         (
-            View { th1: th1a, thd1: thd1a, th2: th2a, thd2: thd2a, cmd1: cmd1a, cmd2: cmd2a, arrival_mask: maska, event: eva, substep: suba },
-            View { th1: th1b, thd1: thd1b, th2: th2b, thd2: thd2b, cmd1: cmd1b, cmd2: cmd2b, arrival_mask: maskb, event: evb, substep: subb },
+            View {
+                th1: th1a,
+                thd1: thd1a,
+                th2: th2a,
+                thd2: thd2a,
+                cmd1: cmd1a,
+                cmd2: cmd2a,
+                arrival_mask: maska,
+                event: eva,
+                substep: suba,
+            },
+            View {
+                th1: th1b,
+                thd1: thd1b,
+                th2: th2b,
+                thd2: thd2b,
+                cmd1: cmd1b,
+                cmd2: cmd2b,
+                arrival_mask: maskb,
+                event: evb,
+                substep: subb,
+            },
         )
     }
 }
@@ -223,7 +243,11 @@ impl LaneKernel {
                 theta2_range: w.theta2_range.map(|v| v as f32),
                 circles: w.circles.iter().map(lanes).collect(),
                 link1_circles: w.circles.iter().filter(|&c| link1_can_reach(p.l1, c.center, reach(c))).map(lanes).collect(),
-                half_planes: w.half_planes.iter().map(|hp| [hp.normal[0] as f32, hp.normal[1] as f32, (hp.offset + w.link_radius) as f32]).collect(),
+                half_planes: w
+                    .half_planes
+                    .iter()
+                    .map(|hp| [hp.normal[0] as f32, hp.normal[1] as f32, (hp.offset + w.link_radius) as f32])
+                    .collect(),
                 destinations: w.destinations.map(|d| d.map(|v| v as f32)),
                 tolerance_sq: (w.tolerance * w.tolerance) as f32,
             }
@@ -682,7 +706,8 @@ mod tests {
                 if let Some(c) = &probe {
                     let touches = |i: usize| {
                         let (p1, _) = crate::arm::world::forward_kinematics(&arm, a.th1[i] as f64, a.th2[i] as f64);
-                        crate::arm::world::segment_point_distance_sq(&[0.0, 0.0], &p1, &c.center).sqrt() <= c.radius + world.link_radius + 1e-3
+                        crate::arm::world::segment_point_distance_sq(&[0.0, 0.0], &p1, &c.center).sqrt()
+                            <= c.radius + world.link_radius + 1e-3
                     };
                     link1_on_added = (0..n).filter(|&i| a.event[i] & code::LINK1 != 0 && touches(i)).count();
                 }

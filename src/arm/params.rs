@@ -142,7 +142,8 @@ impl ArmParams {
             ("control_period", self.control_period),
             ("substep", self.substep),
         ];
-        let non_negative = [("i1", self.i1), ("i2", self.i2), ("k1[0]", self.k1[0]), ("k1[1]", self.k1[1]), ("k2[0]", self.k2[0]), ("k2[1]", self.k2[1])];
+        let non_negative =
+            [("i1", self.i1), ("i2", self.i2), ("k1[0]", self.k1[0]), ("k1[1]", self.k1[1]), ("k2[0]", self.k2[0]), ("k2[1]", self.k2[1])];
         for (field, value) in positive.iter().chain(&non_negative).chain(&[("g", self.g)]) {
             if !value.is_finite() {
                 return Err(match *field {
@@ -204,7 +205,10 @@ impl ArmParams {
     /// The mass matrix entries (M11, M12 = M21, M22) at elbow angle θ2 (SPEC §1.2).
     pub fn mass_matrix(&self, th2: f64) -> (f64, f64, f64) {
         let c2 = th2.cos();
-        let m11 = self.m1 * self.lc1 * self.lc1 + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2 + 2.0 * self.l1 * self.lc2 * c2) + self.i1 + self.i2;
+        let m11 = self.m1 * self.lc1 * self.lc1
+            + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2 + 2.0 * self.l1 * self.lc2 * c2)
+            + self.i1
+            + self.i2;
         let m12 = self.m2 * (self.lc2 * self.lc2 + self.l1 * self.lc2 * c2) + self.i2;
         let m22 = self.m2 * self.lc2 * self.lc2 + self.i2;
         (m11, m12, m22)

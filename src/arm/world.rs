@@ -348,7 +348,11 @@ mod tests {
         assert!(err(&format!("{d}[[half_planes]]\nnormal = [0.0, 0.0]\noffset = -1.0")).contains("normal is zero"));
         assert!(err(&format!("{d}theta2_range = [1.0, -1.0]")).contains("theta2_range"));
         assert!(err(&format!("{d}colour = 3")).contains("unknown field"));
-        assert!(err("destinations = [[0.0, 0.5]]").contains("line 1: invalid length 1, expected 3 destinations"), "{}", err("destinations = [[0.0, 0.5]]"));
+        assert!(
+            err("destinations = [[0.0, 0.5]]").contains("line 1: invalid length 1, expected 3 destinations"),
+            "{}",
+            err("destinations = [[0.0, 0.5]]")
+        );
         // Extra elements are refused, not dropped.
         assert!(err("destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25], [0.1, 0.1]]").contains("expected 3 destinations"));
         assert!(err("destinations = [[-0.55, 0.35, 1.0], [0.0, 0.75], [0.6, 0.25]]").contains("a destination of 2 numbers"));

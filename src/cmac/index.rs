@@ -66,7 +66,11 @@ impl Resolution {
             }
             if Self::coverage(value, q) < needed {
                 let least = needed / (q * TILINGS - (TILINGS - 1)) as f64;
-                return Err(ResolutionError { field, value, message: format!("its {q} cells per tiling do not cover {what} (at least {least:.4})") });
+                return Err(ResolutionError {
+                    field,
+                    value,
+                    message: format!("its {q} cells per tiling do not cover {what} (at least {least:.4})"),
+                });
             }
         }
         Ok(())
@@ -301,7 +305,12 @@ mod tests {
         let e = encoder();
         let mut rng = stream(1, &[]);
         for _ in 0..10_000 {
-            let x = [-3.0 + 12.0 * uniform(&mut rng), -30.0 + 60.0 * uniform(&mut rng), -6.0 + 12.0 * uniform(&mut rng), -30.0 + 60.0 * uniform(&mut rng)];
+            let x = [
+                -3.0 + 12.0 * uniform(&mut rng),
+                -30.0 + 60.0 * uniform(&mut rng),
+                -6.0 + 12.0 * uniform(&mut rng),
+                -30.0 + 60.0 * uniform(&mut rng),
+            ];
             let c = e.cells(&x);
             assert!(c.iter().all(|&c| (c as usize) < CELLS));
         }
@@ -343,7 +352,12 @@ mod tests {
         let mut rng = stream(2, &[]);
         let mut differ = 0;
         for _ in 0..100_000 {
-            let x = [0.5 + 5.2 * uniform(&mut rng), -12.0 + 24.0 * uniform(&mut rng), -2.6 + 5.2 * uniform(&mut rng), -12.0 + 24.0 * uniform(&mut rng)];
+            let x = [
+                0.5 + 5.2 * uniform(&mut rng),
+                -12.0 + 24.0 * uniform(&mut rng),
+                -2.6 + 5.2 * uniform(&mut rng),
+                -12.0 + 24.0 * uniform(&mut rng),
+            ];
             let xf = x.map(|v| v as f32);
             differ += (e.cells(&xf.map(f64::from)) != lanes.cells_one(xf)) as usize;
         }

@@ -31,7 +31,8 @@ impl<T: Copy> Pages<T> {
     pub fn from_fn(len: usize, mut f: impl FnMut(usize) -> T) -> Self {
         let size = len.checked_mul(std::mem::size_of::<T>()).expect("a table that fits the address space");
         assert!(std::mem::align_of::<T>() <= HUGE);
-        let mut pages = if size == 0 { Self { ptr: NonNull::dangling(), len: 0, bytes: 0 } } else { Self::map(size.next_multiple_of(HUGE)) };
+        let mut pages =
+            if size == 0 { Self { ptr: NonNull::dangling(), len: 0, bytes: 0 } } else { Self::map(size.next_multiple_of(HUGE)) };
         for i in 0..len {
             // SAFETY: `i < len` values fit the mapping, which is aligned to 2 MB, so to `T`;
             // `len` is raised only after the write, so a panic in `f` leaves a valid prefix.
@@ -48,7 +49,9 @@ impl<T: Copy> Pages<T> {
         let over = bytes + HUGE;
         // SAFETY: an anonymous private mapping at an address the kernel chooses touches no
         // existing memory.
-        let base = unsafe { libc::mmap(std::ptr::null_mut(), over, libc::PROT_READ | libc::PROT_WRITE, libc::MAP_PRIVATE | libc::MAP_ANONYMOUS, -1, 0) };
+        let base = unsafe {
+            libc::mmap(std::ptr::null_mut(), over, libc::PROT_READ | libc::PROT_WRITE, libc::MAP_PRIVATE | libc::MAP_ANONYMOUS, -1, 0)
+        };
         if base == libc::MAP_FAILED {
             std::alloc::handle_alloc_error(std::alloc::Layout::from_size_align(over, HUGE).expect("a valid layout"));
         }
@@ -93,7 +96,10 @@ impl<T: Copy> Drop for Pages<T> {
         }
         #[cfg(not(target_os = "linux"))]
         unsafe {
-            std::alloc::dealloc(self.ptr.as_ptr() as *mut u8, std::alloc::Layout::from_size_align(self.bytes, HUGE).expect("a valid layout"));
+            std::alloc::dealloc(
+                self.ptr.as_ptr() as *mut u8,
+                std::alloc::Layout::from_size_align(self.bytes, HUGE).expect("a valid layout"),
+            );
         }
     }
 }

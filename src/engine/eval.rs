@@ -160,7 +160,13 @@ impl<S: QSource> Policy for Greedy<'_, S> {
 /// Greedy evaluation of task `ti` of the experiment from its `exp.eval_starts` held-out
 /// starts, with Q-values from `source` (already loaded with `learner`'s weights); the states
 /// of the trials from the first `record` starts are kept.
-pub fn evaluate_task<S: QSource>(exp: &Experiment, learner: &Learner, source: &mut S, ti: usize, record: usize) -> Result<TaskEval, EvalError<S::Error>> {
+pub fn evaluate_task<S: QSource>(
+    exp: &Experiment,
+    learner: &Learner,
+    source: &mut S,
+    ti: usize,
+    record: usize,
+) -> Result<TaskEval, EvalError<S::Error>> {
     let rules = TrialRules::new(exp);
     let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
     let n = exp.eval_starts;
@@ -186,7 +192,13 @@ pub fn evaluate_task<S: QSource>(exp: &Experiment, learner: &Learner, source: &m
     let mut batch = ArmBatch::new(n);
     let mut lanes = Lanes::new(n);
     while rollout::period(&rules, &kernel, &mut batch, &mut lanes, &mut policy)? {}
-    Ok(TaskEval { successes: policy.successes, trials: n, trajectories: policy.trajectories, controls: policy.controls, succeeded: policy.succeeded })
+    Ok(TaskEval {
+        successes: policy.successes,
+        trials: n,
+        trajectories: policy.trajectories,
+        controls: policy.controls,
+        succeeded: policy.succeeded,
+    })
 }
 
 /// The random policy over one task's held-out starts: uniform actions from a stream of its
@@ -233,8 +245,14 @@ pub fn random_success(exp: &Experiment, seed: u64) -> Result<Vec<f64>, NoFreeSta
     let n = exp.eval_starts;
     (0..rules.tasks.len())
         .map(|ti| {
-            let mut policy =
-                Random { exp: exp.clone(), task: ti, first: rules.tasks[ti].stages[0], rng: stream(seed, &[ti as u64]), started: vec![false; n], successes: 0 };
+            let mut policy = Random {
+                exp: exp.clone(),
+                task: ti,
+                first: rules.tasks[ti].stages[0],
+                rng: stream(seed, &[ti as u64]),
+                started: vec![false; n],
+                successes: 0,
+            };
             let mut batch = ArmBatch::new(n);
             let mut lanes = Lanes::new(n);
             while rollout::period(&rules, &kernel, &mut batch, &mut lanes, &mut policy)? {}

@@ -189,8 +189,12 @@ mod tests {
             let rows = exp.gating_rows();
             let gated = exp.learner.architecture != crate::learner::Architecture::Monolithic;
             let modules = if gated { exp.learner.modules } else { 0 };
-            let composite_rows: Vec<(String, u8)> =
-                exp.tasks().iter().filter(|t| t.is_composite()).flat_map(|t| t.stage_augms().into_iter().map(|u| (t.name.clone(), u))).collect();
+            let composite_rows: Vec<(String, u8)> = exp
+                .tasks()
+                .iter()
+                .filter(|t| t.is_composite())
+                .flat_map(|t| t.stage_augms().into_iter().map(|u| (t.name.clone(), u)))
+                .collect();
             let mut m = CycleMetrics { cycle: 1, phase: 2, trials: 10, steps: 100, ..Default::default() };
             m.task_trials = (0..exp.tasks().len() as u32).collect();
             m.task_successes = vec![0; exp.tasks().len()];
@@ -200,7 +204,9 @@ mod tests {
             let text = render_csv(&exp, std::slice::from_ref(&m));
             let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
             let mut expected: Vec<String> =
-                ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "max_abs_weight"].map(String::from).to_vec();
+                ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "max_abs_weight"]
+                    .map(String::from)
+                    .to_vec();
             expected.extend(exp.tasks().iter().map(|t| format!("trials_{}", t.name)));
             expected.extend(exp.tasks().iter().map(|t| format!("successes_{}", t.name)));
             for (_, t, u) in &rows {

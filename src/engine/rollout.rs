@@ -153,7 +153,13 @@ impl Lanes {
 /// sees the steps, and trials that terminated or truncated end. Returns whether any lane
 /// had a trial.
 #[inline(always)]
-pub fn period<P: Policy>(rules: &TrialRules, kernel: &LaneKernel, batch: &mut ArmBatch, lanes: &mut Lanes, policy: &mut P) -> Result<bool, P::Error> {
+pub fn period<P: Policy>(
+    rules: &TrialRules,
+    kernel: &LaneKernel,
+    batch: &mut ArmBatch,
+    lanes: &mut Lanes,
+    policy: &mut P,
+) -> Result<bool, P::Error> {
     let mut any = false;
     for (lane, trial) in lanes.trials.iter_mut().enumerate() {
         if trial.is_none() {

@@ -78,8 +78,15 @@ where
     F: Fn(Boundary<'_>) -> Result<(), E> + Sync,
 {
     let alone = Mutex::new(engines.iter().map(|e| vec![Alone::default(); e.runs.len()]).collect());
-    let shared =
-        Shared { stop, failed: AtomicBool::new(false), error: Mutex::new(None), on_cycle, alone, busy_nanos: AtomicU64::new(0), cpu_nanos: AtomicU64::new(0) };
+    let shared = Shared {
+        stop,
+        failed: AtomicBool::new(false),
+        error: Mutex::new(None),
+        on_cycle,
+        alone,
+        busy_nanos: AtomicU64::new(0),
+        cpu_nanos: AtomicU64::new(0),
+    };
     let mut units = Vec::new();
     for (e, engine) in engines.iter_mut().enumerate() {
         let Engine { exp, rules, kernel, encoder, runs, group, groups } = engine;
@@ -239,7 +246,9 @@ impl Unit<'_> {
             }
             let metrics = self.runs[i].end_cycle(exp);
             let last = !self.may_begin(i, shared);
-            if let Err(e) = (shared.on_cycle)(Boundary { engine: self.engine, index: self.first + i, exp, run: &self.runs[i], metrics, last }) {
+            if let Err(e) =
+                (shared.on_cycle)(Boundary { engine: self.engine, index: self.first + i, exp, run: &self.runs[i], metrics, last })
+            {
                 shared.fail(e);
             } else if !last {
                 self.runs[i].begin_cycle(exp);

@@ -398,8 +398,11 @@ impl Training<'_> {
             return;
         }
         let run = &self.runs[lane / self.exp.schedule.arms];
-        let likely =
-            if run.learner.config.selection.holds(t.augm, step.outcome.augm) { t.module } else { run.learner.greedy_module(t.task, step.outcome.augm) };
+        let likely = if run.learner.config.selection.holds(t.augm, step.outcome.augm) {
+            t.module
+        } else {
+            run.learner.greedy_module(t.task, step.outcome.augm)
+        };
         for j in 0..2 {
             run.learner.q.prefetch(likely, j, &self.next_cells[lane]);
         }
@@ -414,8 +417,11 @@ impl Training<'_> {
         let run = &mut self.runs[lane / arms];
         let phase = exp.schedule.phase(run.cycles_done);
         let outcome = step.outcome;
-        let next_module =
-            if outcome.terminated { None } else { Some(run.learner.next_module(t.task, t.augm, t.module, outcome.augm, &mut run.arm_rngs[lane % arms])) };
+        let next_module = if outcome.terminated {
+            None
+        } else {
+            Some(run.learner.next_module(t.task, t.augm, t.module, outcome.augm, &mut run.arm_rngs[lane % arms]))
+        };
         // A step from which no part learns (phase 2 between arrivals, under the paper's
         // rules) skips the update: it would change nothing.
         let composite = self.tasks[t.task].is_composite();

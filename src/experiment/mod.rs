@@ -315,7 +315,10 @@ impl Experiment {
             return Err(invalid("schedule.cycles_elemental + schedule.cycles_composite", "must be at least 1"));
         }
         if cycles > limits::CYCLES as u64 {
-            return Err(invalid("schedule.cycles_elemental + schedule.cycles_composite", format!("is {cycles}, more than the limit of {}", limits::CYCLES)));
+            return Err(invalid(
+                "schedule.cycles_elemental + schedule.cycles_composite",
+                format!("is {cycles}, more than the limit of {}", limits::CYCLES),
+            ));
         }
         Ok(())
     }
@@ -362,14 +365,20 @@ impl Experiment {
             }
         }
         if self.composite.len() > limits::COMPOSITES {
-            return Err(invalid("composite", format!("lists {} tasks; there are only {} composites", self.composite.len(), limits::COMPOSITES)));
+            return Err(invalid(
+                "composite",
+                format!("lists {} tasks; there are only {} composites", self.composite.len(), limits::COMPOSITES),
+            ));
         }
         for (k, t) in self.composite.iter().enumerate() {
             if !t.is_composite() {
                 return Err(invalid(format!("composite[{k}]"), format!("{} is an elemental task", t.name)));
             }
             if let Some(&d) = t.stages.iter().find(|&&d| self.elemental_index(d).is_none()) {
-                return Err(invalid(format!("composite[{k}]"), format!("{} has subtask T{} which is not among the elemental tasks", t.name, d + 1)));
+                return Err(invalid(
+                    format!("composite[{k}]"),
+                    format!("{} has subtask T{} which is not among the elemental tasks", t.name, d + 1),
+                ));
             }
         }
         let all = self.tasks();
@@ -381,7 +390,11 @@ impl Experiment {
         if self.modules() > crate::learner::MAX_MONOLITHIC_MODULES {
             return Err(invalid(
                 "learner.architecture",
-                format!("monolithic with these tasks needs {} Q-modules, more than {}", self.modules(), crate::learner::MAX_MONOLITHIC_MODULES),
+                format!(
+                    "monolithic with these tasks needs {} Q-modules, more than {}",
+                    self.modules(),
+                    crate::learner::MAX_MONOLITHIC_MODULES
+                ),
             ));
         }
         Ok(())
@@ -534,7 +547,10 @@ mod tests {
         map.remove("rewards");
         map.remove("cmac");
         map.insert("ablation".into(), "baseline".into());
-        map.insert("elemental".into(), serde_json::json!([{"name": "T1", "stages": [0]}, {"name": "T2", "stages": [1]}, {"name": "T3", "stages": [2]}]));
+        map.insert(
+            "elemental".into(),
+            serde_json::json!([{"name": "T1", "stages": [0]}, {"name": "T2", "stages": [1]}, {"name": "T3", "stages": [2]}]),
+        );
         let e: Experiment = serde_json::from_value(v).unwrap();
         assert_eq!(e.variant, "baseline");
         assert_eq!(e.elemental, tasks::elemental());

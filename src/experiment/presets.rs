@@ -33,7 +33,8 @@ pub fn all() -> &'static [Preset] {
     static PRESETS: OnceLock<Vec<Preset>> = OnceLock::new();
     PRESETS.get_or_init(|| {
         let table: toml::Table = toml::from_str(PRESETS_TOML).expect("presets.toml parses (tested)");
-        let order: Vec<String> = PRESETS_TOML.lines().filter_map(|l| l.trim().strip_prefix('[').and_then(|l| l.strip_suffix(']')).map(String::from)).collect();
+        let order: Vec<String> =
+            PRESETS_TOML.lines().filter_map(|l| l.trim().strip_prefix('[').and_then(|l| l.strip_suffix(']')).map(String::from)).collect();
         order
             .iter()
             .map(|name| {
@@ -47,7 +48,10 @@ pub fn all() -> &'static [Preset] {
 
 /// The preset called `name`.
 pub fn find(name: &str) -> Result<&'static Preset, ExperimentError> {
-    all().iter().find(|p| p.name == name).ok_or_else(|| ExperimentError::UnknownPreset { name: super::shown(name), known: names().join(", ") })
+    all()
+        .iter()
+        .find(|p| p.name == name)
+        .ok_or_else(|| ExperimentError::UnknownPreset { name: super::shown(name), known: names().join(", ") })
 }
 
 /// The presets' names.

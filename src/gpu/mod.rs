@@ -73,12 +73,14 @@ impl GpuQ {
             let i = a.get_info();
             format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
         };
-        let tried = if adapters.is_empty() { "none found".to_string() } else { adapters.iter().map(describe).collect::<Vec<_>>().join(", ") };
+        let tried =
+            if adapters.is_empty() { "none found".to_string() } else { adapters.iter().map(describe).collect::<Vec<_>>().join(", ") };
         let adapter = match wanted {
             Some(w) => adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&w.to_lowercase())),
-            None => pollster::block_on(
-                instance.request_adapter(&wgpu::RequestAdapterOptions { power_preference: wgpu::PowerPreference::HighPerformance, ..Default::default() }),
-            )
+            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                ..Default::default()
+            }))
             .ok(),
         }
         .ok_or_else(|| GpuError::NoAdapter { wanted: wanted.map(|w| format!(" named like \"{w}\"")).unwrap_or_default(), tried })?;
@@ -105,10 +107,18 @@ impl GpuQ {
         let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("q_values"),
-            entries: &[entry(0, wgpu::BufferBindingType::Uniform), entry(1, storage(true)), entry(2, storage(true)), entry(3, storage(false))],
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, storage(true)),
+                entry(2, storage(true)),
+                entry(3, storage(false)),
+            ],
         });
-        let pipeline_layout =
-            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("q_values"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("q_values"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("q_values"),
             layout: Some(&pipeline_layout),
@@ -124,7 +134,8 @@ impl GpuQ {
             mapped_at_creation: false,
         });
         let (lo, inv_width) = encoder.constants();
-        let mut gpu = GpuQ { device, queue, pipeline, layout, weights, modules: table.modules(), lo, inv_width, adapter: name, poison: false };
+        let mut gpu =
+            GpuQ { device, queue, pipeline, layout, weights, modules: table.modules(), lo, inv_width, adapter: name, poison: false };
         gpu.update(table, 0..table.as_slice().len());
         Ok(gpu)
     }
@@ -157,7 +168,8 @@ impl GpuQ {
     fn dispatch(&mut self, states: &[[f32; 4]]) -> Result<Vec<f32>, GpuError> {
         use wgpu::util::DeviceExt;
         let d = &self.device;
-        let params = Params { lo: self.lo, inv_width: self.inv_width, n_states: states.len() as u32, modules: self.modules as u32, _pad: [0; 2] };
+        let params =
+            Params { lo: self.lo, inv_width: self.inv_width, n_states: states.len() as u32, modules: self.modules as u32, _pad: [0; 2] };
         let params = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&params),

@@ -147,9 +147,14 @@ impl Learner {
         assert_eq!(q.modules(), m);
         let n = tasks.len();
         match config.architecture {
-            Architecture::Cql => {
-                Self { config, q, gating: vec![0.0; n * AUGM_STATES * m], bias: vec![[0.0; JOINTS]; n * AUGM_STATES], tasks: n, rows: Vec::new() }
-            }
+            Architecture::Cql => Self {
+                config,
+                q,
+                gating: vec![0.0; n * AUGM_STATES * m],
+                bias: vec![[0.0; JOINTS]; n * AUGM_STATES],
+                tasks: n,
+                rows: Vec::new(),
+            },
             Architecture::Monolithic => {
                 let mut rows = vec![u16::MAX; n * AUGM_STATES];
                 let mut next = 0u16;
@@ -342,11 +347,19 @@ impl Learner {
     /// The update's step 6 given the prior g = softmax(s) and the posterior h =
     /// softmax(log h) of `p` (their first M entries): which parts learn, and their steps.
     #[inline(always)]
-    pub fn apply(&mut self, t: &Transition<'_>, p: &Prepared, prior: &[f32; MAX_MODULES], posterior: &[f32; MAX_MODULES], phase: Phase) -> Update {
+    pub fn apply(
+        &mut self,
+        t: &Transition<'_>,
+        p: &Prepared,
+        prior: &[f32; MAX_MODULES],
+        posterior: &[f32; MAX_MODULES],
+        phase: Phase,
+    ) -> Update {
         let m = self.config.modules;
         let sigma2 = self.config.sigma * self.config.sigma;
         let Prepared { target, k, q_des, q_i, .. } = *p;
-        let Learning { q: updated_q, gating: updated_gating, bias: updated_bias } = self.learning(t.composite, t.next_augm != t.augm, phase);
+        let Learning { q: updated_q, gating: updated_gating, bias: updated_bias } =
+            self.learning(t.composite, t.next_augm != t.augm, phase);
 
         if updated_q {
             // Eqs. 6 and 8: q_{i,j}(x, a_j) += α_Q (1/σ²) h_i (q_des,j − q_{i,j}(x, a_j)).

@@ -70,7 +70,10 @@ mod tests {
         let frames: Vec<Frame> = (0..5)
             .map(|k| {
                 let mut f = p.blank();
-                p.draw(&View { state: [1.0 + 0.3 * k as f32, 0.0, 0.4, 0.0], module: Some(k % 3), target: Some(k % 3), ..View::default() }, &mut f);
+                p.draw(
+                    &View { state: [1.0 + 0.3 * k as f32, 0.0, 0.4, 0.0], module: Some(k % 3), target: Some(k % 3), ..View::default() },
+                    &mut f,
+                );
                 f
             })
             .collect();

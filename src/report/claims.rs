@@ -246,7 +246,8 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         Some(b) => {
             let e = b.cycles_elemental as f64;
             let limit = PHASE2_WINDOW * b.cycles_composite as f64 / 100.0;
-            let decomposed: Vec<bool> = (0..b.seeds.len()).map(|i| PAPER3.iter().all(|c| b.get(&format!("decomposed_at_{c}"))[i].is_finite())).collect();
+            let decomposed: Vec<bool> =
+                (0..b.seeds.len()).map(|i| PAPER3.iter().all(|c| b.get(&format!("decomposed_at_{c}"))[i].is_finite())).collect();
             let stages = last_event(b, "divergence_", |rest| PAPER3.iter().any(|c| rest.starts_with(&format!("{c}/"))), e);
             let v: Vec<f64> = stages.iter().zip(&decomposed).map(|(&s, &d)| if d { s } else { f64::NAN }).collect();
             let k = decomposed.iter().filter(|&&d| d).count();
@@ -352,7 +353,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             let limit = 100.0 * t.cycles_composite as f64 / 100.0;
             let v = last_event(t, "decomposed_at_", |_| true, e);
             let k = v.iter().filter(|&&x| x <= limit).count();
-            c.measured = format!("all twelve on {}; the last of them {}", fraction(k, v.len()), median_text(&v, " cycles after phase 2 began", &["claim5"]));
+            c.measured = format!(
+                "all twelve on {}; the last of them {}",
+                fraction(k, v.len()),
+                median_text(&v, " cycles after phase 2 began", &["claim5"])
+            );
             c.headline = format!("{k}/{}", v.len());
             c.verdict = Verdict::of(k as f64 >= 0.9 * v.len() as f64, k * 2 >= v.len());
             c.value(&t.variant, "all_decomposed_share", share(k, v.len()));

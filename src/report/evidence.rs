@@ -123,7 +123,9 @@ impl PerSeed {
             out.timing_half.push(measures::timing(exp, &r.metrics, measures::MARGIN / 2.0));
             out.timing_double.push(measures::timing(exp, &r.metrics, measures::MARGIN * 2.0));
             out.modules_used.push(if monolithic { f64::NAN } else { modules_used(exp, r) });
-            let rate = |c: usize| r.column("successes").get(c).copied().unwrap_or(f64::NAN) / r.column("trials").get(c).copied().unwrap_or(f64::NAN);
+            let rate = |c: usize| {
+                r.column("successes").get(c).copied().unwrap_or(f64::NAN) / r.column("trials").get(c).copied().unwrap_or(f64::NAN)
+            };
             out.drop_ratio.push(if e >= 1 && r.metrics.rows > e { rate(e) / rate(e - 1) } else { f64::NAN });
             out.agent_steps.push(s.agent_steps as f64);
             out.diverged.push(s.diverged);
@@ -279,7 +281,12 @@ pub fn comparisons(base: &Group, base_seeds: &PerSeed, others: &[(&Group, &PerSe
     for (g, p) in others {
         let same_schedule = g.exp.schedule.cycles_elemental == e && g.exp.schedule.cycles() == end;
         out.push(Comparison::new(&g.name, "greedy success T1–T3 (mean)", &base_seeds.mean_greedy(&elemental), &p.mean_greedy(&elemental)));
-        out.push(Comparison::new(&g.name, "greedy success C1–C3 (mean)", &base_seeds.mean_greedy(&composites), &p.mean_greedy(&composites)));
+        out.push(Comparison::new(
+            &g.name,
+            "greedy success C1–C3 (mean)",
+            &base_seeds.mean_greedy(&composites),
+            &p.mean_greedy(&composites),
+        ));
         if same_schedule {
             out.push(Comparison::new(&g.name, &format!("success rate at cycle {e}"), &base_seeds.success_at(e), &p.success_at(e)));
             out.push(Comparison::new(&g.name, &format!("success rate at cycle {end}"), &base_seeds.success_at(end), &p.success_at(end)));

@@ -32,7 +32,9 @@ pub const CURVE_COLUMNS: [&str; 6] = ["trials", "successes", "collisions", "time
 /// Writes `array` as `.npy` at `path`, atomically.
 pub fn npy<A: WriteNpyExt>(path: &Path, array: &A) -> Result<(), OutputError> {
     let mut bytes = Vec::new();
-    array.write_npy(&mut bytes).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(path), source: std::io::Error::other(e) })?;
+    array
+        .write_npy(&mut bytes)
+        .map_err(|e| OutputError::Write { path: crate::rundir::shown_path(path), source: std::io::Error::other(e) })?;
     write_atomic(path, &bytes)
 }
 
@@ -44,7 +46,9 @@ fn stem(name: &str) -> String {
 /// `<variant>_curves.npy` and `<variant>_gating.npy` of one group's runs (finished and partial).
 fn curves(dir: &Path, name: &str, runs: &[&RunData], written: &mut Vec<PathBuf>) -> Result<(), OutputError> {
     let cycles = runs.iter().map(|r| r.metrics.rows).max().unwrap_or(0);
-    let c = Array3::from_shape_fn((runs.len(), cycles, CURVE_COLUMNS.len()), |(s, k, m)| runs[s].column(CURVE_COLUMNS[m]).get(k).copied().unwrap_or(f64::NAN));
+    let c = Array3::from_shape_fn((runs.len(), cycles, CURVE_COLUMNS.len()), |(s, k, m)| {
+        runs[s].column(CURVE_COLUMNS[m]).get(k).copied().unwrap_or(f64::NAN)
+    });
     let path = dir.join(format!("{}_curves.npy", stem(name)));
     npy(&path, &c)?;
     written.push(path);
@@ -83,8 +87,13 @@ pub fn export(dir: &Path, groups: &[(String, Vec<&RunData>)], evidence: &[(Group
     for (name, runs) in groups {
         for r in runs {
             for k in 0..r.metrics.rows {
-                let _ =
-                    write!(tidy, "{name},{},{},{}", r.manifest.seed, cell(r.column("cycle")[k]), cell(r.column("phase").get(k).copied().unwrap_or(f64::NAN)));
+                let _ = write!(
+                    tidy,
+                    "{name},{},{},{}",
+                    r.manifest.seed,
+                    cell(r.column("cycle")[k]),
+                    cell(r.column("phase").get(k).copied().unwrap_or(f64::NAN))
+                );
                 for c in CURVE_COLUMNS {
                     let _ = write!(tidy, ",{}", cell(r.column(c).get(k).copied().unwrap_or(f64::NAN)));
                 }

@@ -113,7 +113,9 @@ fn panel<DB: DrawingBackend>(
         .draw()
         .map_err(e)?;
     if let Some(b) = phase_boundary {
-        chart.draw_series(std::iter::once(PathElement::new(vec![(b, y_min - pad), (b, y_max + pad)], BLACK.mix(0.4).stroke_width(1)))).map_err(e)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(vec![(b, y_min - pad), (b, y_max + pad)], BLACK.mix(0.4).stroke_width(1))))
+            .map_err(e)?;
     }
     for (k, (name, s)) in series.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()];
@@ -166,7 +168,8 @@ pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(Str
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let panels = root.split_evenly((groups.len(), 1));
     for (area, (name, runs)) in panels.iter().zip(groups) {
-        let series: Vec<(String, Band)> = ["successes", "collisions", "timeouts"].iter().map(|c| (c.to_string(), column_band(runs, c))).collect();
+        let series: Vec<(String, Band)> =
+            ["successes", "collisions", "timeouts"].iter().map(|c| (c.to_string(), column_band(runs, c))).collect();
         let title = format!("Figure 4 — {name}: trials ending in success, collision, timeout per cycle ({})", seeds_note(runs));
         panel(area, &title, "trials per cycle", &series, phase_boundary(runs))?;
     }
@@ -176,7 +179,8 @@ pub fn figure_4<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(Str
 /// Figure 6: mean steps per trial per cycle, one line per variant.
 pub fn figure_6<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, groups: &[(String, Vec<&RunData>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let series: Vec<(String, Band)> = groups.iter().map(|(name, runs)| (format!("{name} ({})", seeds_note(runs)), column_band(runs, "mean_steps"))).collect();
+    let series: Vec<(String, Band)> =
+        groups.iter().map(|(name, runs)| (format!("{name} ({})", seeds_note(runs)), column_band(runs, "mean_steps"))).collect();
     let boundary = groups.first().and_then(|g| phase_boundary(&g.1));
     panel(&root, "Figure 6 — average number of steps per trial", "steps per trial", &series, boundary)?;
     root.present().map_err(|e| e.to_string())
@@ -216,7 +220,8 @@ pub fn figure_5<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, runs: &[&RunDa
     let rows = stages.len().div_ceil(cols);
     let panels = root.split_evenly((rows, cols));
     for (area, (task, augm)) in panels.iter().zip(&stages) {
-        let series: Vec<(String, Band)> = gating_series(runs, task, *augm).into_iter().map(|(label, per_run)| (label, band(&per_run))).collect();
+        let series: Vec<(String, Band)> =
+            gating_series(runs, task, *augm).into_iter().map(|(label, per_run)| (label, band(&per_run))).collect();
         panel(area, &format!("{task}, augm {}", crate::tasks::augm_name(*augm)), "s", &series, phase_boundary(runs))?;
     }
     root.present().map_err(|e| e.to_string())

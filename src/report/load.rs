@@ -66,7 +66,8 @@ impl RunData {
     /// Module labels in drawing order: the modules of T1, T2, T3, then the unused ones.
     pub fn module_order(&self) -> Vec<(usize, String)> {
         let e = &self.manifest.experiment;
-        let mut out: Vec<(usize, String)> = (0..e.elemental.len()).map(|k| (self.module_of(k), format!("module of {}", e.elemental[k].name))).collect();
+        let mut out: Vec<(usize, String)> =
+            (0..e.elemental.len()).map(|k| (self.module_of(k), format!("module of {}", e.elemental[k].name))).collect();
         let used: Vec<usize> = out.iter().map(|o| o.0).collect();
         if (1..=e.learner.modules).filter(|m| used.contains(m)).count() != used.len() {
             // Not a one-to-one assignment: keep the learner's own numbering.

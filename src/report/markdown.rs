@@ -106,7 +106,13 @@ pub fn report_md(
     if let Some((base, _)) = evidence.iter().find(|(g, _)| g.preset() == "baseline") {
         for (g, _) in evidence.iter().filter(|(g, _)| g.name != base.name) {
             let diff: Vec<String> = g.exp.differences(base.exp).into_iter().map(|(p, a, b)| format!("`{p}`: {a} → {b}")).collect();
-            let _ = writeln!(w, "- **{}** differs from **{}** in {}", g.name, base.name, if diff.is_empty() { "nothing".into() } else { diff.join("; ") });
+            let _ = writeln!(
+                w,
+                "- **{}** differs from **{}** in {}",
+                g.name,
+                base.name,
+                if diff.is_empty() { "nothing".into() } else { diff.join("; ") }
+            );
         }
         let _ = writeln!(w);
     }
@@ -125,7 +131,10 @@ pub fn report_md(
         .iter()
         .flat_map(|r| {
             r.odd_values().into_iter().map(move |(col, n, c)| {
-                format!("`{}`: {n} value(s) of `{col}` not finite or beyond ±1e12 (first at cycle {c}); left out of the figures", r.dir.display())
+                format!(
+                    "`{}`: {n} value(s) of `{col}` not finite or beyond ±1e12 (first at cycle {c}); left out of the figures",
+                    r.dir.display()
+                )
             })
         })
         .collect();
@@ -180,7 +189,8 @@ pub fn report_md(
             );
             continue;
         }
-        let mut cols: Vec<(String, Vec<f64>)> = p.composites.iter().enumerate().map(|(k, c)| (c.clone(), p.decomposed.column(k).to_vec())).collect();
+        let mut cols: Vec<(String, Vec<f64>)> =
+            p.composites.iter().enumerate().map(|(k, c)| (c.clone(), p.decomposed.column(k).to_vec())).collect();
         cols.push(("all".into(), p.all_decomposed()));
         for (c, v) in cols {
             let k = v.iter().filter(|&&x| x == 1.0).count();
@@ -204,7 +214,10 @@ pub fn report_md(
         let mut rows: Vec<(String, Vec<f64>)> = Vec::new();
         let cyc = |c: Option<u32>| c.map_or(f64::NAN, |c| c as f64);
         for t in &g.exp.elemental {
-            rows.push((format!("gating divergence {} (cycle)", t.name), p.timing.iter().map(|x| cyc(x.divergence.get(&t.name).copied().flatten())).collect()));
+            rows.push((
+                format!("gating divergence {} (cycle)", t.name),
+                p.timing.iter().map(|x| cyc(x.divergence.get(&t.name).copied().flatten())).collect(),
+            ));
         }
         for c in &p.composites {
             rows.push((
@@ -228,7 +241,16 @@ pub fn report_md(
             let est = estimate(&v, cell_seed(&[&g.name, &name]));
             let digits = if name.starts_with("success") || name.starts_with("drop") { f3 } else { f1 };
             let ci = if est.n > 0 { format!("[{}, {}]", digits(est.ci_median.lo), digits(est.ci_median.hi)) } else { "n/a".into() };
-            let _ = writeln!(w, "| {} | {name} | {} of {} | {} | {ci} | {}–{} |", g.name, est.n, est.of, digits(est.median), digits(est.min), digits(est.max));
+            let _ = writeln!(
+                w,
+                "| {} | {name} | {} of {} | {} | {ci} | {}–{} |",
+                g.name,
+                est.n,
+                est.of,
+                digits(est.median),
+                digits(est.min),
+                digits(est.max)
+            );
         }
     }
     let _ = writeln!(w);

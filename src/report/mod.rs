@@ -108,11 +108,14 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         ..Default::default()
     };
     for (name, group) in &plotted {
-        if figures::gating_rows(group).is_empty() || group[0].manifest.experiment.learner.architecture == crate::learner::Architecture::Monolithic {
+        if figures::gating_rows(group).is_empty()
+            || group[0].manifest.experiment.learner.architecture == crate::learner::Architecture::Monolithic
+        {
             continue;
         }
         let rows = figures::gating_rows(group).len().div_ceil(3) as u32;
-        figs.fig5.push((name.clone(), figure(&format!("fig5_gating_{name}.png"), (1500, 300 * rows), &|root| figures::figure_5(root, group))?));
+        figs.fig5
+            .push((name.clone(), figure(&format!("fig5_gating_{name}.png"), (1500, 300 * rows), &|root| figures::figure_5(root, group))?));
     }
 
     // Figures 7 and 8 from each variant's chosen checkpoint.
@@ -123,7 +126,8 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
     arrays.extend(write_claims(out, &claims)?);
     let mut evaluator = Evaluator::new(options.backend)?;
     for (g, _) in &evidence {
-        let chosen = g.finished.iter().find(|r| options.seed.is_none_or(|s| r.manifest.seed == s) && r.dir.join("checkpoint.bin").is_file());
+        let chosen =
+            g.finished.iter().find(|r| options.seed.is_none_or(|s| r.manifest.seed == s) && r.dir.join("checkpoint.bin").is_file());
         let Some(run) = chosen else {
             let why = match options.seed {
                 Some(s) => format!("no finished run of seed {s} with a checkpoint"),
@@ -138,17 +142,29 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         let s = surfaces::surface(run, &learner, &mut evaluator, options.grid)?;
         let cols = s.modules.len().min(4) as u32;
         let rows = s.modules.len().div_ceil(4) as u32;
-        let title = format!("Figure 7 — {}, seed {seed}: Q-network of joint 2, action Δθ2 = {} rad, at dθ1/dt = dθ2/dt = {} rad/s", g.name, s.action.1, surfaces::VELOCITY);
-        let f7 = figure(&format!("fig7_q_{}_seed{seed}.png", g.name), (420 * cols + 110, 400 * rows + 50), &|root| surfaces::figure_7(root, run, &s, &title))?;
+        let title = format!(
+            "Figure 7 — {}, seed {seed}: Q-network of joint 2, action Δθ2 = {} rad, at dθ1/dt = dθ2/dt = {} rad/s",
+            g.name,
+            s.action.1,
+            surfaces::VELOCITY
+        );
+        let f7 = figure(&format!("fig7_q_{}_seed{seed}.png", g.name), (420 * cols + 110, 400 * rows + 50), &|root| {
+            surfaces::figure_7(root, run, &s, &title)
+        })?;
         let path = data.join(format!("fig7_{}_seed{seed}.npy", g.name));
         export::npy(&path, &s.values)?;
         arrays.push(path);
         figs.fig7.push((g.name.clone(), Ok((f7, seed))));
         figs.fig7_action.push((g.name.clone(), s.action.1));
         let t = surfaces::trajectories(run, &learner, options.starts)?;
-        let title = format!("Figure 8 — {}, seed {seed}: greedy trajectories from the first {} held-out starts of each task", g.name, options.starts);
+        let title = format!(
+            "Figure 8 — {}, seed {seed}: greedy trajectories from the first {} held-out starts of each task",
+            g.name, options.starts
+        );
         let rows = t.tasks.len().div_ceil(3) as u32;
-        let f8 = figure(&format!("fig8_trajectories_{}_seed{seed}.png", g.name), (1500, 500 * rows + 50), &|root| surfaces::figure_8(root, run, &t, &title))?;
+        let f8 = figure(&format!("fig8_trajectories_{}_seed{seed}.png", g.name), (1500, 500 * rows + 50), &|root| {
+            surfaces::figure_8(root, run, &t, &title)
+        })?;
         let path = data.join(format!("fig8_{}_seed{seed}.npy", g.name));
         export::npy(&path, &t.array())?;
         arrays.push(path);

@@ -47,27 +47,35 @@ pub struct Surface {
 /// ranges, for every module of `learner`, the panels ordered as in Figure 5.
 pub fn surface(run: &RunData, learner: &Learner, evaluator: &mut Evaluator, n: usize) -> Result<Surface, ReportError> {
     let exp = &run.manifest.experiment;
-    let action = (0..exp.actions.len()).min_by(|&a, &b| (exp.actions[a] - ACTION).abs().total_cmp(&(exp.actions[b] - ACTION).abs())).expect("11 actions");
+    let action = (0..exp.actions.len())
+        .min_by(|&a, &b| (exp.actions[a] - ACTION).abs().total_cmp(&(exp.actions[b] - ACTION).abs()))
+        .expect("11 actions");
     let [lo1, hi1] = exp.world.theta1_range;
     let [lo2, hi2] = exp.world.theta2_range;
     let theta1: Vec<f64> = (0..n).map(|i| lo1 + (hi1 - lo1) * (i as f64 + 0.5) / n as f64).collect();
     let theta2: Vec<f64> = (0..n).map(|j| lo2 + (hi2 - lo2) * (j as f64 + 0.5) / n as f64).collect();
-    let states: Vec<[f32; 4]> = theta1.iter().flat_map(|&a| theta2.iter().map(move |&b| [a as f32, VELOCITY, b as f32, VELOCITY])).collect();
+    let states: Vec<[f32; 4]> =
+        theta1.iter().flat_map(|&a| theta2.iter().map(move |&b| [a as f32, VELOCITY, b as f32, VELOCITY])).collect();
     let q = evaluator.q_values(exp, learner, &states)?;
     let m = learner.q.modules();
     let modules: Vec<(usize, String)> = if learner.monolithic() {
         (0..m).map(|k| (k, format!("module {}", k + 1))).collect()
     } else {
-        run.module_order().into_iter().map(|(k, label)| (k - 1, if label.starts_with("module ") { label } else { format!("{label} (module {k})") })).collect()
+        run.module_order()
+            .into_iter()
+            .map(|(k, label)| (k - 1, if label.starts_with("module ") { label } else { format!("{label} (module {k})") }))
+            .collect()
     };
     let stride = crate::cmac::OUT_STRIDE;
-    let values = Array3::from_shape_fn((modules.len(), n, n), |(p, i, j)| q[(((i * n + j) * m + modules[p].0) * 2 + 1) * stride + action] as f64);
+    let values =
+        Array3::from_shape_fn((modules.len(), n, n), |(p, i, j)| q[(((i * n + j) * m + modules[p].0) * 2 + 1) * stride + action] as f64);
     Ok(Surface { modules, theta1, theta2, values, action: (action, exp.actions[action]) })
 }
 
 /// A perceptual colour map (viridis, by its five key colours, linear between them).
 fn colour(t: f64) -> RGBColor {
-    const KEYS: [(f64, f64, f64); 5] = [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    const KEYS: [(f64, f64, f64); 5] =
+        [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
     let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * 4.0;
     let k = (t.floor() as usize).min(3);
     let f = t - k as f64;
@@ -114,14 +122,23 @@ pub fn figure_7(root: Canvas, run: &RunData, s: &Surface, title: &str) -> Result
                 chart.draw_series(std::iter::once(Cross::new((a, b), 7, WHITE.stroke_width(4)))).map_err(e)?;
                 chart.draw_series(std::iter::once(Cross::new((a, b), 6, c.stroke_width(2)))).map_err(e)?;
                 chart
-                    .draw_series(std::iter::once(Text::new(format!("D{}", k + 1), (a + 0.08, b + 0.08), ("sans-serif", 13).into_font().color(&WHITE))))
+                    .draw_series(std::iter::once(Text::new(
+                        format!("D{}", k + 1),
+                        (a + 0.08, b + 0.08),
+                        ("sans-serif", 13).into_font().color(&WHITE),
+                    )))
                     .map_err(e)?;
             }
         }
     }
     // The colour bar.
-    let mut c =
-        ChartBuilder::on(&bar).margin(10).margin_top(40).margin_bottom(40).y_label_area_size(60).build_cartesian_2d(0.0..1.0, lo..lo + span).map_err(e)?;
+    let mut c = ChartBuilder::on(&bar)
+        .margin(10)
+        .margin_top(40)
+        .margin_bottom(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, lo..lo + span)
+        .map_err(e)?;
     c.configure_mesh()
         .disable_x_axis()
         .disable_x_mesh()
@@ -171,7 +188,9 @@ impl Trajectories {
     pub fn array(&self) -> Array4<f32> {
         let starts = self.states.iter().map(Vec::len).max().unwrap_or(0);
         let steps = self.states.iter().flatten().map(Vec::len).max().unwrap_or(0);
-        Array4::from_shape_fn((self.tasks.len(), starts, steps, 4), |(t, s, k, c)| self.states[t].get(s).and_then(|v| v.get(k)).map_or(f32::NAN, |z| z[c]))
+        Array4::from_shape_fn((self.tasks.len(), starts, steps, 4), |(t, s, k, c)| {
+            self.states[t].get(s).and_then(|v| v.get(k)).map_or(f32::NAN, |z| z[c])
+        })
     }
 }
 
@@ -191,7 +210,11 @@ pub fn figure_8(root: Canvas, run: &RunData, t: &Trajectories, title: &str) -> R
     let trail = [RGBColor(230, 85, 13), RGBColor(49, 130, 189), RGBColor(117, 107, 177), RGBColor(49, 163, 84)];
     for (k, area) in panels.iter().enumerate().take(t.tasks.len()) {
         let caption = format!("({}) {}: {} of {} reached", (b'a' + k as u8) as char, t.tasks[k], t.successes[k], t.states[k].len());
-        let mut chart = ChartBuilder::on(area).caption(caption, ("sans-serif", 16)).margin(6).build_cartesian_2d(-reach..reach, -reach..reach).map_err(e)?;
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 16))
+            .margin(6)
+            .build_cartesian_2d(-reach..reach, -reach..reach)
+            .map_err(e)?;
         scene(&mut chart, arm, &exp.world, false)?;
         for (s, states) in t.states[k].iter().enumerate() {
             let c = trail[s % trail.len()];

@@ -120,7 +120,8 @@ impl SeedTable {
     /// Per seed, the mean greedy success over the tasks `names` (empty when the table has
     /// none of them).
     pub fn mean_greedy(&self, names: &[&str]) -> Vec<f64> {
-        let cols: Vec<Vec<f64>> = names.iter().filter(|n| self.has(&format!("greedy_{n}"))).map(|n| self.get(&format!("greedy_{n}"))).collect();
+        let cols: Vec<Vec<f64>> =
+            names.iter().filter(|n| self.has(&format!("greedy_{n}"))).map(|n| self.get(&format!("greedy_{n}"))).collect();
         if cols.is_empty() {
             return Vec::new();
         }
@@ -147,7 +148,9 @@ impl SeedTable {
     /// seed has).
     pub fn median_phase1(&self) -> Vec<f64> {
         let n = self.phase1_rates.iter().map(Vec::len).min().unwrap_or(0);
-        (0..n).map(|c| crate::stats::median(&super::evidence::finite(&self.phase1_rates.iter().map(|r| r[c]).collect::<Vec<_>>()))).collect()
+        (0..n)
+            .map(|c| crate::stats::median(&super::evidence::finite(&self.phase1_rates.iter().map(|r| r[c]).collect::<Vec<_>>())))
+            .collect()
     }
 }
 
@@ -206,7 +209,9 @@ fn records(dir: &Path, name: &str) -> Result<(String, Vec<csv::StringRecord>, cs
 fn columns(shown: &str, header: &csv::StringRecord, names: &[&str]) -> Result<Vec<usize>, TableError> {
     names
         .iter()
-        .map(|n| header.iter().position(|h| h == *n).ok_or_else(|| TableError { path: shown.into(), message: format!("has no `{n}` column") }))
+        .map(|n| {
+            header.iter().position(|h| h == *n).ok_or_else(|| TableError { path: shown.into(), message: format!("has no `{n}` column") })
+        })
         .collect()
 }
 
@@ -257,7 +262,9 @@ pub fn read(dir: &Path) -> Result<Vec<SeedTable>, TableError> {
         let v = if value.is_empty() {
             f64::NAN
         } else {
-            value.parse().map_err(|_| TableError { path: shown.clone(), message: format!("line {}: `{value}` is not a number", line + 2) })?
+            value
+                .parse()
+                .map_err(|_| TableError { path: shown.clone(), message: format!("line {}: `{value}` is not a number", line + 2) })?
         };
         t.push(i, &r[c[2]], v);
     }

@@ -90,7 +90,8 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, arm: &ArmParams, world
 }
 
 /// The chart type of the world's pictures: metres on both axes.
-pub type WorldChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+pub type WorldChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
 
 /// A polygon approximating the circle of centre `c` and radius `r`.
 fn circle(c: [f64; 2], r: f64) -> Vec<(f64, f64)> {
@@ -135,7 +136,9 @@ pub fn scene<DB: DrawingBackend>(chart: &mut WorldChart<DB>, arm: &ArmParams, wo
     }
     // Obstacles, drawn to scale.
     let obstacle = RGBColor(214, 39, 40);
-    let drawn = chart.draw_series(world.circles.iter().map(|c| Polygon::new(circle(c.center, c.radius), obstacle.mix(0.75).filled()))).map_err(e)?;
+    let drawn = chart
+        .draw_series(world.circles.iter().map(|c| Polygon::new(circle(c.center, c.radius), obstacle.mix(0.75).filled())))
+        .map_err(e)?;
     if legend {
         drawn.label("obstacle").legend(move |(x, y)| Circle::new((x + 10, y), 6, obstacle.filled()));
     }

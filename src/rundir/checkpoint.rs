@@ -91,7 +91,9 @@ pub fn decode(bytes: &[u8], exp: &Experiment) -> Result<(Run, Vec<CycleMetrics>)
         let q = QTable::from_changes(header.modules, exp.learner.init_weight as f64, &mut weight_stream(header.state.seed), weights)
             .ok_or("weights truncated or of the wrong size")?;
         if Some(q.crc32()) != header.q_crc {
-            return Err("the weights do not rebuild from the seed's initial ones: the checkpoint is of another seed or initial weight range".into());
+            return Err(
+                "the weights do not rebuild from the seed's initial ones: the checkpoint is of another seed or initial weight range".into(),
+            );
         }
         q
     } else {

@@ -122,7 +122,10 @@ impl RunDir {
     pub fn create(path: &Path) -> Result<Self, OutputError> {
         let dir = RunDir { path: path.to_path_buf() };
         if dir.file("manifest.json").exists() {
-            return Err(OutputError::Invalid { path: shown_path(path), message: "already holds a run (manifest.json); choose another --out".into() });
+            return Err(OutputError::Invalid {
+                path: shown_path(path),
+                message: "already holds a run (manifest.json); choose another --out".into(),
+            });
         }
         std::fs::create_dir_all(path).map_err(|e| OutputError::Write { path: shown_path(path), source: e })?;
         Ok(dir)
@@ -171,7 +174,8 @@ impl RunDir {
     /// `metrics.csv` as columns.
     pub fn read_metrics(&self) -> Result<MetricsTable, OutputError> {
         let text = self.read_text("metrics.csv")?;
-        crate::engine::metrics::parse_csv(&text).map_err(|message| OutputError::Invalid { path: shown_path(&self.file("metrics.csv")), message })
+        crate::engine::metrics::parse_csv(&text)
+            .map_err(|message| OutputError::Invalid { path: shown_path(&self.file("metrics.csv")), message })
     }
 
     /// After a cycle (what `train` and `sweep` both do): every `every` cycles, at the run's

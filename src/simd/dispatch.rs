@@ -78,9 +78,12 @@ impl std::str::FromStr for Choice {
     fn from_str(s: &str) -> Result<Choice, String> {
         let known = || Choice::available().iter().map(Choice::to_string).collect::<Vec<_>>().join(", ");
         let (isa, lanes) = s.rsplit_once('x').ok_or_else(|| format!("{s:?} is not <isa>x<lanes> (this CPU: {})", known()))?;
-        let isa =
-            [Isa::Generic, Isa::Avx2, Isa::Avx512].into_iter().find(|i| i.name() == isa).ok_or_else(|| format!("{isa:?} is not generic, avx2 or avx512"))?;
-        let lanes: usize = lanes.parse().ok().filter(|l| LANE_WIDTHS.contains(l)).ok_or_else(|| format!("{lanes:?} lanes: the kernels have 8 or 16"))?;
+        let isa = [Isa::Generic, Isa::Avx2, Isa::Avx512]
+            .into_iter()
+            .find(|i| i.name() == isa)
+            .ok_or_else(|| format!("{isa:?} is not generic, avx2 or avx512"))?;
+        let lanes: usize =
+            lanes.parse().ok().filter(|l| LANE_WIDTHS.contains(l)).ok_or_else(|| format!("{lanes:?} lanes: the kernels have 8 or 16"))?;
         let choice = Choice { isa, lanes };
         if !Isa::available().contains(&isa) {
             return Err(format!("{choice}: this CPU lacks {} (it can run {})", isa.name(), known()));

@@ -178,7 +178,9 @@ impl<const N: usize> F32s<N> {
 /// (`zmm::Zmm`, private to the crate). Every operation is the exactly rounded IEEE one, lane by lane, and the
 /// comparisons are ordered (false where a lane is NaN, like Rust's `<`), so every
 /// implementation gives the same bits.
-pub trait Lanes<const N: usize>: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
+pub trait Lanes<const N: usize>:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+{
     type Mask: LaneMask<N>;
     fn splat(v: f32) -> Self;
     fn from_array(a: [f32; N]) -> Self;
@@ -404,7 +406,10 @@ pub fn exp(x: f32) -> f32 {
     let t = x * std::f32::consts::LOG2_E + MAGIC;
     let n = t - MAGIC;
     let r = (x - n * LN2_HI) - n * LN2_LO;
-    let p = (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r + 1.666_666_5e-1) * r + 5.000_000_1e-1) * (r * r) + r + 1.0;
+    let p = (((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r + 1.666_666_5e-1) * r + 5.000_000_1e-1)
+        * (r * r)
+        + r
+        + 1.0;
     // 2^n for n in [−126, 127]; n = −127 (x near −87.3) needs two factors.
     let n = (t.to_bits() as i32 - MAGIC.to_bits() as i32).clamp(-126, 127);
     let scale = f32::from_bits(((n + 127) as u32) << 23);
@@ -427,7 +432,8 @@ impl<const N: usize> F32s<N> {
         let n = t - F32s::splat(MAGIC);
         let r = (x - n * F32s::splat(0.693_359_4)) - n * F32s::splat(-2.121_944_4e-4);
         let c = |v: f32| F32s::splat(v);
-        let p = (((((c(1.987_569_1e-4) * r + c(1.398_199_9e-3)) * r + c(8.333_452e-3)) * r + c(4.166_579_6e-2)) * r + c(1.666_666_5e-1)) * r
+        let p = (((((c(1.987_569_1e-4) * r + c(1.398_199_9e-3)) * r + c(8.333_452e-3)) * r + c(4.166_579_6e-2)) * r + c(1.666_666_5e-1))
+            * r
             + c(5.000_000_1e-1))
             * (r * r)
             + r
@@ -482,7 +488,8 @@ mod tests {
 
     #[test]
     fn lane_exp_equals_scalar_exp_bit_for_bit() {
-        let mut specials = vec![f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, -0.0, 88.72, 88.73, -87.33, -87.34, 1e-30, -1e-30, -1e3, f32::MIN];
+        let mut specials =
+            vec![f32::NAN, f32::INFINITY, -f32::INFINITY, 0.0, -0.0, 88.72, 88.73, -87.33, -87.34, 1e-30, -1e-30, -1e3, f32::MIN];
         specials.extend([(-87.33f32).next_down(), (-87.33f32).next_up(), (88.72f32).next_up()]);
         specials.extend((0..200_000).map(|k| -100.0 + 200.0 * k as f32 / 200_000.0));
         for chunk in specials.chunks(W) {

@@ -39,15 +39,18 @@ impl Floor {
     /// `names` and ran `steps` agent steps in it, in `wall` seconds with `timing`. None
     /// when no learner ran a step.
     pub fn of(names: &[Vec<String>], steps: &[Vec<u64>], timing: &Timing, wall: f64) -> Option<Floor> {
-        let (e, i) = (0..steps.len()).flat_map(|e| (0..steps[e].len()).map(move |i| (e, i))).max_by_key(|&(e, i)| (steps[e][i], std::cmp::Reverse((e, i))))?;
+        let (e, i) = (0..steps.len())
+            .flat_map(|e| (0..steps[e].len()).map(move |i| (e, i)))
+            .max_by_key(|&(e, i)| (steps[e][i], std::cmp::Reverse((e, i))))?;
         if steps[e][i] == 0 {
             return None;
         }
         let own = timing.alone[e][i];
         let rate = |a: crate::engine::Alone| (a.steps > 0 && a.seconds > 0.0).then(|| a.steps as f64 / a.seconds);
-        let pooled = timing.alone[e]
-            .iter()
-            .fold(crate::engine::Alone::default(), |acc, a| crate::engine::Alone { seconds: acc.seconds + a.seconds, steps: acc.steps + a.steps });
+        let pooled = timing.alone[e].iter().fold(crate::engine::Alone::default(), |acc, a| crate::engine::Alone {
+            seconds: acc.seconds + a.seconds,
+            steps: acc.steps + a.steps,
+        });
         let lone_seconds = rate(own).or_else(|| rate(pooled)).map(|r| steps[e][i] as f64 / r);
         let threads = timing.threads.max(1);
         let shared = timing.cpu_seconds / threads as f64;
@@ -76,7 +79,8 @@ impl Floor {
             Some(l) => format!("{} at the speed it ran alone", secs(l)),
             None => "its speed alone unknown (no learner of its variant ran alone)".into(),
         };
-        let speed = if self.alone_seconds > 0.0 { format!(", {:.0} steps/s", self.alone_steps as f64 / self.alone_seconds) } else { String::new() };
+        let speed =
+            if self.alone_seconds > 0.0 { format!(", {:.0} steps/s", self.alone_steps as f64 / self.alone_seconds) } else { String::new() };
         format!(
             "floor: the longest learner, {}, ran {} steps ({} alone in its group in {}{speed}): {lone}; the work, {} CPU ({} busy wall) over {} threads, {}; \
              the wall, {}, is {:.2}× the larger",
@@ -148,6 +152,7 @@ mod tests {
         assert_eq!(f.lone_seconds, None);
         assert_eq!(f.bound_seconds, 1.0);
         assert!(f.line().contains("unknown"));
-        assert!(Floor::of(&names, &[vec![0, 0], vec![0]], &timing(vec![vec![Alone::default(); 2], vec![Alone::default()]], 0.0, 1), 1.0).is_none());
+        assert!(Floor::of(&names, &[vec![0, 0], vec![0]], &timing(vec![vec![Alone::default(); 2], vec![Alone::default()]], 0.0, 1), 1.0)
+            .is_none());
     }
 }

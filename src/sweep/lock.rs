@@ -32,7 +32,11 @@ impl DirLock {
 
 /// This machine's name (Linux), or "unknown".
 pub fn host() -> String {
-    std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).ok().filter(|h| !h.is_empty()).unwrap_or_else(|| "unknown".into())
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .ok()
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "unknown".into())
 }
 
 /// Takes the lock of `dir` (which must exist), or says who holds it; [`DirLock::claim`]

@@ -136,7 +136,12 @@ impl Plan {
             )));
         }
         let last = request.first_seed.checked_add(request.seeds - 1).ok_or_else(|| {
-            SweepError::Request(format!("--first-seed {} + --seeds {} runs past the largest seed {}", request.first_seed, request.seeds, u64::MAX))
+            SweepError::Request(format!(
+                "--first-seed {} + --seeds {} runs past the largest seed {}",
+                request.first_seed,
+                request.seeds,
+                u64::MAX
+            ))
         })?;
         let experiments = variants
             .iter()
@@ -155,7 +160,8 @@ impl Plan {
     pub fn from_job_file(path: &std::path::Path, shard: Option<Shard>) -> Result<Plan, SweepError> {
         let shown = crate::rundir::shown_path(path);
         let invalid = |message: String| SweepError::Output(crate::rundir::OutputError::Invalid { path: shown.clone(), message });
-        let text = std::fs::read_to_string(path).map_err(|e| SweepError::Output(crate::rundir::OutputError::Read { path: shown.clone(), source: e }))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SweepError::Output(crate::rundir::OutputError::Read { path: shown.clone(), source: e }))?;
         let whole: Plan = serde_json::from_str(&text).map_err(|e| invalid(e.to_string()))?;
         whole.check().map_err(invalid)?;
         if whole.shard.is_some() {
@@ -260,7 +266,12 @@ impl Plan {
         }
         for (a, b) in self.experiments.iter().zip(&asked.experiments) {
             if let Some((path, there, here)) = b.differences(a).into_iter().next() {
-                return format!("{}: {path} = {} there, {} asked", a.variant, crate::experiment::shown(&there), crate::experiment::shown(&here));
+                return format!(
+                    "{}: {path} = {} there, {} asked",
+                    a.variant,
+                    crate::experiment::shown(&there),
+                    crate::experiment::shown(&here)
+                );
             }
         }
         "the plans differ".into()

@@ -133,7 +133,14 @@ fn log_session(
 /// Runs (or, with `resume`, continues) the plan in `out`. When `stop` becomes true, each
 /// learner stops at the end of the cycle it is in, checkpointed there (a learner that had
 /// not begun a cycle keeps the checkpoint it had, or none), and the sweep ends.
-pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &AtomicBool, progress: impl FnMut(&Progress) + Send) -> Result<Finish, SweepError> {
+pub fn run(
+    plan: &Plan,
+    out: &Path,
+    resume: bool,
+    backend: Backend,
+    stop: &AtomicBool,
+    progress: impl FnMut(&Progress) + Send,
+) -> Result<Finish, SweepError> {
     let mut evaluator = Evaluator::new(backend)?;
     // A resume takes the lock before it reads anything, so that a live holder is named.
     let early = if resume && out.is_dir() { Some(lock::acquire(out)?) } else { None };
@@ -166,7 +173,8 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
                 }
                 checkpoint
             } else {
-                std::fs::create_dir_all(&dir.path).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(&dir.path), source: e })?;
+                std::fs::create_dir_all(&dir.path)
+                    .map_err(|e| OutputError::Write { path: crate::rundir::shown_path(&dir.path), source: e })?;
                 dir.write_json("manifest.json", &Manifest::new(exp, l.seed))?;
                 (Run::new(exp, l.seed), Vec::new())
             };
@@ -202,7 +210,12 @@ pub fn run(plan: &Plan, out: &Path, resume: bool, backend: Backend, stop: &Atomi
         let mut p = progress.lock().expect("no worker panics holding it");
         let (done, steps, report) = &mut *p;
         (*done, *steps) = (*done + 1, *steps + cycle_steps);
-        report(&Progress { learner_cycles_done: *done, learner_cycles: total, agent_steps: *steps, seconds: start.elapsed().as_secs_f64() });
+        report(&Progress {
+            learner_cycles_done: *done,
+            learner_cycles: total,
+            agent_steps: *steps,
+            seconds: start.elapsed().as_secs_f64(),
+        });
         Ok(())
     })?;
     let slots: Vec<Slot> = slots.into_iter().map(|s| s.into_inner().expect("no worker panicked holding it")).collect();

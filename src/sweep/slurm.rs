@@ -98,7 +98,10 @@ pub fn submit(script: &Path) -> Result<String, SweepError> {
     })?;
     if !o.status.success() {
         let err = String::from_utf8_lossy(&o.stderr);
-        return Err(SweepError::Request(format!("--submit: sbatch refused the job: {}", err.split_whitespace().collect::<Vec<_>>().join(" "))));
+        return Err(SweepError::Request(format!(
+            "--submit: sbatch refused the job: {}",
+            err.split_whitespace().collect::<Vec<_>>().join(" ")
+        )));
     }
     let id = String::from_utf8_lossy(&o.stdout).trim().split(';').next().unwrap_or("").to_string();
     if id.is_empty() {

@@ -43,7 +43,9 @@ pub fn status(dir: &Path) -> Result<(Vec<DirStatus>, Vec<String>), SweepError> {
             None => Ok(None),
             Some(m) => match m.plan.check() {
                 Ok(()) => Ok(Some(m.plan)),
-                Err(message) => Err(SweepError::Output(crate::rundir::OutputError::Invalid { path: shown_path(&d.join("manifest.json")), message })),
+                Err(message) => {
+                    Err(SweepError::Output(crate::rundir::OutputError::Invalid { path: shown_path(&d.join("manifest.json")), message }))
+                }
             },
         }
     };

@@ -56,7 +56,11 @@ fn simulate_prints_the_reference_trajectory_to_the_last_digit() {
 fn simulate_with_a_world_stops_at_the_first_event() {
     let dir = scratch("world");
     // Start just clear of joint 1's lower limit, moving towards it: a collision of link 1.
-    let case = write_case(&dir, "case.json", r#"{"initial": [0.85, -4.0, 0.0, 0.0], "commands": [[0, 0], [0, 0], [0, 0], [0, 0]], "world": true}"#);
+    let case = write_case(
+        &dir,
+        "case.json",
+        r#"{"initial": [0.85, -4.0, 0.0, 0.0], "commands": [[0, 0], [0, 0], [0, 0], [0, 0]], "world": true}"#,
+    );
     for precision in ["f64", "f32"] {
         let got = lines(&cqlarm(&["simulate", "--case", &case, "--precision", precision]));
         assert!(got.len() >= 2 && got.len() < 5, "{precision}: {} lines", got.len());
@@ -122,7 +126,11 @@ fn simulate_rejects_bad_cases_with_one_line_naming_the_problem() {
 #[test]
 fn simulate_reports_a_state_that_stops_being_finite() {
     let dir = scratch("nonfinite");
-    let case = write_case(&dir, "case.json", r#"{"arm": {"k1": [1e9, 1e9]}, "initial": [2, 0, 0.5, 0], "commands": [[0.4, 0.4], [0.4, 0.4], [0.4, 0.4]]}"#);
+    let case = write_case(
+        &dir,
+        "case.json",
+        r#"{"arm": {"k1": [1e9, 1e9]}, "initial": [2, 0, 0.5, 0], "commands": [[0.4, 0.4], [0.4, 0.4], [0.4, 0.4]]}"#,
+    );
     let out = cqlarm(&["simulate", "--case", &case]);
     assert!(!out.status.success());
     let got = lines(&out);
@@ -200,14 +208,29 @@ fn train_writes_a_complete_run_directory_and_eval_reads_it() {
     let o = tiny_train(&out, &["--set", "learner.alpha_q=0.06"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
-    assert_eq!(manifest["architecture"], serde_json::json!({"modules": 3, "cmacs": 66, "weights_per_cmac": 20736, "weights_total": 1368576}));
+    assert_eq!(
+        manifest["architecture"],
+        serde_json::json!({"modules": 3, "cmacs": 66, "weights_per_cmac": 20736, "weights_total": 1368576})
+    );
     assert_eq!(manifest["seed"], 5);
     assert_eq!(manifest["experiment"]["learner"]["alpha_q"], 0.06);
     assert_eq!(manifest["experiment"]["schedule"]["trials_per_cycle"], 60);
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), 4, "a header and one row per cycle");
-    for col in ["cycle", "phase", "trials", "successes", "collisions", "timeouts", "mean_steps", "successes_T1", "successes_C3", "s_C3_011_m3", "b_C1_001_j2"] {
+    for col in [
+        "cycle",
+        "phase",
+        "trials",
+        "successes",
+        "collisions",
+        "timeouts",
+        "mean_steps",
+        "successes_T1",
+        "successes_C3",
+        "s_C3_011_m3",
+        "b_C1_001_j2",
+    ] {
         assert!(rows[0].split(',').any(|c| c == col), "column {col}");
     }
     assert!(rows[3].starts_with("3,2,60,"));
@@ -292,8 +315,10 @@ fn report_draws_figures_for_a_folder_of_runs() {
     let numbers = |s: &str| -> Vec<f64> { s.split(',').map(|v| v.parse().unwrap()).collect() };
     for row in metrics.lines().skip(1) {
         let want = numbers(&row.split(',').take(8).collect::<Vec<_>>().join(","));
-        let line =
-            tidy.lines().find(|l| l.starts_with(&format!("baseline,2,{},", want[0]))).unwrap_or_else(|| panic!("cycle {} of seed 2 not in tidy.csv", want[0]));
+        let line = tidy
+            .lines()
+            .find(|l| l.starts_with(&format!("baseline,2,{},", want[0])))
+            .unwrap_or_else(|| panic!("cycle {} of seed 2 not in tidy.csv", want[0]));
         assert_eq!(numbers(line.split_once(',').unwrap().1.split_once(',').unwrap().1), want, "{line}");
     }
     // The gating array is relabelled: slot k of seed s is the module that serves T(k+1).
@@ -354,7 +379,8 @@ fn the_committed_claims_tables_are_what_their_data_judges() {
     }
     let records = cqlarm::report::judged(&root.join("experiments/records/report")).unwrap();
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    let quoted = readme.split("<!-- claims -->\n").nth(1).and_then(|r| r.split("<!-- /claims -->").next()).expect("README has a claims block");
+    let quoted =
+        readme.split("<!-- claims -->\n").nth(1).and_then(|r| r.split("<!-- /claims -->").next()).expect("README has a claims block");
     assert_eq!(quoted, cqlarm::report::markdown::claims_short(&records), "the README's claims table is not the records' (claims.md)");
 }
 
@@ -400,7 +426,12 @@ fn remaining_options_and_the_exit_code_contract() {
     assert_eq!(cqlarm(&["train", "--set", "learner.sigma=-1", "--quiet"]).status.code(), Some(1));
     // simulate --case - reads standard input, to the same lines as the file.
     let case = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/reach.json")).unwrap().replace("\"world.toml\"", "true");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(["simulate", "--case", "-"]).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cqlarm"))
+        .args(["simulate", "--case", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
     child.stdin.take().unwrap().write_all(case.as_bytes()).unwrap();
     let piped = child.wait_with_output().unwrap();
     assert!(piped.status.success());
@@ -408,8 +439,11 @@ fn remaining_options_and_the_exit_code_contract() {
     assert_eq!(piped.stdout, cqlarm(&["simulate", "--case", &file]).stdout);
     // A world file: a larger tolerance.
     let world = dir.join("wide.toml");
-    std::fs::write(&world, "tolerance = 0.08\ndestinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]]\n[[circles]]\ncenter = [-0.35, 0.75]\nradius = 0.12\n")
-        .unwrap();
+    std::fs::write(
+        &world,
+        "tolerance = 0.08\ndestinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]]\n[[circles]]\ncenter = [-0.35, 0.75]\nradius = 0.12\n",
+    )
+    .unwrap();
     let o = cqlarm(&["world", "--world", world.to_str().unwrap()]);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("wide.toml"));
     let run = dir.join("run");
@@ -457,7 +491,16 @@ fn remaining_options_and_the_exit_code_contract() {
             && sweep.join("baseline/seed-42/summary.json").is_file()
             && !sweep.join("baseline/seed-0").exists()
     );
-    let e = one_line_failure(&cqlarm(&["sweep", "--seeds", "2", "--first-seed", "18446744073709551615", "--quiet", "--out", dir.join("s2").to_str().unwrap()]));
+    let e = one_line_failure(&cqlarm(&[
+        "sweep",
+        "--seeds",
+        "2",
+        "--first-seed",
+        "18446744073709551615",
+        "--quiet",
+        "--out",
+        dir.join("s2").to_str().unwrap(),
+    ]));
     assert!(e.contains("first-seed"), "{e}");
 }
 
@@ -482,7 +525,10 @@ fn cqlarm_simd_sets_the_choice_and_a_bad_value_is_refused_in_one_line() {
     assert!(set.status.success(), "{}", String::from_utf8_lossy(&set.stderr));
     let text = String::from_utf8(set.stdout).unwrap();
     // The choice as set, and the width-1 bound measured for it.
-    assert!(text.lines().any(|l| l.starts_with("simd: genericx16 (CQLARM_SIMD; up to ") && l.ends_with(" lanes in use run alone)")), "{text}");
+    assert!(
+        text.lines().any(|l| l.starts_with("simd: genericx16 (CQLARM_SIMD; up to ") && l.ends_with(" lanes in use run alone)")),
+        "{text}"
+    );
     assert!(!out.join("sweep").exists(), "a dry run writes nothing");
     let measured = String::from_utf8(run(None).stdout).unwrap();
     let line = measured.lines().find(|l| l.starts_with("simd: ")).expect("a simd line");

@@ -17,7 +17,10 @@ fn kinetic(p: &ArmParams, q: [f64; 2], qd: [f64; 2]) -> f64 {
     // Centre of mass 1 at lc1 (sin a, −cos a); 2 at l1 (sin a, −cos a) + lc2 (sin b, −cos b).
     let v1 = [p.lc1 * a.cos() * wa, p.lc1 * a.sin() * wa];
     let v2 = [p.l1 * a.cos() * wa + p.lc2 * b.cos() * wb, p.l1 * a.sin() * wa + p.lc2 * b.sin() * wb];
-    0.5 * p.m1 * (v1[0] * v1[0] + v1[1] * v1[1]) + 0.5 * p.i1 * wa * wa + 0.5 * p.m2 * (v2[0] * v2[0] + v2[1] * v2[1]) + 0.5 * p.i2 * wb * wb
+    0.5 * p.m1 * (v1[0] * v1[0] + v1[1] * v1[1])
+        + 0.5 * p.i1 * wa * wa
+        + 0.5 * p.m2 * (v2[0] * v2[0] + v2[1] * v2[1])
+        + 0.5 * p.i2 * wb * wb
 }
 
 /// Potential energy: both masses at the heights of their centres, g along −y.
@@ -48,7 +51,10 @@ fn lagrange_acceleration(p: &ArmParams, q: [f64; 2], qd: [f64; 2], tau: [f64; 2]
     let dm: Vec<[[f64; 2]; 2]> = (0..2)
         .map(|k| {
             let (a, b) = (mass(p, shifted(k, h)), mass(p, shifted(k, -h)));
-            [[(a[0][0] - b[0][0]) / (2.0 * h), (a[0][1] - b[0][1]) / (2.0 * h)], [(a[1][0] - b[1][0]) / (2.0 * h), (a[1][1] - b[1][1]) / (2.0 * h)]]
+            [
+                [(a[0][0] - b[0][0]) / (2.0 * h), (a[0][1] - b[0][1]) / (2.0 * h)],
+                [(a[1][0] - b[1][0]) / (2.0 * h), (a[1][1] - b[1][1]) / (2.0 * h)],
+            ]
         })
         .collect();
     let grad_v: Vec<f64> = (0..2).map(|k| (potential(p, shifted(k, h)) - potential(p, shifted(k, -h))) / (2.0 * h)).collect();
@@ -149,7 +155,12 @@ fn a_held_set_point_settles_to_the_target_minus_the_gravity_sag() {
     let g1 = (arm.m1 * arm.lc1 + arm.m2 * arm.l1) * arm.g * a.sin() + arm.m2 * arm.lc2 * arm.g * b.sin();
     let g2 = arm.m2 * arm.lc2 * arm.g * b.sin();
     let sag = [target[0] - end[0], target[1] - end[2]];
-    assert!((sag[0] - g1 / arm.k1[0]).abs() < 1e-4 && (sag[1] - g2 / arm.k1[1]).abs() < 1e-4, "sag {sag:?} vs G/k1 ({}, {})", g1 / arm.k1[0], g2 / arm.k1[1]);
+    assert!(
+        (sag[0] - g1 / arm.k1[0]).abs() < 1e-4 && (sag[1] - g2 / arm.k1[1]).abs() < 1e-4,
+        "sag {sag:?} vs G/k1 ({}, {})",
+        g1 / arm.k1[0],
+        g2 / arm.k1[1]
+    );
     assert!(sag[0].abs() > 0.02 && sag[1].abs() > 0.02, "a visible sag on both joints here ({sag:?}), so the check means something");
 }
 
@@ -161,7 +172,8 @@ fn a_collision_wins_over_an_arrival_at_the_same_substep() {
     let arm = ArmParams::default();
     let z = [2.0, 0.0, 1.0, 0.0];
     let (_, p2) = cqlarm::arm::world::forward_kinematics(&arm, z[0], z[2]);
-    let world = World { destinations: [p2, [0.0, 0.75], [0.6, 0.25]], circles: vec![Circle { center: p2, radius: 0.01 }], ..World::default() };
+    let world =
+        World { destinations: [p2, [0.0, 0.75], [0.6, 0.25]], circles: vec![Circle { center: p2, radius: 0.01 }], ..World::default() };
     let r = control_period(&arm, Some(&world), &z, [0.0, 0.0], 0b001);
     assert_eq!((r.event, r.substeps), (Some(Event::Collision(Collision { link1: false, link2: true })), 1));
     let mut b = ArmBatch::new(1);

@@ -9,7 +9,8 @@ use std::time::{Duration, Instant};
 
 use crate::common::{cqlarm, ok, one_line_failure, read, scratch};
 
-const TINY: [&str; 10] = ["--scale", "quick", "--trials-per-cycle", "60", "--cycles-elemental", "2", "--cycles-composite", "1", "--eval-starts", "20"];
+const TINY: [&str; 10] =
+    ["--scale", "quick", "--trials-per-cycle", "60", "--cycles-elemental", "2", "--cycles-composite", "1", "--eval-starts", "20"];
 
 fn sweep(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["sweep", "--quiet", "--seeds", "1", "--out", out.to_str().unwrap()];
@@ -132,7 +133,8 @@ fn an_error_quoting_a_huge_value_is_cut_to_a_readable_line() {
     let dir = scratch("found", "long");
     let plan = dir.join("plan.toml");
     let huge = "x".repeat(10_000_000);
-    std::fs::write(&plan, format!("[[variant]]\nname = \"v\"\npreset = \"baseline\"\nset = {{ \"learner.sigma\" = \"{huge}\" }}\n")).unwrap();
+    std::fs::write(&plan, format!("[[variant]]\nname = \"v\"\npreset = \"baseline\"\nset = {{ \"learner.sigma\" = \"{huge}\" }}\n"))
+        .unwrap();
     let o = cqlarm(&["sweep", "--seeds", "1", "--plan", plan.to_str().unwrap(), "--dry-run", "--out", dir.join("s").to_str().unwrap()]);
     let line = one_line_failure(&o);
     assert!(line.len() < 2_000, "a {}-byte error line", line.len());

@@ -99,8 +99,10 @@ fn smoke(mut e: Experiment) {
 }
 
 const WORLD: &str = include_str!("../../cases/world.toml");
-const CASE: &str = r#"{"arm": {"l1": 0.5, "k1": [80, 15]}, "initial": [3.0, 0.0, 1.5, 0.0], "commands": [[0.4, 0.2], [0.0, -0.1]], "world": true}"#;
-const PLAN: &str = "[[variant]]\nname = \"a\"\npreset = \"six-modules\"\nset = { \"learner.sensor_noise\" = 0.05, \"world.tolerance\" = 0.07 }\n";
+const CASE: &str =
+    r#"{"arm": {"l1": 0.5, "k1": [80, 15]}, "initial": [3.0, 0.0, 1.5, 0.0], "commands": [[0.4, 0.2], [0.0, -0.1]], "world": true}"#;
+const PLAN: &str =
+    "[[variant]]\nname = \"a\"\npreset = \"six-modules\"\nset = { \"learner.sensor_noise\" = 0.05, \"world.tolerance\" = 0.07 }\n";
 
 /// Keys of `--set` worth hitting: every kind of field.
 const KEYS: &[&str] = &[
@@ -263,7 +265,19 @@ fn generated_command_lines_work_or_fail_with_one_line() {
     std::fs::write(dir.join("case.json"), CASE).unwrap();
     std::fs::write(dir.join("plan.toml"), PLAN).unwrap();
     std::fs::write(dir.join("empty"), "").unwrap();
-    let tiny = ["--scale", "quick", "--trials-per-cycle", "12", "--cycles-elemental", "1", "--cycles-composite", "1", "--eval-starts", "4", "--quiet"];
+    let tiny = [
+        "--scale",
+        "quick",
+        "--trials-per-cycle",
+        "12",
+        "--cycles-elemental",
+        "1",
+        "--cycles-composite",
+        "1",
+        "--eval-starts",
+        "4",
+        "--quiet",
+    ];
     let values = [
         "0",
         "1",
@@ -323,9 +337,19 @@ fn generated_command_lines_work_or_fail_with_one_line() {
         ];
         let own: &[&str] = match sub {
             "train" => &["--seed", "--ablation", "--set", "--set", "--world", "--arms"],
-            "sweep" => {
-                &["--first-seed", "--ablation", "--set", "--set", "--world", "--shard", "--threads", "--plan", "--resume", "--dry-run", "--checkpoint-every"]
-            }
+            "sweep" => &[
+                "--first-seed",
+                "--ablation",
+                "--set",
+                "--set",
+                "--world",
+                "--shard",
+                "--threads",
+                "--plan",
+                "--resume",
+                "--dry-run",
+                "--checkpoint-every",
+            ],
             "simulate" => &["--precision"],
             "world" => &["--world", "--png"],
             "eval" => &["--starts", "--backend"],

@@ -28,13 +28,23 @@ fn states(n: usize, seed: u64) -> Vec<[f32; 4]> {
     let mut rng = stream(seed, &[]);
     let mut out: Vec<[f32; 4]> = (0..n)
         .map(|_| {
-            [-0.3 + 6.9 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng), -3.4 + 6.8 * uniform(&mut rng), -14.0 + 28.0 * uniform(&mut rng)]
-                .map(|v| v as f32)
+            [
+                -0.3 + 6.9 * uniform(&mut rng),
+                -14.0 + 28.0 * uniform(&mut rng),
+                -3.4 + 6.8 * uniform(&mut rng),
+                -14.0 + 28.0 * uniform(&mut rng),
+            ]
+            .map(|v| v as f32)
         })
         .collect();
     // Exact edges: the joint limits (π/4, 7π/4; ±3π/4) and the velocity clamp.
     use std::f32::consts::FRAC_PI_4;
-    out.extend([[FRAC_PI_4, 10.0, -3.0 * FRAC_PI_4, -10.0], [7.0 * FRAC_PI_4, -10.0, 3.0 * FRAC_PI_4, 10.0], [100.0, 1e6, -100.0, -1e6], [0.0; 4]]);
+    out.extend([
+        [FRAC_PI_4, 10.0, -3.0 * FRAC_PI_4, -10.0],
+        [7.0 * FRAC_PI_4, -10.0, 3.0 * FRAC_PI_4, 10.0],
+        [100.0, 1e6, -100.0, -1e6],
+        [0.0; 4],
+    ]);
     out
 }
 
@@ -51,9 +61,16 @@ fn assert_agree(gpu: &[f32], cpu: &[f32], adapter: &str, what: &str) {
         let rel = (g as f64 - c as f64).abs() / (c.abs() as f64).max(1e-3);
         worst = worst.max(rel);
         assert!(rel <= 1e-5, "{what}: element {i}: GPU {g} vs CPU {c}");
-        assert!(!software || g.to_bits() == c.to_bits(), "{what} on the software adapter {adapter}: element {i}: GPU {g:e} vs CPU {c:e}, not bit for bit");
+        assert!(
+            !software || g.to_bits() == c.to_bits(),
+            "{what} on the software adapter {adapter}: element {i}: GPU {g:e} vs CPU {c:e}, not bit for bit"
+        );
     }
-    eprintln!("{what} on {adapter}: {} values, worst relative difference {worst:e}{}", gpu.len(), if software { ", every one bit for bit" } else { "" });
+    eprintln!(
+        "{what} on {adapter}: {} values, worst relative difference {worst:e}{}",
+        gpu.len(),
+        if software { ", every one bit for bit" } else { "" }
+    );
 }
 
 #[test]
@@ -86,7 +103,12 @@ fn gpu_q_values_agree_with_the_cpu_for_3_and_6_modules() {
             let i = (((modules - 1) * 2 + 1) * 4 + k) * cqlarm::cmac::CELLS + c as usize;
             gpu.update(&table, i..i + 1);
         }
-        assert_agree(&gpu.q_values(&xs[..500]).unwrap(), &cpu_q_values(&encoder, &table, &xs[..500]), gpu.adapter(), "after a partial upload");
+        assert_agree(
+            &gpu.q_values(&xs[..500]).unwrap(),
+            &cpu_q_values(&encoder, &table, &xs[..500]),
+            gpu.adapter(),
+            "after a partial upload",
+        );
     }
 }
 
@@ -121,12 +143,35 @@ fn eval_and_sweep_give_the_same_numbers_on_cpu_and_gpu() {
     }
     let cqlarm = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(args).output().unwrap();
     let dir = crate::common::scratch("gpu", "backends");
-    let tiny = ["--scale", "quick", "--trials-per-cycle", "100", "--cycles-elemental", "3", "--cycles-composite", "1", "--eval-starts", "60", "--quiet"];
+    let tiny = [
+        "--scale",
+        "quick",
+        "--trials-per-cycle",
+        "100",
+        "--cycles-elemental",
+        "3",
+        "--cycles-composite",
+        "1",
+        "--eval-starts",
+        "60",
+        "--quiet",
+    ];
     let mut results = Vec::new();
     for backend in ["cpu", "gpu"] {
         let out = dir.join(backend);
-        let mut args =
-            vec!["sweep", "--seeds", "2", "--ablation", "baseline", "--ablation", "six-modules", "--backend", backend, "--out", out.to_str().unwrap()];
+        let mut args = vec![
+            "sweep",
+            "--seeds",
+            "2",
+            "--ablation",
+            "baseline",
+            "--ablation",
+            "six-modules",
+            "--backend",
+            backend,
+            "--out",
+            out.to_str().unwrap(),
+        ];
         args.extend_from_slice(&tiny);
         let o = cqlarm(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -91,10 +91,14 @@ fn violations(files: &[(String, String)]) -> (usize, Vec<String>) {
         if first == "lib" || first == "main" {
             continue;
         }
-        let own = layer(&first).unwrap_or_else(|| panic!("src/{rel} belongs to module {first}, which is in no layer: add it to LAYERS and docs/design.md"));
+        let own = layer(&first)
+            .unwrap_or_else(|| panic!("src/{rel} belongs to module {first}, which is in no layer: add it to LAYERS and docs/design.md"));
         // Comments out, lines kept, so that offsets still give line numbers.
-        let code: String =
-            text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
+        let code: String = text
+            .lines()
+            .map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") })
+            .collect::<Vec<_>>()
+            .join("\n");
         for (used, at) in crate_paths(&code) {
             if used == first {
                 continue;
@@ -116,8 +120,10 @@ fn modules_import_only_from_lower_layers() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut paths = Vec::new();
     rust_files(&src, &mut paths);
-    let files: Vec<(String, String)> =
-        paths.iter().map(|p| (p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/"), std::fs::read_to_string(p).unwrap())).collect();
+    let files: Vec<(String, String)> = paths
+        .iter()
+        .map(|p| (p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/"), std::fs::read_to_string(p).unwrap()))
+        .collect();
     let (checked, found) = violations(&files);
     assert!(checked > 50, "only {checked} crate:: paths found: the scan is broken");
     assert!(found.is_empty(), "imports against the layer order:\n{}", found.join("\n"));
@@ -125,13 +131,19 @@ fn modules_import_only_from_lower_layers() {
 
 #[test]
 fn the_scan_refuses_an_upward_import_plain_or_grouped() {
-    assert_eq!(crate_paths("use crate::engine::Engine; let x = crate::rundir::write_atomic;"), vec![("engine".into(), 4), ("rundir".into(), 35)]);
-    let grouped: Vec<String> = crate_paths("use crate::{\n    arm::World,\n    cmac::{Encoder, QTable},\n    rng,\n};").into_iter().map(|(n, _)| n).collect();
+    assert_eq!(
+        crate_paths("use crate::engine::Engine; let x = crate::rundir::write_atomic;"),
+        vec![("engine".into(), 4), ("rundir".into(), 35)]
+    );
+    let grouped: Vec<String> =
+        crate_paths("use crate::{\n    arm::World,\n    cmac::{Encoder, QTable},\n    rng,\n};").into_iter().map(|(n, _)| n).collect();
     assert_eq!(grouped, ["arm", "cmac", "rng"]);
     // A file of `arm` (layer 1) that reaches `engine` (layer 7) through a grouped import on
     // its third line, and `simd` (layer 0) legitimately; a comment naming `report` is not code.
-    let files =
-        vec![("arm/mod.rs".to_string(), "//! uses crate::report in a comment only\nuse crate::{\n    engine::Engine,\n    simd::F32s,\n};\n".to_string())];
+    let files = vec![(
+        "arm/mod.rs".to_string(),
+        "//! uses crate::report in a comment only\nuse crate::{\n    engine::Engine,\n    simd::F32s,\n};\n".to_string(),
+    )];
     let (checked, found) = violations(&files);
     assert_eq!(checked, 2);
     assert_eq!(found, ["src/arm/mod.rs:3: arm (layer 1) uses engine (layer 7)"]);
@@ -152,13 +164,17 @@ fn submodule_of(rel: &str) -> Option<(String, String, bool)> {
 /// The edges between the submodules of each top-level module: (top, from, to) for every
 /// `super::<to>` (where super is `top`) and `crate::<top>::<to>` path in code.
 fn submodule_edges(files: &[(String, String)]) -> Vec<(String, String, String)> {
-    let siblings: std::collections::BTreeSet<(String, String)> = files.iter().filter_map(|(rel, _)| submodule_of(rel)).map(|(t, s, _)| (t, s)).collect();
+    let siblings: std::collections::BTreeSet<(String, String)> =
+        files.iter().filter_map(|(rel, _)| submodule_of(rel)).map(|(t, s, _)| (t, s)).collect();
     let ident = |s: &str| -> String { s.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect() };
     let mut edges = Vec::new();
     for (rel, text) in files {
         let Some((top, sub, super_is_top)) = submodule_of(rel) else { continue };
-        let code: String =
-            text.lines().map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") }).collect::<Vec<_>>().join("\n");
+        let code: String = text
+            .lines()
+            .map(|l| if l.trim_start().starts_with("//") { "" } else { l.split("//").next().unwrap_or("") })
+            .collect::<Vec<_>>()
+            .join("\n");
         let mut targets = Vec::new();
         if super_is_top {
             targets.extend(code.match_indices("super::").map(|(i, _)| ident(&code[i + "super::".len()..])));
@@ -221,8 +237,10 @@ fn submodules_use_one_another_without_a_circle() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut paths = Vec::new();
     rust_files(&src, &mut paths);
-    let files: Vec<(String, String)> =
-        paths.iter().map(|p| (p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/"), std::fs::read_to_string(p).unwrap())).collect();
+    let files: Vec<(String, String)> = paths
+        .iter()
+        .map(|p| (p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/"), std::fs::read_to_string(p).unwrap()))
+        .collect();
     let edges = submodule_edges(&files);
     assert!(edges.len() > 30, "only {} edges between submodules found: the scan is broken", edges.len());
     assert_eq!(a_cycle(&edges), None, "submodules in a circle");

@@ -227,7 +227,8 @@ fn cmac_step_touches_exactly_k_weights_and_moves_the_output_by_alpha_times_error
     let q0 = q.q(0, 1, &x, 3);
     q.learn(0, 1, &x, 3, 0.4, 0.25);
     close(q.q(0, 1, &x, 3), q0 as f64 + 0.4 * 0.25, "output after one step");
-    let changed = q.as_slice().iter().zip(before.as_slice()).map(|(a, b)| a.0.iter().zip(&b.0).filter(|(u, v)| u != v).count()).sum::<usize>();
+    let changed =
+        q.as_slice().iter().zip(before.as_slice()).map(|(a, b)| a.0.iter().zip(&b.0).filter(|(u, v)| u != v).count()).sum::<usize>();
     assert_eq!(changed, TILINGS);
 }
 
@@ -236,8 +237,13 @@ fn two_inputs_share_a_weight_iff_they_share_a_cell() {
     let e = Encoder::new([std::f64::consts::FRAC_PI_4, 7.0 * std::f64::consts::FRAC_PI_4], [-2.356, 2.356]).lanes();
     let mut rng = stream(6, &[]);
     for _ in 0..2000 {
-        let x =
-            [0.8 + 4.7 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng)].map(|v| v as f32);
+        let x = [
+            0.8 + 4.7 * uniform(&mut rng),
+            -5.0 + 10.0 * uniform(&mut rng),
+            -2.3 + 4.6 * uniform(&mut rng),
+            -5.0 + 10.0 * uniform(&mut rng),
+        ]
+        .map(|v| v as f32);
         // A neighbour at most one cell away along each input.
         let x2: [f32; 4] = std::array::from_fn(|d| x[d] + (uniform(&mut rng) as f32 - 0.5) * if d % 2 == 0 { 0.8 } else { 6.0 });
         let (cx, cy) = (e.cells_one(x), e.cells_one(x2));
@@ -271,7 +277,12 @@ fn simd_q_evaluation_equals_the_scalar_reference_bit_for_bit() {
     let q = QTable::random(6, 0.5, &mut rng);
     let e = Encoder::new([0.785, 5.498], [-2.356, 2.356]);
     for _ in 0..5000 {
-        let x = [-1.0 + 8.0 * uniform(&mut rng), -15.0 + 30.0 * uniform(&mut rng), -4.0 + 8.0 * uniform(&mut rng), -15.0 + 30.0 * uniform(&mut rng)];
+        let x = [
+            -1.0 + 8.0 * uniform(&mut rng),
+            -15.0 + 30.0 * uniform(&mut rng),
+            -4.0 + 8.0 * uniform(&mut rng),
+            -15.0 + 30.0 * uniform(&mut rng),
+        ];
         let cells = e.cells(&x);
         for m in 0..6 {
             for j in 0..2 {
@@ -291,8 +302,13 @@ fn lane_cmac_coding_equals_the_scalar_coding_bit_for_bit() {
     let mut rng = stream(13, &[]);
     let mut xs: Vec<[f32; 4]> = (0..20_003)
         .map(|_| {
-            [-2.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng), -5.0 + 10.0 * uniform(&mut rng), -20.0 + 40.0 * uniform(&mut rng)]
-                .map(|v| v as f32)
+            [
+                -2.0 + 10.0 * uniform(&mut rng),
+                -20.0 + 40.0 * uniform(&mut rng),
+                -5.0 + 10.0 * uniform(&mut rng),
+                -20.0 + 40.0 * uniform(&mut rng),
+            ]
+            .map(|v| v as f32)
         })
         .collect();
     // Cell edges exactly, and non-finite inputs.

@@ -43,7 +43,9 @@ fn lane_kernel_matches_f64_reference_over_40_periods() {
     let arms = 200;
     let mut batch = ArmBatch::new(arms);
     let mut exact: Vec<State> = (0..arms)
-        .map(|_| [0.8 + 4.7 * uniform(&mut rng), -2.0 + 4.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -2.0 + 4.0 * uniform(&mut rng)])
+        .map(|_| {
+            [0.8 + 4.7 * uniform(&mut rng), -2.0 + 4.0 * uniform(&mut rng), -2.3 + 4.6 * uniform(&mut rng), -2.0 + 4.0 * uniform(&mut rng)]
+        })
         .collect();
     for (i, z) in exact.iter().enumerate() {
         batch.set_state(i, z.map(|v| v as f32));
@@ -173,7 +175,10 @@ fn capsule_touching_a_half_plane_collides() {
     // A floor up to the elbow touches both capsules (the elbow belongs to each).
     assert_eq!(both(&arm, &floor(elbow_y - r + 1e-4), z, [0.0; 2], 0).0, collision(true, true));
     // A tilted wall x ≥ … given by an unnormalised normal, loaded from TOML.
-    let wall = World::from_toml("destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]]\n[[half_planes]]\nnormal = [-2.0, 0.0]\noffset = -1.7\n").unwrap();
+    let wall = World::from_toml(
+        "destinations = [[-0.55, 0.35], [0.0, 0.75], [0.6, 0.25]]\n[[half_planes]]\nnormal = [-2.0, 0.0]\noffset = -1.7\n",
+    )
+    .unwrap();
     // Solid region −x ≤ −0.85, i.e. x ≥ 0.85; the tip is at x = sin(1.0) ≈ 0.841 (+ r = 0.861).
     assert_eq!(both(&arm, &wall, z, [0.0; 2], 0).0, collision(false, true));
 }

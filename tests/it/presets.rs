@@ -16,9 +16,12 @@ fn promised(name: &str) -> Option<&'static [&'static str]> {
         "six-modules" => &["learner.modules"],
         "twelve-composites" => &["composite"],
         "noise" => &["learner.sensor_noise"],
-        "singh-rules" => {
-            &["learner.rules.q_skips_arrivals", "learner.rules.bias_only_at_arrivals", "learner.rules.phase2_freezes_q", "learner.rules.phase2_arrivals_only"]
-        }
+        "singh-rules" => &[
+            "learner.rules.q_skips_arrivals",
+            "learner.rules.bias_only_at_arrivals",
+            "learner.rules.phase2_freezes_q",
+            "learner.rules.phase2_arrivals_only",
+        ],
         "all-tasks" => &["schedule.phase1_tasks", "learner.rules.phase2_freezes_q", "learner.rules.phase2_arrivals_only"],
         "singh-all-tasks" => &[
             "schedule.phase1_tasks",
@@ -40,7 +43,8 @@ fn each_preset_changes_only_what_its_name_promises() {
     for scale in [Scale::Quick, Scale::Paper] {
         let base = Experiment::baseline(scale);
         for name in presets::names() {
-            let want: BTreeSet<&str> = promised(name).unwrap_or_else(|| panic!("preset {name} has no promise in this test: add one")).iter().copied().collect();
+            let want: BTreeSet<&str> =
+                promised(name).unwrap_or_else(|| panic!("preset {name} has no promise in this test: add one")).iter().copied().collect();
             let e = Experiment::preset(name, scale).unwrap();
             let got: BTreeSet<String> = e.differences(&base).into_iter().map(|(p, _, _)| p).collect();
             let got: BTreeSet<&str> = got.iter().map(String::as_str).collect();
@@ -53,7 +57,8 @@ fn scratch(name: &str) -> crate::common::Scratch {
     crate::common::scratch("presets", name)
 }
 
-const TINY: [&str; 10] = ["--scale", "quick", "--trials-per-cycle", "90", "--cycles-elemental", "2", "--cycles-composite", "2", "--eval-starts", "30"];
+const TINY: [&str; 10] =
+    ["--scale", "quick", "--trials-per-cycle", "90", "--cycles-elemental", "2", "--cycles-composite", "2", "--eval-starts", "30"];
 
 /// Property: each of the paper's comparison presets trains into a complete run directory, and
 /// its learner in a sweep (beside the others) is `train`'s byte for byte.

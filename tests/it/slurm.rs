@@ -77,7 +77,10 @@ fn a_job_array_with_a_requeued_task_equals_one_process() {
         let checkpointed = std::fs::read_dir(&shard1)
             .map(|d| {
                 d.flatten().any(|v| {
-                    v.path().is_dir() && std::fs::read_dir(v.path()).map(|s| s.flatten().any(|l| l.path().join("checkpoint.bin").is_file())).unwrap_or(false)
+                    v.path().is_dir()
+                        && std::fs::read_dir(v.path())
+                            .map(|s| s.flatten().any(|l| l.path().join("checkpoint.bin").is_file()))
+                            .unwrap_or(false)
                 })
             })
             .unwrap_or(false);

@@ -9,7 +9,8 @@
 //! relative for arguments above 0.5 (measured against mpmath: up to 9e-11).
 
 use cqlarm::stats::{
-    bootstrap_ci, fisher_exact, hedges_g, holm, iqm, mann_whitney, mean, median, quantile, rank_biserial, std_dev, welch, wilson, Interval, MwuMethod,
+    bootstrap_ci, fisher_exact, hedges_g, holm, iqm, mann_whitney, mean, median, quantile, rank_biserial, std_dev, welch, wilson, Interval,
+    MwuMethod,
 };
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -287,13 +288,14 @@ fn mann_whitney_normal_matches_scipy_with_ties() {
 fn mann_whitney_normal_matches_scipy_for_large_samples_without_ties() {
     // numpy default_rng(20240517): normal(0, 1, 30) and normal(0.6, 1, 25), rounded to 6 digits
     let mk = [
-        -1.109781, -1.128522, -0.604639, 0.312302, -1.708182, -0.200626, 0.93237, 0.726718, -1.374696, 0.730411, 0.039839, 1.030725, -0.158496, 0.696276,
-        -0.537024, 0.230443, 1.059772, 0.200922, 0.713522, 0.059116, 0.003506, 1.754398, 0.644338, 0.720433, 1.20868, -1.513604, 0.625702, 1.569635, 0.085067,
-        -1.182533,
+        -1.109781, -1.128522, -0.604639, 0.312302, -1.708182, -0.200626, 0.93237, 0.726718, -1.374696, 0.730411, 0.039839, 1.030725,
+        -0.158496, 0.696276, -0.537024, 0.230443, 1.059772, 0.200922, 0.713522, 0.059116, 0.003506, 1.754398, 0.644338, 0.720433, 1.20868,
+        -1.513604, 0.625702, 1.569635, 0.085067, -1.182533,
     ];
     let ml = [
-        0.384979, 1.276513, -0.386972, 2.357901, 0.243706, -1.107226, -0.433886, 0.026167, 0.371311, -0.073534, 0.090982, 1.335869, -1.004777, -0.129672,
-        1.490618, 2.133781, 1.219161, 1.090366, 0.369507, -0.183567, -0.08784, 0.28879, 0.677516, 0.460644, -0.561335,
+        0.384979, 1.276513, -0.386972, 2.357901, 0.243706, -1.107226, -0.433886, 0.026167, 0.371311, -0.073534, 0.090982, 1.335869,
+        -1.004777, -0.129672, 1.490618, 2.133781, 1.219161, 1.090366, 0.369507, -0.183567, -0.08784, 0.28879, 0.677516, 0.460644,
+        -0.561335,
     ];
     // mannwhitneyu(MK, ML, alternative="two-sided") -> U1=333.0, p=0.48300473986525083
     let r = mann_whitney(&mk, &ml);

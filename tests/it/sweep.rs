@@ -12,11 +12,24 @@ fn scratch(name: &str) -> crate::common::Scratch {
 }
 
 /// The schedule of these tests: 3 + 2 cycles of 120 trials, quick scale's rates.
-const TINY: [&str; 10] = ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "3", "--cycles-composite", "2", "--eval-starts", "40"];
+const TINY: [&str; 10] =
+    ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "3", "--cycles-composite", "2", "--eval-starts", "40"];
 
 /// A longer schedule for the kill-and-resume test: 8 + 2 cycles, a checkpoint every 2.
-const LONG: [&str; 12] =
-    ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "8", "--cycles-composite", "2", "--eval-starts", "40", "--checkpoint-every", "2"];
+const LONG: [&str; 12] = [
+    "--scale",
+    "quick",
+    "--trials-per-cycle",
+    "120",
+    "--cycles-elemental",
+    "8",
+    "--cycles-composite",
+    "2",
+    "--eval-starts",
+    "40",
+    "--checkpoint-every",
+    "2",
+];
 
 fn sweep_args<'a>(out: &'a Path, schedule: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec!["sweep", "--quiet", "--out", out.to_str().unwrap()];
@@ -78,7 +91,11 @@ fn a_sweep_states_the_floor_under_its_wall() {
     let many = dir.join("many");
     let out = sweep(&many, &["--seeds", "5", "--threads", "2"]);
     ok(&out);
-    assert!(String::from_utf8_lossy(&out.stderr).contains("floor: the longest learner"), "no floor line: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("floor: the longest learner"),
+        "no floor line: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let f = floor(&many);
     let steps: Vec<(String, u64)> = (0..5)
         .map(|s| {
@@ -92,7 +109,10 @@ fn a_sweep_states_the_floor_under_its_wall() {
     let x = |k: &str| f[k].as_f64().unwrap_or_else(|| panic!("no {k} in {f}"));
     assert!(x("alone_steps") <= x("steps"), "{f}");
     assert!(x("cpu_seconds") / x("threads") <= x("wall_seconds"), "{f}");
-    assert!(x("bound_seconds") >= x("cpu_seconds") / x("threads") && f["lone_seconds"].as_f64().is_none_or(|l| x("bound_seconds") >= l), "{f}");
+    assert!(
+        x("bound_seconds") >= x("cpu_seconds") / x("threads") && f["lone_seconds"].as_f64().is_none_or(|l| x("bound_seconds") >= l),
+        "{f}"
+    );
 
     let one = dir.join("one");
     ok(&sweep(&one, &["--seeds", "1", "--threads", "1"]));
@@ -251,7 +271,13 @@ fn shards_partition_the_learners() {
     seen.dedup();
     assert_eq!(seen.len(), 6);
     // report reads the shards' directories together: 3 seeds of each variant.
-    let o = cqlarm(&["report", dir.join("shard0").to_str().unwrap(), dir.join("shard1").to_str().unwrap(), "--out", dir.join("report").to_str().unwrap()]);
+    let o = cqlarm(&[
+        "report",
+        dir.join("shard0").to_str().unwrap(),
+        dir.join("shard1").to_str().unwrap(),
+        "--out",
+        dir.join("report").to_str().unwrap(),
+    ]);
     ok(&o);
     let md = String::from_utf8(read(&dir.join("report/report.md"))).unwrap();
     assert!(md.contains("| baseline | baseline | 3 |") && md.contains("| six-modules | six-modules | 3 |"), "{md}");
@@ -267,7 +293,8 @@ fn sweep_rejects_bad_input_and_overwrites_nothing() {
     let out = dir.join("s");
     let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--ablation", "gravity"]));
     assert!(
-        e.contains("gravity") && e.contains("baseline, six-modules, twelve-composites, noise, singh-rules, all-tasks, singh-all-tasks, monolithic, all"),
+        e.contains("gravity")
+            && e.contains("baseline, six-modules, twelve-composites, noise, singh-rules, all-tasks, singh-all-tasks, monolithic, all"),
         "{e}"
     );
     let e = one_line_failure(&sweep(&out, &["--seeds", "0"]));
@@ -341,7 +368,9 @@ fn a_terminated_sweep_stops_cleanly_and_resumes_to_the_same_result() {
         // Wait for the metrics of cycle `after` of the last learner, then ask it to stop.
         let metrics = out.join("noise/seed-2/metrics.csv");
         let start = Instant::now();
-        while std::fs::read_to_string(&metrics).map(|t| t.lines().count()).unwrap_or(0) < after + 1 && start.elapsed() < Duration::from_secs(60) {
+        while std::fs::read_to_string(&metrics).map(|t| t.lines().count()).unwrap_or(0) < after + 1
+            && start.elapsed() < Duration::from_secs(60)
+        {
             std::thread::sleep(Duration::from_millis(2));
         }
         terminate(child.id());
@@ -432,7 +461,10 @@ fn slurm_writes_the_job_array_and_submit_needs_sbatch() {
     let exec = script.lines().find(|l| l.starts_with("exec ")).unwrap();
     assert!(exec.contains(&format!("--from-plan {}/job-plan.json", out.display())), "{exec}");
     assert!(
-        exec.contains("--shard \"$SLURM_ARRAY_TASK_ID/3\"") && !exec.contains("--slurm") && !exec.contains("--time") && !exec.contains("--seeds"),
+        exec.contains("--shard \"$SLURM_ARRAY_TASK_ID/3\"")
+            && !exec.contains("--slurm")
+            && !exec.contains("--time")
+            && !exec.contains("--seeds"),
         "{exec}"
     );
     let job: serde_json::Value = serde_json::from_slice(&read(&out.join("job-plan.json"))).unwrap();
@@ -459,7 +491,8 @@ fn a_slurm_task_runs_from_another_directory_with_relative_paths() {
     std::fs::create_dir_all(dir.join("rel")).unwrap();
     std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/world.toml"), dir.join("rel/w.toml")).unwrap();
     std::fs::write(dir.join("rel/plan.toml"), "[[variant]]\nname = \"b\"\npreset = \"baseline\"\n").unwrap();
-    let mut args = vec!["sweep", "--seeds", "2", "--plan", "rel/plan.toml", "--world", "rel/w.toml", "--out", "out", "--slurm", "--array-size", "2"];
+    let mut args =
+        vec!["sweep", "--seeds", "2", "--plan", "rel/plan.toml", "--world", "rel/w.toml", "--out", "out", "--slurm", "--array-size", "2"];
     args.extend_from_slice(&TINY);
     ok(&Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(&args).current_dir(&*dir).output().unwrap());
     let elsewhere = scratch("slurm-cwd-elsewhere");

@@ -62,7 +62,10 @@ fn quick_schedule_learns_and_decomposes_on_seven_of_eight_seeds() {
             assert!(*s >= 0.7, "seed {seed}: greedy success on {} is {s}", task.name);
         }
         assert!(mean(success) >= random + 0.5, "seed {seed}: {} against the random policy's {random}", mean(success));
-        assert!(*random < 0.1 && *untrained < 0.1 && (random - untrained).abs() < 0.05, "seed {seed}: random {random}, untrained {untrained}");
+        assert!(
+            *random < 0.1 && *untrained < 0.1 && (random - untrained).abs() < 0.05,
+            "seed {seed}: random {random}, untrained {untrained}"
+        );
     }
     let composites_learnt = results.iter().filter(|r| r.1[n..].iter().all(|&s| s >= 0.5)).count();
     assert!(composites_learnt >= 7, "greedy success ≥ 0.5 on every composite on {composites_learnt} of 8: {results:?}");
@@ -95,7 +98,10 @@ fn six_modules_and_twelve_composites_decompose_at_the_quick_scale() {
         let mut good = 0;
         for (k, run) in engine.runs.iter().enumerate() {
             let seed = seeds[k];
-            assert!(rows[k].iter().all(|m| m.max_abs_weight.is_finite() && (m.max_abs_weight as f64) < 100.0), "{preset} seed {seed} diverged");
+            assert!(
+                rows[k].iter().all(|m| m.max_abs_weight.is_finite() && (m.max_abs_weight as f64) < 100.0),
+                "{preset} seed {seed} diverged"
+            );
             let success = greedy_success(&exp, &run.learner).unwrap();
             let d = decomposition(&exp, &run.learner);
             if preset == "six-modules" {
@@ -250,7 +256,8 @@ fn grouping_of_learners_does_not_change_results() {
 fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
     let choices = cqlarm::simd::Choice::available();
     assert!(choices.len() >= 2, "at least generic at 8 and 16 lanes");
-    for (preset, selection) in [("six-modules", Selection::Step), ("noise", Selection::Step), ("baseline", Selection::Stage), ("six-modules", Selection::Stage)]
+    for (preset, selection) in
+        [("six-modules", Selection::Step), ("noise", Selection::Step), ("baseline", Selection::Stage), ("six-modules", Selection::Stage)]
     {
         let mut exp = tiny(preset);
         exp.learner.selection = selection;
