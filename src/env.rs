@@ -19,6 +19,7 @@ use std::sync::Arc;
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::arm::lanes::{ArmBatch, LaneKernel};
 use crate::arm::sampler::{self, NoFreeStart};
@@ -235,8 +236,9 @@ impl<'a> Out<'a> {
 }
 
 /// Where a lane stands between steps.
-#[derive(Clone, Debug, PartialEq)]
-enum Status {
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
     /// Never reset.
     New,
     /// In a trial.
@@ -255,6 +257,39 @@ struct Lane {
     status: Status,
     /// Trials started so far (which trial a frame's trail belongs to).
     trials: u64,
+}
+
+/// The format of [`EnvState`]; a state of another format is refused.
+pub const STATE_FORMAT: u32 = 1;
+
+/// Everything an environment's future depends on besides the actions it is given: per lane,
+/// the true state, the trial, the task choice, the stream and where it stands
+/// ([`VecEnv::snapshot`], [`VecEnv::restore`]). Serialised as JSON, the floats of the arm's
+/// state as their bits so that a state restores to the last bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvState {
+    /// [`STATE_FORMAT`].
+    pub format: u32,
+    /// The cqlarm version that wrote it.
+    pub version: String,
+    pub lanes: Vec<LaneState>,
+}
+
+/// One lane's part of an [`EnvState`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LaneState {
+    /// [θ1, θ̇1, θ2, θ̇2] as `f32::to_bits`.
+    pub state_bits: [u32; 4],
+    /// The trial: its task (an index into [`task_list`]), bits and steps so far.
+    pub task: usize,
+    pub augm: u8,
+    pub steps: u32,
+    /// The task choice: `Some(index)` for a fixed task, else the sampler's cumulative weights.
+    pub fixed_task: Option<u8>,
+    pub cumulative_weights: Vec<f64>,
+    pub rng: Xoshiro256PlusPlus,
+    pub status: Status,
+    pub trials: u64,
 }
 
 /// A run of consecutive lanes stepped together on one thread.
@@ -368,6 +403,78 @@ impl VecEnv {
                 c.check()?;
                 self.shards[i / self.shard_len].lanes[i % self.shard_len].choice = c;
             }
+        }
+        Ok(())
+    }
+
+    /// The environment's full state (see [`EnvState`]).
+    pub fn snapshot(&self) -> EnvState {
+        let lanes = (0..self.len)
+            .map(|i| {
+                let lane = self.lane(i);
+                let (fixed_task, cumulative_weights) = match &lane.choice {
+                    TaskChoice::Fixed(t) => (Some(*t), Vec::new()),
+                    TaskChoice::Sampled(c) => (None, c.to_vec()),
+                };
+                LaneState {
+                    state_bits: self.state(i).map(f32::to_bits),
+                    task: lane.trial.task,
+                    augm: lane.trial.augm,
+                    steps: lane.trial.steps,
+                    fixed_task,
+                    cumulative_weights,
+                    rng: lane.rng.clone(),
+                    status: lane.status,
+                    trials: lane.trials,
+                }
+            })
+            .collect();
+        EnvState { format: STATE_FORMAT, version: env!("CARGO_PKG_VERSION").to_string(), lanes }
+    }
+
+    /// Puts every lane in the state `state` recorded: from here the environment runs as the
+    /// one that recorded it, under the same actions. Refuses, changing nothing, a state of
+    /// another format or version, of another number of envs, or one whose tasks or weights
+    /// are not the environment's.
+    pub fn restore(&mut self, state: &EnvState) -> Result<(), EnvError> {
+        let bad = |why: String| Err(EnvError::Argument(why));
+        let version = env!("CARGO_PKG_VERSION");
+        if state.format != STATE_FORMAT || state.version != version {
+            return bad(format!(
+                "a state of format {} from cqlarm {}: this environment reads format {STATE_FORMAT} of cqlarm {version}",
+                state.format, state.version
+            ));
+        }
+        if state.lanes.len() != self.len {
+            return bad(format!("a state of {} envs, for {} envs", state.lanes.len(), self.len));
+        }
+        for (i, l) in state.lanes.iter().enumerate() {
+            let weights_ok = l.cumulative_weights.len() == TASKS
+                && l.cumulative_weights.windows(2).all(|w| w[0] <= w[1])
+                && l.cumulative_weights.iter().all(|w| w.is_finite())
+                && l.cumulative_weights[TASKS - 1] > 0.0;
+            let choice_ok = match l.fixed_task {
+                Some(t) => (t as usize) < TASKS && l.cumulative_weights.is_empty(),
+                None => weights_ok,
+            };
+            let stages = self.rules.trial.tasks.get(l.task).map(|t| t.stages.len());
+            if !choice_ok || stages.is_none() || l.augm >= 1 << stages.unwrap_or(0) {
+                return bad(format!("env {i} of the state: its task, bits or task choice are not this environment's"));
+            }
+        }
+        let len = self.shard_len;
+        for (i, l) in state.lanes.iter().enumerate() {
+            let shard = &mut self.shards[i / len];
+            shard.batch.set_state(i % len, l.state_bits.map(f32::from_bits));
+            let lane = &mut shard.lanes[i % len];
+            lane.trial = Trial { task: l.task, augm: l.augm, steps: l.steps, module: 0, actions: [0; 2] };
+            lane.choice = match l.fixed_task {
+                Some(t) => TaskChoice::Fixed(t),
+                None => TaskChoice::Sampled(l.cumulative_weights.clone().into()),
+            };
+            lane.rng = l.rng.clone();
+            lane.status = l.status;
+            lane.trials = l.trials;
         }
         Ok(())
     }

@@ -4,8 +4,12 @@ one-lane `ArmVectorEnv` (the same core, spaces, rewards and ends; see `cqlarm.ve
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 from gymnasium.vector.vector_env import AutoresetMode
 
 from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode
@@ -14,7 +18,17 @@ from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode
 class ArmEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, task="C1", world=None, sensor_noise=None, set=None, render_mode=None, render_width=256, render_height=256, experiment=None):
+    def __init__(
+        self,
+        task: str | Mapping[str, float] = "C1",
+        world: str | None = None,
+        sensor_noise: float | None = None,
+        set: Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
+        render_width: int = 256,
+        render_height: int = 256,
+        experiment: dict[str, Any] | None = None,
+    ) -> None:
         _check_render_mode(render_mode)
         self._vec = ArmVectorEnv(
             1,
@@ -37,7 +51,11 @@ class ArmEnv(gym.Env):
         self.render_mode = render_mode
         self._started = False
 
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
+            raise TypeError(f"seed must be an int or None, got {seed!r}")
+        if seed is not None and not 0 <= int(seed) < 2**64:
+            raise ValueError(f"seed must be in [0, 2**64), got {seed}")
         super().reset(seed=seed)
         held_out = (options or {}).get("held_out_start") is not None
         if seed is None and not self._started and not held_out:
@@ -48,7 +66,7 @@ class ArmEnv(gym.Env):
         self._started = True
         return obs[0], self._one(info)
 
-    def step(self, action):
+    def step(self, action: npt.ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = np.asarray(action)
         if a.dtype.kind not in "iu":
             raise TypeError(f"action must be integer action indices (MultiDiscrete), got dtype {a.dtype}")
@@ -57,15 +75,30 @@ class ArmEnv(gym.Env):
         obs, reward, terminated, truncated, info = self._vec.step(a.reshape(1, 2))
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._one(info)
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         """The frame now: a new (height, width, 3) uint8 array (`render_mode="rgb_array"`)."""
         if self.render_mode is None:
             return self._vec.render()
         return self._vec.render([0])[0]
 
-    def close(self):
+    def close(self) -> None:
         self._vec.close()
         super().close()
+
+    # -- beyond gymnasium, as the vector env -------------------------------------------------
+
+    @property
+    def experiment(self) -> dict[str, Any]:
+        """The arm, world, rewards, step limits and noise the env runs (a manifest's experiment)."""
+        return self._vec.experiment
+
+    def set_task(self, task: str | Mapping[str, float]) -> None:
+        """The task choice (a name, or {name: weight}) from the next reset."""
+        self._vec.set_task(task)
+
+    def state(self) -> np.ndarray:
+        """The true (noise-free) [θ1, θ̇1, θ2, θ̇2], a new (4,) array."""
+        return self._vec.states()[0]
 
     @staticmethod
     def _one(info):

@@ -13,9 +13,12 @@ the gating's soft-max and the actions from P(a) ∝ exp(β q) at the checkpoint'
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _cqlarm
 
@@ -26,12 +29,12 @@ class Learner:
     def __init__(self, core: _cqlarm.Learner, run_dir: Path):
         self._core = core
         self.run_dir = run_dir
-        self.experiment: dict = json.loads(core.experiment_json)
+        self.experiment: dict[str, Any] = json.loads(core.experiment_json)
         """The experiment it was trained in (a manifest's): pass it to `ArmVectorEnv(experiment=...)`
         for the learner's arm, world, rewards, limits and sensor noise."""
 
     @classmethod
-    def load(cls, run_dir: str | Path, seed: int = 0) -> "Learner":
+    def load(cls, run_dir: str | os.PathLike[str], seed: int = 0) -> "Learner":
         """The learner of a run directory (one holding `manifest.json` and `checkpoint.bin`);
         `seed` seeds the draws of `act(..., explore=True)`."""
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
@@ -57,10 +60,10 @@ class Learner:
         """β of the soft-max actions: the schedule's at the checkpoint."""
         return self._core.beta
 
-    def act(self, obs, explore: bool = False):
+    def act(self, obs: npt.ArrayLike, explore: bool = False) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
         """The joint actions and the Q-module (0-based) for observations of `ArmVectorEnv` or
         `ArmEnv`: for a batch (n, OBS), an (n, 2) int64 array and an (n,) int64 array; for one
-        observation (OBS,), a (2,) array and an int."""
+        observation (OBS,), a (2,) array and a 0-d array (`int(module)`)."""
         a = np.asarray(obs)
         if a.dtype.kind != "f":
             raise TypeError(f"obs must be float observations, got dtype {a.dtype}")
@@ -69,8 +72,8 @@ class Learner:
         if rows.ndim != 2:
             raise ValueError(f"obs must have shape (n, {_cqlarm.OBS}) or ({_cqlarm.OBS},), got {a.shape}")
         actions, modules = self._core.act(rows, bool(explore))
-        return (actions[0], int(modules[0])) if single else (actions, modules)
+        return (actions[0], modules[0, ...]) if single else (actions, modules)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         e = self.experiment
         return f"Learner({str(self.run_dir)!r}: {e['variant']}, seed {self.seed}, cycle {self.cycles_done}, tasks {', '.join(self.tasks)})"

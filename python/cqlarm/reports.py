@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from pathlib import Path
 
 from . import _cqlarm
-from .results import load
+from .results import Results, load
 
 
-def report(dirs, out=None):
+def report(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]], out: str | os.PathLike[str] | None = None) -> Results:
     """`cqlarm report` over run and sweep directories (one or a list), into `out` (default
     `<first dir>/report`); returns `cqlarm.load(out)`."""
-    dirs = [dirs] if isinstance(dirs, (str, Path)) else list(dirs)
+    dirs = [dirs] if isinstance(dirs, (str, os.PathLike)) else list(dirs)
     out = Path(out) if out is not None else Path(dirs[0]) / "report"
     _cqlarm.report([str(d) for d in dirs], str(out))
     return load(out)

@@ -14,6 +14,7 @@ recomputed.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -72,7 +73,7 @@ def _report(path: Path) -> Results:
     )
 
 
-def load(path) -> Results:
+def load(path: str | os.PathLike[str]) -> Results:
     """The results in directory `path`: a run, a sweep or a report (see the module's doc)."""
     path = Path(path)
     if not path.is_dir():

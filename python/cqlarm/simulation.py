@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 from . import _cqlarm
 
 
-def simulate(case, precision="f64"):
+def simulate(case: str | dict[str, Any], precision: str = "f64") -> list[dict[str, Any]]:
     """`cqlarm simulate` on a case (a dict or a JSON string): a list of dicts, one per control
     period, period 0 the initial state (the same code as the command)."""
     text = case if isinstance(case, str) else json.dumps(case)

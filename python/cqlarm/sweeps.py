@@ -5,14 +5,32 @@ cycle, checkpointed: call again with `resume=True` to go on."""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
 from . import _cqlarm
-from .results import load
+from .results import Results, load
 
 
-def sweep(out, presets=None, plan=None, seeds=4, first_seed=0, scale="quick", set=None, resume=False, checkpoint_every=10, progress=True):
+def sweep(
+    out: str | os.PathLike[str],
+    presets: str | Sequence[str] | None = None,
+    plan: str | os.PathLike[str] | None = None,
+    seeds: int = 4,
+    first_seed: int = 0,
+    scale: str = "quick",
+    set: Mapping[str, Any] | None = None,
+    resume: bool = False,
+    checkpoint_every: int = 10,
+    progress: bool = True,
+    threads: int | None = None,
+    shard: str | None = None,
+) -> Results:
     """Runs presets (names, or "all") and/or the variants of a plan file (TOML) over `seeds`
     seeds from `first_seed`, at scale "quick" or "paper", with `set` overrides ({key: value},
-    as `--set`), into directory `out`; returns `cqlarm.load(out)`."""
+    as `--set`), into directory `out`; returns `cqlarm.load(out)`. `threads`: the sweep's
+    threads (default every core); `shard="i/n"`: only shard i of n, as `cqlarm sweep --shard`."""
     if isinstance(presets, str):
         presets = [presets]
     sets = [f"{k}={v}" for k, v in (set or {}).items()]
@@ -30,7 +48,7 @@ def sweep(out, presets=None, plan=None, seeds=4, first_seed=0, scale="quick", se
             bar.refresh()
 
     try:
-        _cqlarm.sweep(str(out), presets=list(presets or []), plan=None if plan is None else str(plan), seeds=int(seeds), first_seed=int(first_seed), scale=scale, sets=sets, resume=resume, checkpoint_every=int(checkpoint_every), progress=callback)
+        _cqlarm.sweep(str(out), presets=list(presets or []), plan=None if plan is None else str(plan), seeds=int(seeds), first_seed=int(first_seed), scale=scale, sets=sets, resume=resume, checkpoint_every=int(checkpoint_every), progress=callback, threads=None if threads is None else int(threads), shard=shard)
     finally:
         if bar is not None:
             bar.close()

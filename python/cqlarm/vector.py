@@ -14,17 +14,20 @@ subtask's destination sets its bit and the next subtask begins. `infos` hold per
 event code (`EVENTS`), the stage (subtasks done), the task index and success, each with its
 gymnasium `_key` mask.
 
-Outputs are persistent numpy buffers written in place by every `step` and `reset` (no copy a
-step): an array you keep across steps must be copied (`obs.copy()`), or construct with
-`copy=True` for fresh arrays every step, as gymnasium's `SyncVectorEnv` gives.
+`step` and `reset` return fresh arrays that the next call does not overwrite, as gymnasium's
+vector envs do (`copy=True`). `copy=False` returns the persistent numpy buffers the core writes
+in place instead (no copy and no allocation a step): then an array kept across steps must be
+copied by the caller.
 """
 
 from __future__ import annotations
 
 import json as _json
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from gymnasium import logger, spaces
 from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -61,6 +64,8 @@ def _observation_space() -> spaces.Box:
 def _task_spec(task, num_envs: int) -> dict:
     """The core's task choice of `task`: a name (every env), a sequence of names (one per env),
     or a dict {name: weight} (a sampler, drawn at every reset and autoreset)."""
+    if not isinstance(task, (str, dict, list, tuple, np.ndarray)):
+        raise TypeError(f"task must be a task name, a sequence of names (one per env) or a dict {{name: weight}}, got {task!r}")
     if isinstance(task, str):
         return {"task": np.array([_cqlarm.task_index(task)], dtype=np.uint8)}
     if isinstance(task, dict):
@@ -98,7 +103,8 @@ class ArmVectorEnv(VectorEnv):
     threads: the rayon pool's size (default: every core).
     autoreset_mode: gymnasium's NEXT_STEP (default), SAME_STEP or DISABLED.
     set: {"rewards.step_cost": 0.05, ...}: any experiment parameter (`cqlarm sweep --set`).
-    copy: return fresh arrays each step instead of the persistent buffers.
+    copy: True (the default): fresh arrays from every step and reset; False: the persistent
+        buffers, overwritten by the next call (faster; copy what you keep).
     experiment: the experiment to take the arm, world, rewards, step limits and noise from (a
         manifest's `experiment`, e.g. `Learner.experiment`); the paper's baseline without one.
         `world`, `sensor_noise` and `set` apply on top of it.
@@ -109,22 +115,26 @@ class ArmVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int,
-        task: Any = "C1",
+        task: str | Sequence[str] | Mapping[str, float] = "C1",
         world: str | None = None,
         sensor_noise: float | None = None,
         threads: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-        set: dict | None = None,
-        copy: bool = False,
+        set: Mapping[str, Any] | None = None,
+        copy: bool = True,
         render_mode: str | None = None,
         render_width: int = 256,
         render_height: int = 256,
-        experiment: dict | None = None,
-    ):
+        experiment: dict[str, Any] | None = None,
+    ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an int, got {num_envs!r}")
         _check_render_mode(render_mode)
         mode = AutoresetMode(autoreset_mode)
+        if not isinstance(copy, (bool, np.bool_)):
+            raise TypeError(f"copy must be a bool, got {copy!r}")
+        if set is not None and not isinstance(set, dict):
+            raise TypeError(f"set must be a dict {{parameter: value}}, got {set!r}")
         spec = _task_spec(task, int(num_envs)) if int(num_envs) > 0 else {}
         sets = [f"{k}={v}" for k, v in (set or {}).items()]
         first = {"task": int(spec["task"][0])} if "task" in spec else {"weights": spec.get("weights")}
@@ -157,16 +167,31 @@ class ArmVectorEnv(VectorEnv):
         self._buf = self._core.buffers()
         self._all = np.ones(self.num_envs, dtype=bool)
         self._seeded = False
+        # What rebuilds this env (pickle, deepcopy): its resolved experiment stands for the
+        # world, the noise and the overrides; the task choice travels in the state.
+        self._args = dict(
+            num_envs=self.num_envs,
+            threads=threads,
+            autoreset_mode=mode,
+            copy=copy,
+            render_mode=render_mode,
+            render_width=int(render_width),
+            render_height=int(render_height),
+            experiment=self.experiment,
+        )
 
     # -- gymnasium's API ---------------------------------------------------------------------
 
-    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Starts a trial on every env (or those of `options["reset_mask"]`). `seed`: an int
         (env i gets seed + i), or one int per env; without one a lane's stream goes on (the first
         reset draws seeds from the OS). `options["task"]`: as the constructor's `task`, for the
         envs reset. `options["held_out_start"]`: k puts env i on `cqlarm eval`'s held-out start
         k + i of its task, with eval's sensor noise (instead of a seed): a learner's greedy
         actions then run eval's trials (`cqlarm.Learner`)."""
+        self._live("reset")
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"options must be a dict, got {options!r}")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         task = options.pop("task", None)
@@ -202,9 +227,10 @@ class ArmVectorEnv(VectorEnv):
             info["_" + k] = which.copy() if mask is not None else self._out(self._all)
         return self._out(b["obs"]), info
 
-    def step(self, actions):
+    def step(self, actions: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One control period (0.05 s, 25 RK4 substeps) of every env; `actions` an integer
         array of shape (num_envs, 2)."""
+        self._live("step")
         a = np.asarray(actions)
         if a.dtype.kind not in "iu":
             raise TypeError(f"actions must be integer action indices (MultiDiscrete), got dtype {a.dtype}")
@@ -228,7 +254,7 @@ class ArmVectorEnv(VectorEnv):
             info["_final_info"] = m
         return self._out(b["obs"]), self._out(b["reward"]), self._out(b["terminated"]), self._out(b["truncated"]), info
 
-    def render(self, env_ids=None):
+    def render(self, env_ids: int | Sequence[int] | np.ndarray | None = None) -> np.ndarray | None:
         """The frames of the envs `env_ids` (default: env 0) now, batch-first: a new
         (len(env_ids), height, width, 3) uint8 array (EnvPool's shape), drawn by the Rust core
         on the CPU. Each shows the arm, the obstacles, the destinations with the current one
@@ -237,6 +263,7 @@ class ArmVectorEnv(VectorEnv):
         if self.render_mode is None:
             logger.warn("render() without a render_mode: pass render_mode='rgb_array' to the constructor")
             return None
+        self._live("render")
         ids = [0] if env_ids is None else [int(i) for i in np.atleast_1d(np.asarray(env_ids))]
         width, height = self._render_size
         return self._core.render(ids, width=width, height=height)
@@ -246,9 +273,10 @@ class ArmVectorEnv(VectorEnv):
 
     # -- beyond gymnasium --------------------------------------------------------------------
 
-    def set_task(self, task, mask=None):
+    def set_task(self, task: str | Sequence[str] | Mapping[str, float], mask: npt.ArrayLike | None = None) -> None:
         """Sets the task choice (a name, one name per env, or {name: weight}) of the envs in
         `mask` (every env without one), from their next reset or autoreset."""
+        self._live("set_task")
         spec = _task_spec(task, self.num_envs)
         if mask is not None:
             mask = np.ascontiguousarray(np.asarray(mask, dtype=bool))
@@ -256,23 +284,70 @@ class ArmVectorEnv(VectorEnv):
 
     def states(self) -> np.ndarray:
         """The true (noise-free) [θ1, θ̇1, θ2, θ̇2] of every env, a new (num_envs, 4) array."""
+        self._live("states")
         return self._core.states()
+
+    def get_state(self) -> bytes:
+        """Every env's full state — the true arm state (to the bit), the trial (task, stage
+        bits, steps), the task choice, the random stream and whether it must reset — as bytes
+        (`cqlarm::env::EnvState`, JSON, format 1). `set_state` on an env of the same
+        experiment and number of envs continues exactly as this one would under the same
+        actions."""
+        self._live("get_state")
+        return self._core.get_state()
+
+    def set_state(self, state: bytes) -> None:
+        """Puts every env in `state` (from `get_state`). A state of another format, cqlarm
+        version or number of envs is refused with a one-line ValueError, changing nothing.
+        Frame trails start afresh."""
+        self._live("set_state")
+        if not isinstance(state, (bytes, bytearray)):
+            raise TypeError(f"state must be the bytes get_state returned, got {type(state).__name__}")
+        self._core.set_state(bytes(state))
+        self._seeded = True
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle and deepcopy: the constructor's arguments, the state, the np_random."""
+        self._live("pickle")
+        return {"args": self._args, "state": self.get_state(), "np_random": getattr(self, "_np_random", None), "seeded": self._seeded}
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        self.__init__(**d["args"])  # type: ignore[misc]
+        self.set_state(d["state"])
+        self._seeded = d["seeded"]
+        if d["np_random"] is not None:
+            self._np_random = d["np_random"]
 
     def _seeds(self, seed):
         if seed is None:
             if self._seeded:
                 return None
             seed = int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            if seed < 0:
-                raise ValueError(f"seed must be non-negative, got {seed}")
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+            seed = int(seed)
+            if not 0 <= seed <= 2**64 - self.num_envs:
+                raise ValueError(
+                    f"seed must be in [0, 2**64 - num_envs] (env i gets seed + i, below 2**64), got {seed} for {self.num_envs} envs"
+                )
             seeds = np.arange(self.num_envs, dtype=np.uint64) + np.uint64(seed)
+        elif isinstance(seed, (list, tuple, np.ndarray)):
+            values = list(seed)
+            if len(values) != self.num_envs:
+                raise ValueError(f"seed: {len(values)} seeds for {self.num_envs} envs")
+            bad = next((v for v in values if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer))), None)
+            if bad is not None:
+                raise TypeError(f"seed: every seed must be an int, got {bad!r}")
+            out = next((v for v in values if not 0 <= int(v) < 2**64), None)
+            if out is not None:
+                raise ValueError(f"seed: every seed must be in [0, 2**64), got {out}")
+            seeds = np.array([int(v) for v in values], dtype=np.uint64)
         else:
-            seeds = np.asarray(list(seed))
-            if seeds.shape != (self.num_envs,) or seeds.dtype.kind not in "iu" or (seeds < 0).any():
-                raise ValueError(f"seed must be an int or {self.num_envs} non-negative ints, got {seed!r}")
-            seeds = seeds.astype(np.uint64)
+            raise TypeError(f"seed must be an int, one int per env, or None, got {seed!r}")
         return np.ascontiguousarray(seeds)
+
+    def _live(self, what: str):
+        if self._core is None:
+            raise RuntimeError(f"{what}() after close(): the environment is closed")
 
     def _out(self, a):
         return a.copy() if self.copy else a

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use cqlarm::env::{self, Autoreset, EnvError, Info, Out, TaskChoice, OBS};
-use cqlarm::experiment::{Experiment, Overrides, Scale};
+use cqlarm::experiment::{Experiment, ExperimentError, Overrides, Scale};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -21,9 +21,22 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+/// An experiment error in Python's words: the command line's `--set KEY=VALUE` is the
+/// `set={KEY: VALUE}` argument here, and the sensor noise its own argument.
+fn experiment_error(e: ExperimentError) -> PyErr {
+    value_error(match e {
+        ExperimentError::NoSuchParameter { key } => format!("set: no such parameter {key:?} (the names are those of env.experiment)"),
+        ExperimentError::BadValue { key, value, message } if key == "learner.sensor_noise" => format!("sensor_noise={value}: {message}"),
+        ExperimentError::BadValue { key, value, message } => format!("set={{{key:?}: {value}}}: {message}"),
+        ExperimentError::NotKeyValue(text) => format!("set: {text:?} is not a parameter and a value"),
+        other => other.to_string(),
+    })
+}
+
 fn env_error(e: EnvError) -> PyErr {
     match e {
         EnvError::Finished { .. } | EnvError::NotReset { .. } => PyRuntimeError::new_err(e.to_string()),
+        EnvError::Experiment(e) => experiment_error(e),
         other => value_error(other),
     }
 }
@@ -40,7 +53,7 @@ fn experiment(base: Option<&str>, world: Option<PathBuf>, sensor_noise: Option<f
     if let Some(sigma) = sensor_noise {
         sets.insert(0, format!("learner.sensor_noise={sigma}"));
     }
-    Overrides { world, sets, ..Default::default() }.apply(&mut exp).map_err(value_error)?;
+    Overrides { world, sets, ..Default::default() }.apply(&mut exp).map_err(experiment_error)?;
     exp.validate().map_err(|e| value_error(format!("experiment: {e}")))?;
     Ok(exp)
 }
@@ -280,6 +293,20 @@ impl VecEnv {
         }
     }
 
+    /// get_state() -> bytes: the full state of every lane (`cqlarm::env::EnvState` as JSON).
+    fn get_state<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
+        let json = serde_json::to_vec(&self.env.snapshot()).expect("serialisable");
+        pyo3::types::PyBytes::new(py, &json)
+    }
+
+    /// set_state(state: bytes): every lane as `get_state` recorded it; a state of another
+    /// format, version or number of envs is refused, changing nothing.
+    fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
+        let state: env::EnvState =
+            serde_json::from_slice(state).map_err(|e| value_error(format!("set_state: not a state of this environment ({e})")))?;
+        self.env.restore(&state).map_err(|e| value_error(format!("set_state: {e}")))
+    }
+
     /// The true (not sensed) state [θ1, θ̇1, θ2, θ̇2] of every lane, a new (num_envs, 4) array.
     fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         let rows: Vec<Vec<f32>> = (0..self.env.len()).map(|i| self.env.state(i).to_vec()).collect();
@@ -401,7 +428,7 @@ fn simulate(case_json: &str, precision: &str) -> PyResult<Vec<String>> {
 /// total, agent_steps_per_s)` is called about five times a second. Ctrl-C stops it at the end
 /// of every learner's current cycle, checkpointed (continue with resume=True).
 #[pyfunction]
-#[pyo3(signature = (out, presets=Vec::new(), plan=None, seeds=4, first_seed=0, scale="quick", sets=Vec::new(), resume=false, checkpoint_every=10, progress=None))]
+#[pyo3(signature = (out, presets=Vec::new(), plan=None, seeds=4, first_seed=0, scale="quick", sets=Vec::new(), resume=false, checkpoint_every=10, progress=None, threads=None, shard=None))]
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     py: Python<'_>,
@@ -415,7 +442,21 @@ fn sweep(
     resume: bool,
     checkpoint_every: u32,
     progress: Option<Py<PyAny>>,
+    threads: Option<usize>,
+    shard: Option<String>,
 ) -> PyResult<String> {
+    let shard: Option<cqlarm::sweep::Shard> =
+        shard.map(|s| s.parse().map_err(|e: String| value_error(e.replace("--shard ", "shard=")))).transpose()?;
+    let pool = match threads {
+        Some(0) => return Err(value_error("threads must be at least 1")),
+        Some(t) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| PyRuntimeError::new_err(format!("cannot start {t} threads: {e}")))?,
+        ),
+        None => None,
+    };
     let scale = match scale {
         "quick" => Scale::Quick,
         "paper" => Scale::Paper,
@@ -423,8 +464,11 @@ fn sweep(
     };
     let variants = cqlarm::sweep::Request::variants(&presets, plan.as_deref()).map_err(value_error)?;
     let overrides = Overrides { sets, ..Default::default() };
-    let request = cqlarm::sweep::Request { seeds, first_seed, variants, scale, overrides, shard: None, checkpoint_every };
-    let plan = cqlarm::sweep::Plan::build(&request).map_err(value_error)?;
+    let request = cqlarm::sweep::Request { seeds, first_seed, variants, scale, overrides, shard, checkpoint_every };
+    let plan = cqlarm::sweep::Plan::build(&request).map_err(|e| match e {
+        cqlarm::sweep::SweepError::Experiment(e) => experiment_error(e),
+        other => value_error(other),
+    })?;
     let total = plan.learner_cycles();
     let stop = Arc::new(AtomicBool::new(false));
     let done = Arc::new(AtomicU64::new(0));
@@ -432,10 +476,17 @@ fn sweep(
     let worker = {
         let (stop, done, rate, out) = (stop.clone(), done.clone(), rate.clone(), out.clone());
         std::thread::spawn(move || {
-            cqlarm::sweep::run(&plan, &out, resume, cqlarm::engine::eval::Backend::Cpu, &stop, |p| {
-                done.store(p.learner_cycles_done, Ordering::Relaxed);
-                rate.store((p.agent_steps as f64 / p.seconds.max(1e-9)) as u64, Ordering::Relaxed);
-            })
+            let run = || {
+                cqlarm::sweep::run(&plan, &out, resume, cqlarm::engine::eval::Backend::Cpu, &stop, |p| {
+                    done.store(p.learner_cycles_done, Ordering::Relaxed);
+                    rate.store((p.agent_steps as f64 / p.seconds.max(1e-9)) as u64, Ordering::Relaxed);
+                })
+            };
+            // On a pool of its own with `threads`, else on rayon's global pool (every core).
+            match &pool {
+                Some(pool) => pool.install(run),
+                None => run(),
+            }
         })
     };
     let mut interrupted = None;

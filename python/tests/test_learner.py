@@ -58,7 +58,7 @@ def test_act_on_one_observation_and_exploring(run):
     env = cqlarm.ArmEnv(task="C1", experiment=learner.experiment)
     obs, _ = env.reset(options={"held_out_start": 7})
     a, m = learner.act(obs)
-    assert a.shape == (2,) and isinstance(m, int) and 0 <= m < 3
+    assert a.shape == (2,) and m.shape == () and 0 <= int(m) < 3
     envs = cqlarm.ArmVectorEnv(300, task="C1", experiment=learner.experiment)
     batch, _ = envs.reset(seed=1)
     greedy, _ = learner.act(batch)

@@ -64,6 +64,23 @@ def test_sweep_report_and_load(tmp_path):
     pd.testing.assert_frame_equal(again.summary.drop(columns=["seconds"]), res.summary.drop(columns=["seconds"]))
 
 
+def test_a_sweep_shard_on_its_own_threads_is_that_shard_of_the_sweep(tmp_path):
+    """shard="1/2" runs learner 1 of the two (seed 1), on one thread, bit for bit as the whole
+    sweep's learner of that seed; a bad shard or thread count is one line in Python's words."""
+    import pytest
+
+    small = {"schedule.trials_per_cycle": 40, "schedule.cycles_elemental": 3, "schedule.cycles_composite": 2, "eval_starts": 5}
+    whole = cqlarm.sweep(out=tmp_path / "whole", presets=["baseline"], seeds=2, set=small, progress=False)
+    part = cqlarm.sweep(out=tmp_path / "part", presets=["baseline"], seeds=2, set=small, threads=1, shard="1/2", progress=False)
+    assert list(part.summary["seed"]) == [1]
+    one = whole.summary[whole.summary["seed"] == 1].drop(columns=["seconds"]).reset_index(drop=True)
+    pd.testing.assert_frame_equal(part.summary.drop(columns=["seconds"]), one)
+    with pytest.raises(ValueError, match="shard=3: expected i/n"):
+        cqlarm.sweep(out=tmp_path / "bad", presets=["baseline"], seeds=2, set=small, shard="3", progress=False)
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        cqlarm.sweep(out=tmp_path / "bad", presets=["baseline"], seeds=2, set=small, threads=0, progress=False)
+
+
 def test_load_refuses_what_is_not_results(tmp_path):
     import pytest
 
@@ -71,3 +88,17 @@ def test_load_refuses_what_is_not_results(tmp_path):
         cqlarm.load(tmp_path / "missing")
     with pytest.raises(ValueError, match="not a run, sweep or report"):
         cqlarm.load(tmp_path)
+
+
+def test_the_single_env_has_the_vector_envs_accessors():
+    """`experiment`, `set_task` and the true state, as the vector env's: the state is the
+    vector env's lane 0 under the same seed, and set_task takes effect at the next reset."""
+    env = cqlarm.ArmEnv(task="T1")
+    vec = cqlarm.ArmVectorEnv(1, task="T1")
+    env.reset(seed=4)
+    vec.reset(seed=4)
+    np.testing.assert_array_equal(env.state(), vec.states()[0])
+    assert env.experiment == vec.experiment
+    env.set_task("C2")
+    _, info = env.reset(seed=4)
+    assert cqlarm.TASKS[info["task"]] == "C2"

@@ -327,14 +327,135 @@ def test_bad_arguments_raise_clear_errors():
     envs.step(np.zeros((3, 2), np.int32))
 
 
-def test_copy_false_returns_persistent_buffers_and_copy_true_fresh_ones():
+def test_wrong_types_and_ranges_name_the_argument():
+    """Each gets one line naming the argument, in Python's words: a TypeError for a wrong
+    type, a ValueError for a value out of range; seeds beyond 2**64 are refused, not wrapped."""
+    cases = [
+        (TypeError, "task must be", lambda: ArmVectorEnv(2, task=3)),
+        (TypeError, "set must be a dict", lambda: ArmVectorEnv(2, set=["rewards.step_cost=1"])),
+        (ValueError, r'set: no such parameter "rewards.nope"', lambda: ArmVectorEnv(2, set={"rewards.nope": 1})),
+        (ValueError, r'set=\{"rewards.step_cost": abc\}', lambda: ArmVectorEnv(2, set={"rewards.step_cost": "abc"})),
+    ]
+    envs = ArmVectorEnv(3, task="T1")
+    cases += [
+        (TypeError, "seed must be an int", lambda: envs.reset(seed=1.5)),
+        (TypeError, "seed: every seed must be an int", lambda: envs.reset(seed=[1, 2.5, 3])),
+        (ValueError, r"seed must be in \[0, 2\*\*64 - num_envs\]", lambda: envs.reset(seed=2**64 - 2)),
+        (ValueError, r"seed: every seed must be in \[0, 2\*\*64\)", lambda: envs.reset(seed=[0, 1, 2**64])),
+        (TypeError, "options must be a dict", lambda: envs.reset(options=[("task", "T1")])),
+    ]
+    for kind, says, call in cases:
+        with pytest.raises(kind, match=says) as e:
+            call()
+        assert "\n" not in str(e.value) and "--set" not in str(e.value), str(e.value)
+    obs, _ = envs.reset(seed=2**64 - 3)  # the largest first seed for 3 envs
+    single = gym.make("cqlarm/Arm-v0", task="T1")
+    with pytest.raises(TypeError, match="seed must be an int"):
+        single.reset(seed=1.5)
+    envs.close()
+    for call in [lambda: envs.step(np.zeros((3, 2), int)), lambda: envs.reset(seed=0), envs.states]:
+        with pytest.raises(RuntimeError, match=r"after close\(\)"):
+            call()
+
+
+def test_the_default_loop_stores_distinct_transitions():
+    """Property: by default (copy=True) an array a step returns is not overwritten by the next
+    step — the observation kept from step k equals step k's as returned and differs from step
+    k+1's — so the standard replay-buffer loop (`obs = next_obs`) stores s ≠ s'; with
+    copy=False the step returns the same persistent buffer, written in place."""
     envs = ArmVectorEnv(4, task="T1")
-    obs0, _ = envs.reset(seed=0)
-    obs1, *_ = envs.step(np.full((4, 2), 10))
-    assert obs0 is obs1, "persistent: the same array, written in place"
-    envs = ArmVectorEnv(4, task="T1", copy=True)
-    obs0, _ = envs.reset(seed=0)
-    keep = obs0.copy()
-    obs1, *_ = envs.step(np.full((4, 2), 10))
-    assert obs0 is not obs1
-    np.testing.assert_array_equal(obs0, keep)
+    obs, _ = envs.reset(seed=0)
+    buffer = []
+    for k in range(5):
+        next_obs, reward, *_ = envs.step(np.full((4, 2), 10))
+        buffer.append((obs, next_obs, reward))
+        returned = next_obs.copy()
+        obs = next_obs
+    for k, (s, s_next, _) in enumerate(buffer):
+        assert not np.array_equal(s[:, :4], s_next[:, :4]), f"transition {k}: s == s' (an overwritten buffer)"
+        if k + 1 < len(buffer):
+            np.testing.assert_array_equal(s_next, buffer[k + 1][0])
+    np.testing.assert_array_equal(buffer[-1][1], returned)
+    fast = ArmVectorEnv(4, task="T1", copy=False)
+    obs0, _ = fast.reset(seed=0)
+    obs1, *_ = fast.step(np.full((4, 2), 10))
+    assert obs0 is obs1, "copy=False: the same array, written in place"
+    with pytest.raises(TypeError, match="copy must be a bool"):
+        ArmVectorEnv(2, task="T1", copy="yes")
+
+
+def _run(envs, actions):
+    """Observations, rewards and ends of `envs` under `actions` (a list of (n, 2) arrays)."""
+    out = []
+    for a in actions:
+        obs, rew, term, trunc, info = envs.step(a)
+        out.append((obs.copy(), rew.copy(), term.copy(), trunc.copy(), info["stage"].copy()))
+    return out
+
+
+def _same(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        for u, v in zip(x, y):
+            np.testing.assert_array_equal(np.asarray(u).view(np.uint8), np.asarray(v).view(np.uint8))
+
+
+@pytest.mark.parametrize("copy_with", ["pickle", "deepcopy", "set_state"])
+def test_a_copied_env_continues_bit_for_bit(copy_with):
+    """Property: an env copied mid-run (pickle, copy.deepcopy, or get_state/set_state into a
+    fresh env) gives the original's future bit for bit under the same actions — through
+    autoresets, with sensor noise and a task sampler, so the streams and the choice travel
+    too; and the copy is independent of the original."""
+    import copy as copying
+    import pickle
+
+    n = 6
+    rng = np.random.default_rng(5)
+    actions = [rng.integers(0, 11, size=(n, 2)) for _ in range(260)]
+    envs = ArmVectorEnv(n, task={"T1": 1, "C1": 2, "C3": 1}, sensor_noise=0.05)
+    envs.reset(seed=11)
+    _run(envs, actions[:37])
+    if copy_with == "pickle":
+        twin = pickle.loads(pickle.dumps(envs))
+    elif copy_with == "deepcopy":
+        twin = copying.deepcopy(envs)
+    else:
+        twin = ArmVectorEnv(n, task="T1", sensor_noise=0.05)
+        twin.set_state(envs.get_state())
+    ours = _run(envs, actions[37:])
+    theirs = _run(twin, actions[37:])
+    _same(ours, theirs)
+    assert any(t.any() or u.any() for _, _, t, u, _ in ours), "the run crosses an end, so autoreset is exercised"
+    np.testing.assert_array_equal(envs.states(), twin.states())
+    single = cqlarm.ArmEnv(task="C1")
+    single.reset(seed=2)
+    single.step(np.array([3, 4]))
+    other = pickle.loads(pickle.dumps(single))
+    for a in actions[:30]:
+        r1, r2 = single.step(a[0]), other.step(a[0])
+        np.testing.assert_array_equal(r1[0], r2[0])
+        assert r1[1:4] == r2[1:4]
+        if r1[2] or r1[3]:
+            break
+
+
+def test_a_state_of_another_shape_or_version_is_refused():
+    envs = ArmVectorEnv(3, task="T1")
+    envs.reset(seed=0)
+    state = envs.get_state()
+    with pytest.raises(ValueError, match="set_state: a state of 3 envs, for 2 envs"):
+        ArmVectorEnv(2, task="T1").set_state(state)
+    text = json.loads(state)
+    text["version"] = "0.0.1"
+    with pytest.raises(ValueError, match="format 1 from cqlarm 0.0.1"):
+        envs.set_state(json.dumps(text).encode())
+    with pytest.raises(ValueError, match="set_state: not a state"):
+        envs.set_state(b"garbage")
+    with pytest.raises(TypeError, match="bytes"):
+        envs.set_state("a string")
+    before = envs.states()
+    text = json.loads(state)
+    text["lanes"][1]["task"] = 99
+    with pytest.raises(ValueError, match="env 1 of the state"):
+        envs.set_state(json.dumps(text).encode())
+    np.testing.assert_array_equal(envs.states(), before)
