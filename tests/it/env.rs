@@ -337,3 +337,42 @@ fn a_lanes_frame_depends_on_that_lane_and_its_trail_on_its_trial() {
     env.reset(Some(&[11, 101, 102, 103, 104]), None, buffers.out()).unwrap();
     assert_eq!(frame(&mut frames, &env, 0), alone[0], "after a reset the trail is the new trial's");
 }
+
+/// Property: an environment restored from a snapshot taken mid-run continues as the original
+/// does, bit for bit, under the same actions (through autoresets, with sensor noise and a
+/// task sampler: the streams and the choice travel); a snapshot for another number of envs is
+/// refused and changes nothing.
+#[test]
+fn a_restored_snapshot_continues_bit_for_bit() {
+    let exp = experiment(0.05);
+    let n = 37;
+    let weights: Vec<f64> = (0..TASKS).map(|t| if t < 6 { 1.0 + t as f64 } else { 0.0 }).collect();
+    let choice = TaskChoice::sampled(&weights).unwrap();
+    let mut a = VecEnv::new(&exp, n, choice, Autoreset::NextStep, 2).unwrap();
+    let mut b = VecEnv::new(&exp, n, TaskChoice::Fixed(0), Autoreset::NextStep, 1).unwrap();
+    let (mut ba, mut bb) = (Buffers::new(n), Buffers::new(n));
+    a.reset(Some(&(100..100 + n as u64).collect::<Vec<_>>()), None, ba.out()).unwrap();
+    let acts = actions(n, 400, 3);
+    for act in &acts[..50] {
+        a.step(act, ba.out()).unwrap();
+    }
+    let snap = a.snapshot();
+    let json = serde_json::to_string(&snap).unwrap();
+    b.restore(&serde_json::from_str(&json).unwrap()).unwrap();
+    let mut ends = 0;
+    for act in &acts[50..] {
+        a.step(act, ba.out()).unwrap();
+        b.step(act, bb.out()).unwrap();
+        let bits =
+            |x: &Buffers| (x.obs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), x.reward.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        assert_eq!(bits(&ba), bits(&bb));
+        assert_eq!((&ba.terminated, &ba.truncated, &ba.task, &ba.stage), (&bb.terminated, &bb.truncated, &bb.task, &bb.stage));
+        ends += ba.terminated.iter().chain(&ba.truncated).filter(|&&e| e).count();
+    }
+    assert!(ends > n, "the run crosses many ends, so autoreset and the sampler are exercised ({ends})");
+    let mut small = VecEnv::new(&exp, n - 1, TaskChoice::Fixed(0), Autoreset::NextStep, 1).unwrap();
+    let before = small.snapshot();
+    let err = small.restore(&snap).unwrap_err().to_string();
+    assert!(err.contains("a state of 37 envs, for 36 envs"), "{err}");
+    assert_eq!(small.snapshot(), before);
+}
