@@ -115,15 +115,20 @@ fn violations(files: &[(String, String)]) -> (usize, Vec<String>) {
     (checked, found)
 }
 
-#[test]
-fn modules_import_only_from_lower_layers() {
+/// Every `.rs` file under `src/`: (its path under `src/`, its text).
+fn src_files() -> Vec<(String, String)> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut paths = Vec::new();
     rust_files(&src, &mut paths);
-    let files: Vec<(String, String)> = paths
+    paths
         .iter()
         .map(|p| (p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/"), std::fs::read_to_string(p).unwrap()))
-        .collect();
+        .collect()
+}
+
+#[test]
+fn modules_import_only_from_lower_layers() {
+    let files = src_files();
     let (checked, found) = violations(&files);
     assert!(checked > 50, "only {checked} crate:: paths found: the scan is broken");
     assert!(found.is_empty(), "imports against the layer order:\n{}", found.join("\n"));
@@ -234,13 +239,7 @@ fn a_cycle(edges: &[(String, String, String)]) -> Option<Vec<String>> {
 /// would make neither the lower one).
 #[test]
 fn submodules_use_one_another_without_a_circle() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut paths = Vec::new();
-    rust_files(&src, &mut paths);
-    let files: Vec<(String, String)> = paths
-        .iter()
-        .map(|p| (p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/"), std::fs::read_to_string(p).unwrap()))
-        .collect();
+    let files = src_files();
     let edges = submodule_edges(&files);
     assert!(edges.len() > 30, "only {} edges between submodules found: the scan is broken", edges.len());
     assert_eq!(a_cycle(&edges), None, "submodules in a circle");
