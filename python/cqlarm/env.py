@@ -28,6 +28,7 @@ class ArmEnv(gym.Env):
         render_width: int = 256,
         render_height: int = 256,
         experiment: dict[str, Any] | None = None,
+        action_mode: str = "per_joint",
     ) -> None:
         _check_render_mode(render_mode)
         self._vec = ArmVectorEnv(
@@ -37,6 +38,7 @@ class ArmEnv(gym.Env):
             sensor_noise=sensor_noise,
             set=set,
             experiment=experiment,
+            action_mode=action_mode,
             threads=1,
             autoreset_mode=AutoresetMode.DISABLED,
             copy=True,
@@ -69,10 +71,11 @@ class ArmEnv(gym.Env):
     def step(self, action: npt.ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = np.asarray(action)
         if a.dtype.kind not in "iu":
-            raise TypeError(f"action must be integer action indices (MultiDiscrete), got dtype {a.dtype}")
-        if a.shape != (2,):
-            raise ValueError(f"action must have shape (2,), got {a.shape}")
-        obs, reward, terminated, truncated, info = self._vec.step(a.reshape(1, 2))
+            raise TypeError(f"action must be integer action indices, got dtype {a.dtype}")
+        want = (2,) if self._vec.action_mode == "per_joint" else ()
+        if a.shape != want:
+            raise ValueError(f"action must have shape {want} under action_mode={self._vec.action_mode!r}, got {a.shape}")
+        obs, reward, terminated, truncated, info = self._vec.step(a.reshape(1, *want))
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._one(info)
 
     def render(self) -> np.ndarray | None:

@@ -105,6 +105,8 @@ class ArmVectorEnv(VectorEnv):
     set: {"rewards.step_cost": 0.05, ...}: any experiment parameter (`cqlarm sweep --set`).
     copy: True (the default): fresh arrays from every step and reset; False: the persistent
         buffers, overwritten by the next call (faster; copy what you keep).
+    action_mode: "per_joint" (MultiDiscrete([11, 11]), an action index per joint) or "joint"
+        (Discrete(121): 11·a1 + a2, for off-the-shelf DQN code).
     experiment: the experiment to take the arm, world, rewards, step limits and noise from (a
         manifest's `experiment`, e.g. `Learner.experiment`); the paper's baseline without one.
         `world`, `sensor_noise` and `set` apply on top of it.
@@ -126,11 +128,14 @@ class ArmVectorEnv(VectorEnv):
         render_width: int = 256,
         render_height: int = 256,
         experiment: dict[str, Any] | None = None,
+        action_mode: str = "per_joint",
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an int, got {num_envs!r}")
         _check_render_mode(render_mode)
         mode = AutoresetMode(autoreset_mode)
+        if action_mode not in ("per_joint", "joint"):
+            raise ValueError(f"action_mode must be 'per_joint' (MultiDiscrete([11, 11])) or 'joint' (Discrete(121)), got {action_mode!r}")
         if not isinstance(copy, (bool, np.bool_)):
             raise TypeError(f"copy must be a bool, got {copy!r}")
         if set is not None and not isinstance(set, dict):
@@ -155,7 +160,11 @@ class ArmVectorEnv(VectorEnv):
         self._render_size = (int(render_width), int(render_height))
         self.copy = copy
         self.single_observation_space = _observation_space()
-        self.single_action_space = spaces.MultiDiscrete([len(self._core.actions)] * 2)
+        per_joint = len(self._core.actions)
+        self.action_mode = action_mode
+        self.single_action_space: spaces.Space[Any] = (
+            spaces.MultiDiscrete([per_joint] * 2) if action_mode == "per_joint" else spaces.Discrete(per_joint * per_joint)
+        )
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.joint_actions = np.array(self._core.actions, dtype=np.float32)
@@ -178,6 +187,7 @@ class ArmVectorEnv(VectorEnv):
             render_width=int(render_width),
             render_height=int(render_height),
             experiment=self.experiment,
+            action_mode=action_mode,
         )
 
     # -- gymnasium's API ---------------------------------------------------------------------
@@ -229,11 +239,19 @@ class ArmVectorEnv(VectorEnv):
 
     def step(self, actions: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One control period (0.05 s, 25 RK4 substeps) of every env; `actions` an integer
-        array of shape (num_envs, 2)."""
+        array of shape (num_envs, 2), or (num_envs,) of joint indices 11·a1 + a2 under
+        `action_mode="joint"`."""
         self._live("step")
         a = np.asarray(actions)
         if a.dtype.kind not in "iu":
-            raise TypeError(f"actions must be integer action indices (MultiDiscrete), got dtype {a.dtype}")
+            raise TypeError(f"actions must be integer action indices, got dtype {a.dtype}")
+        if self.action_mode == "joint":
+            if a.shape != (self.num_envs,):
+                raise ValueError(f"actions must have shape ({self.num_envs},) under action_mode='joint', got {a.shape}")
+            n = len(self.joint_actions)
+            if ((a < 0) | (a >= n * n)).any():
+                raise ValueError(f"a joint action out of range 0..{n * n}: {a[(a < 0) | (a >= n * n)][0]}")
+            a = np.stack([a // n, a % n], axis=1)
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
         self._core.step(np.ascontiguousarray(a, dtype=np.int64))

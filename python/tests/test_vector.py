@@ -459,3 +459,27 @@ def test_a_state_of_another_shape_or_version_is_refused():
     with pytest.raises(ValueError, match="env 1 of the state"):
         envs.set_state(json.dumps(text).encode())
     np.testing.assert_array_equal(envs.states(), before)
+
+
+def test_joint_actions_are_the_per_joint_pairs():
+    """Property: under action_mode="joint" the action space is Discrete(121) and action
+    11·a1 + a2 gives the per-joint env's (a1, a2) trajectory bit for bit; the single env
+    under it passes gymnasium's check_env; an out-of-range joint action is refused."""
+    from gymnasium.utils.env_checker import check_env
+
+    rng = np.random.default_rng(8)
+    pairs = [rng.integers(0, 11, size=(5, 2)) for _ in range(120)]
+    per_joint = ArmVectorEnv(5, task="C3")
+    joint = ArmVectorEnv(5, task="C3", action_mode="joint")
+    assert joint.single_action_space == gym.spaces.Discrete(121)
+    per_joint.reset(seed=6)
+    joint.reset(seed=6)
+    _same(_run(per_joint, pairs), _run(joint, [11 * p[:, 0] + p[:, 1] for p in pairs]))
+    with pytest.raises(ValueError, match="out of range 0..121"):
+        joint.step(np.full(5, 121))
+    with pytest.raises(ValueError, match=r"shape \(5,\)"):
+        joint.step(np.zeros((5, 2), int))
+    with pytest.raises(ValueError, match="action_mode"):
+        ArmVectorEnv(2, action_mode="flat")
+    single = cqlarm.ArmEnv(task="C1", action_mode="joint")
+    check_env(single, skip_render_check=True)
