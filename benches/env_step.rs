@@ -1,7 +1,8 @@
 //! The batched environment of the Python face (`cqlarm::env`): one `VecEnv::step` of random
-//! actions (16 sets, cycled) under NEXT_STEP autoreset, the paper's six tasks drawn at every reset, at 1, 1,024 and 16,384 envs on 1 and 2 threads, beside
-//! `arm_step`'s kernel alone. Throughput is in RK4 substeps (25 per env step), as arm_step's;
-//! the Python loop over the same step is experiments/peers/bench_cqlarm.py.
+//! actions (16 sets, cycled) under NEXT_STEP autoreset, the paper's six tasks drawn at every
+//! reset, at 1, 1,024 and 16,384 envs on 1 and 2 threads, beside `arm_step`'s kernel alone.
+//! Throughput is in RK4 substeps (25 per env step), as arm_step's; the Python loop over the
+//! same step is experiments/peers/bench_cqlarm.py.
 
 use std::hint::black_box;
 

@@ -92,7 +92,14 @@ enum Command {
         /// Run the whole plan that `sweep --slurm` wrote (DIR/job-plan.json: its experiments,
         /// seeds and checkpoint interval exactly), or a shard of it with --shard: what the job
         /// array's tasks run.
-        #[arg(long, value_name = "FILE", conflicts_with_all = ["seeds", "first_seed", "presets", "plan", "checkpoint_every", "scale", "trials_per_cycle", "cycles_elemental", "cycles_composite", "arms", "eval_starts", "world", "sets", "slurm"])]
+        #[arg(
+            long,
+            value_name = "FILE",
+            conflicts_with_all = [
+                "seeds", "first_seed", "presets", "plan", "checkpoint_every", "scale", "trials_per_cycle", "cycles_elemental",
+                "cycles_composite", "arms", "eval_starts", "world", "sets", "slurm"
+            ]
+        )]
         from_plan: Option<PathBuf>,
         /// The sweep directory. Default: runs/sweep.
         #[arg(long, default_value = "runs/sweep")]
@@ -405,21 +412,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     std::env::current_exe().map_err(|source| Error::Process { what: "cannot find this program's path".into(), source })?;
                 let out =
                     std::path::absolute(&out).map_err(|source| Error::Process { what: format!("--out {}", out.display()), source })?;
-                let script = cqlarm::sweep::slurm::write(&binary, &plan, &out, &job)?;
-                let mut lines = vec![format!(
-                    "wrote {} ({} tasks: shard k of {} learners into {}/shard-k)",
-                    script.display(),
-                    job.tasks,
-                    plan.learners.len(),
-                    out.display()
-                )];
-                if slurm.submit {
-                    let id = cqlarm::sweep::slurm::submit(&script)?;
-                    lines.push(format!("submitted: job {id}"));
-                } else {
-                    lines.push(format!("submit it with: sbatch {}", script.display()));
-                }
-                return emit(&lines.join("\n"));
+                return emit(&cqlarm::sweep::slurm::prepare(&binary, &plan, &out, &job, slurm.submit)?.join("\n"));
             }
             backend.check()?;
             let stop = stop_on_signals()?;
@@ -437,7 +430,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                     summaries
                 }
                 cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
-                    eprintln!("stopped: every learner at the end of a cycle ({learner_cycles_done} of {learner_cycles} learner-cycles done), checkpointed there: continue with --resume");
+                    eprintln!(
+                        "stopped: every learner at the end of a cycle ({learner_cycles_done} of {learner_cycles} \
+                        learner-cycles done), checkpointed there: continue with --resume"
+                    );
                     // 128 + SIGTERM: the status a scheduler expects of a job it asked to stop.
                     return Err(Error::Stopped);
                 }

@@ -160,7 +160,10 @@ impl VecEnv {
     /// VecEnv(num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=None,
     /// world=None, sets=[], threads=None, experiment_json=None)
     #[new]
-    #[pyo3(signature = (num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=None, world=None, sets=Vec::new(), threads=None, experiment_json=None))]
+    #[pyo3(signature = (
+        num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=None, world=None, sets=Vec::new(), threads=None,
+        experiment_json=None
+    ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -428,7 +431,10 @@ fn simulate(case_json: &str, precision: &str) -> PyResult<Vec<String>> {
 /// total, agent_steps_per_s)` is called about five times a second. Ctrl-C stops it at the end
 /// of every learner's current cycle, checkpointed (continue with resume=True).
 #[pyfunction]
-#[pyo3(signature = (out, presets=Vec::new(), plan=None, seeds=4, first_seed=0, scale="quick", sets=Vec::new(), resume=false, checkpoint_every=10, progress=None, threads=None, shard=None))]
+#[pyo3(signature = (
+    out, presets=Vec::new(), plan=None, seeds=4, first_seed=0, scale="quick", sets=Vec::new(), resume=false, checkpoint_every=10,
+    progress=None, threads=None, shard=None
+))]
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     py: Python<'_>,
@@ -513,7 +519,10 @@ fn sweep(
             Ok(format!("{} learners done: {}{floor}", summaries.len(), out.join("summary.csv").display()))
         }
         cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
-            let why = format!("stopped at the end of every learner's cycle ({learner_cycles_done} of {learner_cycles} learner-cycles done), checkpointed: continue with resume=True");
+            let why = format!(
+                "stopped at the end of every learner's cycle ({learner_cycles_done} of {learner_cycles} \
+                learner-cycles done), checkpointed: continue with resume=True"
+            );
             Err(match interrupted {
                 Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => PyKeyboardInterrupt::new_err(why),
                 Some(e) => e,

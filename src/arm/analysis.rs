@@ -128,9 +128,11 @@ pub fn free_start_fraction(arm: &ArmParams, world: &World, first: u8, probes: us
 /// Why a world cannot be trained in.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WorldProblem {
-    #[error("world: destination D{} ({x}, {y}) has no collision-free inverse-kinematic solution inside the joint ranges: no trial could reach it", destination + 1)]
+    #[error("world: destination D{} ({x}, {y}) has no collision-free inverse-kinematic solution inside the joint ranges: no \
+        trial could reach it", destination + 1)]
     Unreachable { destination: u8, x: f64, y: f64 },
-    #[error("world: none of {probes} random poses is a collision-free start away from D{}: check its obstacles, tolerance and joint ranges", destination + 1)]
+    #[error("world: none of {probes} random poses is a collision-free start away from D{}: check its obstacles, tolerance and \
+        joint ranges", destination + 1)]
     NoFreeStart { destination: u8, probes: usize },
 }
 
@@ -199,7 +201,8 @@ impl WorldCheck {
                     .map(|&(re, im)| if im.abs() < 1e-9 { format!("{re:.1}") } else { format!("{re:.1}{:+.1}i", im) })
                     .collect();
                 out.push(format!(
-                    "  held at ({:.3}, {:.3}): gravity sag {:.3} / {:.3} rad; closed-loop eigenvalues {} 1/s; h·|λ|max = {:.3} (RK4's real-axis limit {:.3}), |R(hλ)| ≤ {:.4}: {}",
+                    "  held at ({:.3}, {:.3}): gravity sag {:.3} / {:.3} rad; closed-loop eigenvalues {} 1/s; h·|λ|max = {:.3} \
+                        (RK4's real-axis limit {:.3}), |R(hλ)| ≤ {:.4}: {}",
                     st.pose[0],
                     st.pose[1],
                     st.sag[0],

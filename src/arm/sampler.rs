@@ -16,7 +16,8 @@ pub const MAX_DRAWS: u32 = 1_000_000;
 
 /// No collision-free start state was found.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("the world leaves no collision-free start away from D{} ({draws} random poses tried): check its obstacles, tolerance and joint ranges", destination + 1)]
+#[error("the world leaves no collision-free start away from D{} ({draws} random poses tried): check its obstacles, tolerance \
+    and joint ranges", destination + 1)]
 pub struct NoFreeStart {
     /// The first subtask's destination (0-based).
     pub destination: u8,

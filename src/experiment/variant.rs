@@ -106,7 +106,8 @@ mod tests {
     #[test]
     fn a_plan_file_builds_its_variants() {
         let plan = PlanFile::parse(
-            "[[variant]]\nname = \"gentle-noise\"\npreset = \"baseline\"\nset = { \"learner.sensor_noise\" = 0.05 }\n\n[[variant]]\nname = \"six\"\npreset = \"six-modules\"\n",
+            "[[variant]]\nname = \"gentle-noise\"\npreset = \"baseline\"\nset = { \"learner.sensor_noise\" = 0.05 }\n\n\
+             [[variant]]\nname = \"six\"\npreset = \"six-modules\"\n",
         )
         .unwrap();
         assert_eq!(plan.variants.len(), 2);

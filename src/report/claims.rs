@@ -214,7 +214,8 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "1",
         "elemental gating diverges at cycles 50–75",
         "§7, Fig. 5: the gating outputs of the elemental tasks diverge, a particular Q-module selected for each, between cycles 50 and 75",
-        "per seed, the last of T1–T3 to diverge (one module ahead by ≥ 1 in s to the end); reproduced if ≥ 90 % of seeds diverge and the median lies in the window 50–75 (scaled to phase 1)",
+        "per seed, the last of T1–T3 to diverge (one module ahead by ≥ 1 in s to the end); reproduced if ≥ 90 % of seeds \
+            diverge and the median lies in the window 50–75 (scaled to phase 1)",
     );
     out.push(match base {
         None => c.not_run("baseline"),
@@ -238,8 +239,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
     let mut c = Claim::new(
         "2",
         "composites' gating diverges within cycles 200–225",
-        "§7: after the composites appear, the gating outputs of the composite tasks diverge and the decomposition is learnt within about 25 cycles (cycles 200–225)",
-        "per seed that decomposes C1–C3, the cycle (after phase 2 began) by which the gating row of every stage of C1–C3 has diverged (one module ahead by ≥ 1 to the end); reproduced if ≥ 90 % of seeds decompose all and the median lies in the window 0–25 cycles into phase 2, i.e. cycles 200–225 (scaled to phase 2)",
+        "§7: after the composites appear, the gating outputs of the composite tasks diverge and the decomposition is learnt \
+            within about 25 cycles (cycles 200–225)",
+        "per seed that decomposes C1–C3, the cycle (after phase 2 began) by which the gating row of every stage of C1–C3 has \
+            diverged (one module ahead by ≥ 1 to the end); reproduced if ≥ 90 % of seeds decompose all and the median lies in \
+            the window 0–25 cycles into phase 2, i.e. cycles 200–225 (scaled to phase 2)",
     );
     out.push(match base {
         None => c.not_run("baseline"),
@@ -270,14 +274,19 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
     let mut c = Claim::new(
         "3",
         "successes halve, then recover by cycle 225",
-        "§7, Fig. 4: when the composites appear, successes per cycle fall to about half, then recover 'in the next 25 cycles' (cycles 200–225), while the gating learns the decomposition",
-        "per seed, the success rate of the first phase-2 cycle over the last phase-1 cycle's, and the cycles until it is back to 95 %; reproduced if the median ratio is in 0.4–0.6 and ≥ 90 % of seeds recover within 25 cycles of phase 2 (by cycle 225; scaled), partly if one holds",
+        "§7, Fig. 4: when the composites appear, successes per cycle fall to about half, then recover 'in the next 25 cycles' \
+            (cycles 200–225), while the gating learns the decomposition",
+        "per seed, the success rate of the first phase-2 cycle over the last phase-1 cycle's, and the cycles until it is back \
+            to 95 %; reproduced if the median ratio is in 0.4–0.6 and ≥ 90 % of seeds recover within 25 cycles of phase 2 (by \
+            cycle 225; scaled), partly if one holds",
     );
     let mut c3b = Claim::new(
         "3b",
         "the recovery takes about 25 cycles",
-        "§7, Fig. 4: the paper's one seed recovered over about the 25 cycles after cycle 200 (how long is a fact of its dynamics; claim 3 bounds it)",
-        "the median across seeds of the cycles of phase 2 until the successes are back to 95 % of phase 1's last (a seed that never recovers counts as later than any); reproduced if in the band 15–35 cycles (scaled), not reproduced otherwise",
+        "§7, Fig. 4: the paper's one seed recovered over about the 25 cycles after cycle 200 (how long is a fact of its \
+            dynamics; claim 3 bounds it)",
+        "the median across seeds of the cycles of phase 2 until the successes are back to 95 % of phase 1's last (a seed that \
+            never recovers counts as later than any); reproduced if in the band 15–35 cycles (scaled), not reproduced otherwise",
     );
     match base {
         None => {
@@ -322,7 +331,8 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "4",
         "six modules: the gating uses three",
         "§7 (1): with six Q-modules the gating selects only three, one per elemental task, and suppresses the other three",
-        "per seed, the distinct modules that lead any (task, augm) row of the gating at the last cycle, with the elemental tasks on distinct modules; reproduced if exactly 3 on ≥ 90 % of seeds",
+        "per seed, the distinct modules that lead any (task, augm) row of the gating at the last cycle, with the elemental \
+            tasks on distinct modules; reproduced if exactly 3 on ≥ 90 % of seeds",
     );
     out.push(match find(tables, "six-modules") {
         None => c.not_run("six-modules"),
@@ -344,7 +354,8 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "5",
         "all twelve composites decomposed within 100 cycles",
         "§7 (2): all twelve composites are decomposed within 100 cycles",
-        "per seed, whether all twelve are decomposed by the end of phase 2 (100 cycles at the paper's scale); reproduced on ≥ 90 % of seeds",
+        "per seed, whether all twelve are decomposed by the end of phase 2 (100 cycles at the paper's scale); reproduced on ≥ \
+            90 % of seeds",
     );
     out.push(match find(tables, "twelve-composites") {
         None => c.not_run("twelve-composites"),
@@ -370,7 +381,8 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "6",
         "sensor noise: fewer successes, decomposition kept",
         "§7 (3): with sensor noise σ_N = 0.125 the successes per cycle fall, but the gating still decomposes the tasks",
-        "the success rate at the end of phase 1 and at the last cycle against the baseline (Mann–Whitney, two-sided, p < 0.05, lower), and C1–C3 decomposed on ≥ 90 % of seeds; reproduced if both parts hold, partly if one",
+        "the success rate at the end of phase 1 and at the last cycle against the baseline (Mann–Whitney, two-sided, p < 0.05, \
+            lower), and C1–C3 decomposed on ≥ 90 % of seeds; reproduced if both parts hold, partly if one",
     );
     out.push(match (base, find(tables, "noise")) {
         (Some(b), Some(t)) => {
@@ -384,7 +396,8 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             let d = t.all_decomposed();
             let k = d.iter().filter(|&&x| x == 1.0).count();
             c.measured = format!(
-                "success rate at cycle {e}: {:.3} vs {:.3} (medians, noise vs baseline; MWU p = {:.2e}, rank-biserial {:.2}); at cycle {end}: {:.3} vs {:.3} (p = {:.2e}); all decomposed on {}",
+                "success rate at cycle {e}: {:.3} vs {:.3} (medians, noise vs baseline; MWU p = {:.2e}, rank-biserial {:.2}); \
+                    at cycle {end}: {:.3} vs {:.3} (p = {:.2e}); all decomposed on {}",
                 stats::median(&n1),
                 stats::median(&b1),
                 t1.p,
@@ -394,10 +407,19 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
                 t2.p,
                 fraction(k, d.len())
             );
-            c.headline =
-                format!("{:.2} vs {:.2} at cycle {end} (MWU p = {}); {k}/{} decomposed", stats::median(&n2), stats::median(&b2), p_short(t2.p), d.len());
+            c.headline = format!(
+                "{:.2} vs {:.2} at cycle {end} (MWU p = {}); {k}/{} decomposed",
+                stats::median(&n2),
+                stats::median(&b2),
+                p_short(t2.p),
+                d.len()
+            );
             let intact = k as f64 >= 0.9 * d.len() as f64;
-            c.verdict = if smallest_p(n1.len(), b1.len()) >= 0.05 && !fell { Verdict::Inconclusive } else { Verdict::of(fell && intact, fell || intact) };
+            c.verdict = if smallest_p(n1.len(), b1.len()) >= 0.05 && !fell {
+                Verdict::Inconclusive
+            } else {
+                Verdict::of(fell && intact, fell || intact)
+            };
             c.value(&t.variant, &format!("success_at_{end}_median"), stats::median(&n2));
             c.value(&b.variant, &format!("success_at_{end}_median"), stats::median(&b2));
             c.value(&t.variant, "mwu_p", t2.p);
@@ -410,13 +432,43 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
 
     // 7–9. The paper's own comparisons: all tasks from the start, Singh's rules (in the
     // paper's schedule and in Singh's setting), monolithic.
-    let greedy_rule = "greedy success on C1–C3 (mean per seed) against the baseline: reproduced if lower with Mann–Whitney p < 0.05 and a median gap ≥ 0.2, partly if lower with p < 0.05 only";
-    let solve_rule = "per seed, C1–C3 solved: decomposed at the end with mean greedy success ≥ 0.8; reproduced if the share of seeds that solve them is ≥ 0.3 below the baseline's with Fisher's exact test p < 0.05 (two-sided, Holm-adjusted across rows 8 and 8b), partly if lower with p < 0.05 only; the greedy success and its Mann–Whitney test are a second statistic";
+    let greedy_rule = "greedy success on C1–C3 (mean per seed) against the baseline: reproduced if lower with Mann–Whitney p < \
+        0.05 and a median gap ≥ 0.2, partly if lower with p < 0.05 only";
+    let solve_rule = "per seed, C1–C3 solved: decomposed at the end with mean greedy success ≥ 0.8; reproduced if the share of \
+        seeds that solve them is ≥ 0.3 below the baseline's with Fisher's exact test p < 0.05 (two-sided, Holm-adjusted across \
+        rows 8 and 8b), partly if lower with p < 0.05 only; the greedy success and its Mann–Whitney test are a second statistic";
     let comparisons: [(&'static str, &'static str, &'static str, &str, &str); 4] = [
-        ("7", "all-tasks", "all six tasks from the start fail", "§6.3: with all six tasks presented from the start, 'we could not achieve reliable learning and task decomposition'", greedy_rule),
-        ("8", "singh-rules", "Singh's rules fail on composites", "§3.2: Singh's rules (Eqs. 8–10 at every step for every part) were 'unsatisfactory in the case of composite tasks'; the paper's changes 'facilitate more robust learning'", solve_rule),
-        ("8b", "singh-all-tasks", "Singh's rules in Singh's setting fail", "§6.3: in Singh's setting, all six tasks from the start, 'even with the modifications described in Section 3.2, we could not achieve reliable learning' (here without them)", solve_rule),
-        ("9", "monolithic", "a monolithic architecture is not feasible", "§9: a monolithic (one-for-one) architecture 'is not feasible for tasks with a large state space and long action sequences'", greedy_rule),
+        (
+            "7",
+            "all-tasks",
+            "all six tasks from the start fail",
+            "§6.3: with all six tasks presented from the start, 'we could not achieve reliable learning and task decomposition'",
+            greedy_rule,
+        ),
+        (
+            "8",
+            "singh-rules",
+            "Singh's rules fail on composites",
+            "§3.2: Singh's rules (Eqs. 8–10 at every step for every part) were 'unsatisfactory in the case of composite tasks'; \
+             the paper's changes 'facilitate more robust learning'",
+            solve_rule,
+        ),
+        (
+            "8b",
+            "singh-all-tasks",
+            "Singh's rules in Singh's setting fail",
+            "§6.3: in Singh's setting, all six tasks from the start, 'even with the modifications described in Section 3.2, we \
+             could not achieve reliable learning' (here without them)",
+            solve_rule,
+        ),
+        (
+            "9",
+            "monolithic",
+            "a monolithic architecture is not feasible",
+            "§9: a monolithic (one-for-one) architecture 'is not feasible for tasks with a large state space and long action \
+             sequences'",
+            greedy_rule,
+        ),
     ];
     let solved = |t: &SeedTable| -> Vec<bool> {
         let g = t.mean_greedy(&PAPER3);
@@ -466,21 +518,37 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
                     fisher_at += 1;
                     let (so, sb) = (share(ko, no), share(kb, nb));
                     c.measured = format!(
-                        "C1–C3 solved (decomposed, greedy ≥ {SOLVED}) on {ko}/{no} seeds against the baseline's {kb}/{nb} (Fisher p = {p:.2e}, Holm {adjusted:.2e}); {greedy}; {decomposed}; agent steps {steps:.2}× the baseline's"
+                        "C1–C3 solved (decomposed, greedy ≥ {SOLVED}) on {ko}/{no} seeds against the baseline's {kb}/{nb} \
+                            (Fisher p = {p:.2e}, Holm {adjusted:.2e}); {greedy}; {decomposed}; agent steps {steps:.2}× the \
+                            baseline's"
                     );
-                    c.headline = format!("C1–C3 solved on {ko}/{no} vs {kb}/{nb} (Fisher p = {}); greedy {:.2} vs {:.2}", p_short(p), stats::median(&og), stats::median(&bg));
+                    c.headline = format!(
+                        "C1–C3 solved on {ko}/{no} vs {kb}/{nb} (Fisher p = {}); greedy {:.2} vs {:.2}",
+                        p_short(p),
+                        stats::median(&og),
+                        stats::median(&bg)
+                    );
                     let lower = adjusted < 0.05 && so < sb;
-                    c.verdict = if smallest_p(no, nb) >= 0.05 { Verdict::Inconclusive } else { Verdict::of(lower && sb - so >= SHARE_GAP, lower) };
+                    c.verdict =
+                        if smallest_p(no, nb) >= 0.05 { Verdict::Inconclusive } else { Verdict::of(lower && sb - so >= SHARE_GAP, lower) };
                     c.value(&t.variant, "solved_share", so);
                     c.value(&b.variant, "solved_share", sb);
                     c.value(&t.variant, "fisher_p", p);
                     c.value(&t.variant, "fisher_p_holm", adjusted);
                 } else {
-                    let dec_short = if dec.is_empty() { String::new() } else { format!("; {}/{} decomposed", dec.iter().filter(|&&x| x == 1.0).count(), dec.len()) };
+                    let dec_short = if dec.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; {}/{} decomposed", dec.iter().filter(|&&x| x == 1.0).count(), dec.len())
+                    };
                     c.measured = format!("{greedy}; {decomposed}; agent steps {steps:.2}× the baseline's");
                     c.headline = format!("C1–C3 greedy {:.2} vs {:.2}{dec_short}", stats::median(&og), stats::median(&bg));
                     let lower = mwu.p < 0.05 && gap > 0.0;
-                    c.verdict = if smallest_p(og.len(), bg.len()) >= 0.05 { Verdict::Inconclusive } else { Verdict::of(lower && gap >= 0.2, lower) };
+                    c.verdict = if smallest_p(og.len(), bg.len()) >= 0.05 {
+                        Verdict::Inconclusive
+                    } else {
+                        Verdict::of(lower && gap >= 0.2, lower)
+                    };
                 }
                 c
             }
@@ -494,7 +562,8 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "10",
         "Fig. 4: successes rise through phase 1",
         "§7, Fig. 4: the successes per cycle rise through phase 1 as the Q-modules learn and the gating outputs diverge",
-        "the median across seeds of the success rate of every phase-1 cycle, and its deepest fall below its running peak; reproduced if that fall is ≤ 10 % of the curve's maximum, partly if ≤ 20 %",
+        "the median across seeds of the success rate of every phase-1 cycle, and its deepest fall below its running peak; \
+            reproduced if that fall is ≤ 10 % of the curve's maximum, partly if ≤ 20 %",
     );
     out.push(match base {
         None => c.not_run("baseline"),

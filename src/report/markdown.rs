@@ -79,7 +79,10 @@ pub fn report_md(
     let _ = writeln!(w, "Source: {} — {} run(s) in {} variant(s).\n", sources.join(", "), runs.len(), groups.len());
     let _ = writeln!(
         w,
-        "Statistics are across seeds (one value per learner). Intervals are 95 %: percentile bootstrap ({RESAMPLES} resamples, seeded) for means and medians, Wilson for proportions. Tests are two-sided: Welch's t and Mann–Whitney U (exact for small samples without ties); Holm's correction over all the comparisons of the table. Effect sizes: Hedges' g and the rank-biserial correlation (positive: the variant is higher).\n"
+        "Statistics are across seeds (one value per learner). Intervals are 95 %: percentile bootstrap ({RESAMPLES} resamples, \
+            seeded) for means and medians, Wilson for proportions. Tests are two-sided: Welch's t and Mann–Whitney U (exact for \
+            small samples without ties); Holm's correction over all the comparisons of the table. Effect sizes: Hedges' g and \
+            the rank-biserial correlation (positive: the variant is higher).\n"
     );
 
     // The runs: finished, partial, configuration.
@@ -176,7 +179,11 @@ pub fn report_md(
 
     // Decomposition.
     let _ = writeln!(w, "## Decomposition\n");
-    let _ = writeln!(w, "A composite is decomposed when every stage's gating prefers the module of its elemental task and the elemental tasks prefer distinct modules (SPEC §4.3), at the last cycle.\n");
+    let _ = writeln!(
+        w,
+        "A composite is decomposed when every stage's gating prefers the module of its elemental task and the \
+        elemental tasks prefer distinct modules (SPEC §4.3), at the last cycle.\n"
+    );
     let _ = writeln!(w, "| variant | composite | decomposed | rate | Wilson 95 % CI |");
     let _ = writeln!(w, "|---|---|---:|---:|---|");
     for (g, p) in evidence {
@@ -205,7 +212,11 @@ pub fn report_md(
     let _ = writeln!(w, "## Timing\n");
     let _ = writeln!(
         w,
-        "Measured from `metrics.csv` (`cqlarm::measures`): a gating row *diverges* at the first cycle from which one module's s leads every other's by ≥ {MARGIN} and keeps that lead to the end; a composite is *decomposed at* the first cycle from which it stays decomposed; *recovery* is the first phase-2 cycle whose success rate is back to 95 % of the last phase-1 cycle's; the *drop* is the first phase-2 cycle's success rate over the last phase-1 cycle's. Medians with their 95 % bootstrap CI, over the seeds where the event happened (n of N).\n"
+        "Measured from `metrics.csv` (`cqlarm::measures`): a gating row *diverges* at the first cycle from which one module's s \
+            leads every other's by ≥ {MARGIN} and keeps that lead to the end; a composite is *decomposed at* the first cycle \
+            from which it stays decomposed; *recovery* is the first phase-2 cycle whose success rate is back to 95 % of the \
+            last phase-1 cycle's; the *drop* is the first phase-2 cycle's success rate over the last phase-1 cycle's. Medians \
+            with their 95 % bootstrap CI, over the seeds where the event happened (n of N).\n"
     );
     let _ = writeln!(w, "| variant | measure | n of N | median | 95 % CI of the median | range |");
     let _ = writeln!(w, "|---|---|---|---:|---|---|");
@@ -277,7 +288,11 @@ pub fn report_md(
             "Per-seed values; Δ = variant − baseline of the means; Holm over the {} tests of this table (on the Mann–Whitney p).\n",
             comparisons.len()
         );
-        let _ = writeln!(w, "| variant | measure | seeds (base, var.) | baseline mean | variant mean | Δ | Welch t (df), p | Mann–Whitney U, p | Holm p | Hedges' g | rank-biserial |");
+        let _ = writeln!(
+            w,
+            "| variant | measure | seeds (base, var.) | baseline mean | variant mean | Δ | Welch t (df), p | \
+            Mann–Whitney U, p | Holm p | Hedges' g | rank-biserial |"
+        );
         let _ = writeln!(w, "|---|---|---|---:|---:|---:|---|---|---:|---:|---:|");
         for c in comparisons {
             let (mb, mo) = (stats::mean(&c.baseline), stats::mean(&c.other));
@@ -310,17 +325,22 @@ pub fn report_md(
 
     // Figures.
     let _ = writeln!(w, "## Figures\n");
-    let _ =
-        writeln!(w, "Figure 2 — the world: obstacles, destinations, pedestal, reachable workspace, inverse-kinematic poses.\n\n![Figure 2](fig2_world.png)\n");
     let _ = writeln!(
         w,
-        "Figure 4 — trials per cycle ending in success, collision or timeout: the median over seeds, its 95 % bootstrap band (darker) and the min–max range (lighter); the vertical line is the start of phase 2.\n\n![Figure 4]({})\n",
+        "Figure 2 — the world: obstacles, destinations, pedestal, reachable workspace, inverse-kinematic \
+            poses.\n\n![Figure 2](fig2_world.png)\n"
+    );
+    let _ = writeln!(
+        w,
+        "Figure 4 — trials per cycle ending in success, collision or timeout: the median over seeds, its 95 % bootstrap band \
+            (darker) and the min–max range (lighter); the vertical line is the start of phase 2.\n\n![Figure 4]({})\n",
         figures.fig4
     );
     for (name, f) in &figures.fig5 {
         let _ = writeln!(
             w,
-            "Figure 5 ({name}) — gating outputs s per (task, augm); modules labelled by the elemental task they serve.\n\n![Figure 5 {name}]({f})\n"
+            "Figure 5 ({name}) — gating outputs s per (task, augm); modules labelled by the elemental task they \
+                serve.\n\n![Figure 5 {name}]({f})\n"
         );
     }
     let _ = writeln!(w, "Figure 6 — average number of steps per trial.\n\n![Figure 6]({})\n", figures.fig6);
@@ -331,7 +351,9 @@ pub fn report_md(
                 let velocity = super::surfaces::VELOCITY;
                 let _ = writeln!(
                     w,
-                    "Figure 7 ({name}, seed {seed}) — joint 2's Q-value of Δθ2 = {action} rad over (θ1, θ2) at θ̇1 = θ̇2 = {velocity} rad/s, per module; crosses: each destination's collision-free inverse-kinematic solutions.\n\n![Figure 7 {name}]({file})\n"
+                    "Figure 7 ({name}, seed {seed}) — joint 2's Q-value of Δθ2 = {action} rad over (θ1, θ2) at θ̇1 = θ̇2 = \
+                        {velocity} rad/s, per module; crosses: each destination's collision-free inverse-kinematic \
+                        solutions.\n\n![Figure 7 {name}]({file})\n"
                 );
             }
             Err(why) => {
@@ -342,7 +364,11 @@ pub fn report_md(
     for (name, f) in &figures.fig8 {
         match f {
             Ok((file, seed)) => {
-                let _ = writeln!(w, "Figure 8 ({name}, seed {seed}) — greedy trajectories of every task from its first held-out start states: the arm every few steps, the end-effector's path.\n\n![Figure 8 {name}]({file})\n");
+                let _ = writeln!(
+                    w,
+                    "Figure 8 ({name}, seed {seed}) — greedy trajectories of every task from its first held-out \
+                    start states: the arm every few steps, the end-effector's path.\n\n![Figure 8 {name}]({file})\n"
+                );
             }
             Err(why) => {
                 let _ = writeln!(w, "Figure 8 ({name}): not drawn — {why}.\n");
@@ -352,7 +378,11 @@ pub fn report_md(
     let _ = writeln!(w, "## Data\n");
     let _ = writeln!(
         w,
-        "`data/` holds the arrays behind the figures and tables: `tidy.csv` (one row per variant, seed and cycle), `per_seed.csv` (variant, seed, measure, value), and `.npy` files — `<variant>_curves.npy` [seed, cycle, (trials, successes, collisions, timeouts, mean_steps, max_abs_weight)], `<variant>_gating.npy` [seed, cycle, gating row, module slot], `<variant>_greedy.npy` [seed, task], `fig7_*.npy` [module, θ1, θ2], `fig8_*.npy` [task, start, step, state] (NaN-padded)."
+        "`data/` holds the arrays behind the figures and tables: `tidy.csv` (one row per variant, seed and cycle), \
+            `per_seed.csv` (variant, seed, measure, value), and `.npy` files — `<variant>_curves.npy` [seed, cycle, (trials, \
+            successes, collisions, timeouts, mean_steps, max_abs_weight)], `<variant>_gating.npy` [seed, cycle, gating row, \
+            module slot], `<variant>_greedy.npy` [seed, task], `fig7_*.npy` [module, θ1, θ2], `fig8_*.npy` [task, start, step, \
+            state] (NaN-padded)."
     );
     md
 }
@@ -400,7 +430,10 @@ pub fn claims_md(claims: &[Claim]) -> String {
     let _ = writeln!(w, "## The paper's claims\n");
     let _ = writeln!(
         w,
-        "Verdict rule: **reproduced** when the criterion holds on ≥ 90 % of seeds and the value lies in the paper's range; **partly** when the effect is there on at least half of the seeds (or one of two parts holds); **not reproduced** otherwise; **not run** without runs of the variant. Windows in the paper's cycles are scaled to the runs' schedule. Judged from the per-seed table in `data/` alone (`cqlarm report --judge DIR` regenerates this file).\n"
+        "Verdict rule: **reproduced** when the criterion holds on ≥ 90 % of seeds and the value lies in the paper's range; \
+            **partly** when the effect is there on at least half of the seeds (or one of two parts holds); **not reproduced** \
+            otherwise; **not run** without runs of the variant. Windows in the paper's cycles are scaled to the runs' schedule. \
+            Judged from the per-seed table in `data/` alone (`cqlarm report --judge DIR` regenerates this file).\n"
     );
     w.push_str(&claims_short(claims));
     let _ = writeln!(w, "\n### In full\n");

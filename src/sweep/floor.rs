@@ -82,7 +82,8 @@ impl Floor {
         let speed =
             if self.alone_seconds > 0.0 { format!(", {:.0} steps/s", self.alone_steps as f64 / self.alone_seconds) } else { String::new() };
         format!(
-            "floor: the longest learner, {}, ran {} steps ({} alone in its group in {}{speed}): {lone}; the work, {} CPU ({} busy wall) over {} threads, {}; \
+            "floor: the longest learner, {}, ran {} steps ({} alone in its group in {}{speed}): {lone}; \
+             the work, {} CPU ({} busy wall) over {} threads, {}; \
              the wall, {}, is {:.2}× the larger",
             self.longest,
             count(self.steps),

@@ -118,7 +118,17 @@ fn log_session(
 ) -> Result<(), SweepError> {
     let path = top.file("sessions.jsonl");
     let mut text = std::fs::read_to_string(&path).unwrap_or_default();
-    let mut line = serde_json::json!({"pid": std::process::id(), "simd": crate::arm::choice::chosen().choice.to_string(), "solo": crate::arm::choice::chosen().solo, "resumed": resumed, "learner_cycles_before": before, "learner_cycles_run": ran, "seconds": seconds, "io_seconds": io_seconds});
+    let chosen = crate::arm::choice::chosen();
+    let mut line = serde_json::json!({
+        "pid": std::process::id(),
+        "simd": chosen.choice.to_string(),
+        "solo": chosen.solo,
+        "resumed": resumed,
+        "learner_cycles_before": before,
+        "learner_cycles_run": ran,
+        "seconds": seconds,
+        "io_seconds": io_seconds
+    });
     if !restored.is_empty() {
         line["restored_manifests"] = serde_json::json!(restored);
     }

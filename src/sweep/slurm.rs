@@ -57,7 +57,8 @@ pub fn script(binary: &Path, out: &Path, job: &Job) -> String {
     s += "resume=\"\"\n";
     s += "[ -f \"$dir/manifest.json\" ] && resume=--resume\n";
     s += &format!(
-        "exec {} sweep --from-plan {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" --out \"$dir\" --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet $resume\n",
+        "exec {} sweep --from-plan {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" --out \"$dir\" \
+         --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet $resume\n",
         quote(&binary.display().to_string()),
         quote(&format!("{out}/{JOB_PLAN}")),
         job.tasks,
@@ -85,6 +86,27 @@ pub fn write(binary: &Path, plan: &Plan, out: &Path, job: &Job) -> Result<PathBu
     let path = out.join("sweep.sbatch");
     write_atomic(&path, script(binary, out, job).as_bytes())?;
     Ok(path)
+}
+
+/// `cqlarm sweep --slurm`: writes the job script ([`write`]) and, with `submit`, submits it
+/// ([`submit`]); returns the lines to print (what was written, and the job id or the
+/// command that submits it).
+pub fn prepare(binary: &Path, plan: &Plan, out: &Path, job: &Job, submit_it: bool) -> Result<Vec<String>, SweepError> {
+    let script = write(binary, plan, out, job)?;
+    let mut lines = vec![format!(
+        "wrote {} ({} tasks: shard k of {} learners into {}/shard-k)",
+        script.display(),
+        job.tasks,
+        plan.learners.len(),
+        out.display()
+    )];
+    if submit_it {
+        let id = submit(&script)?;
+        lines.push(format!("submitted: job {id}"));
+    } else {
+        lines.push(format!("submit it with: sbatch {}", script.display()));
+    }
+    Ok(lines)
 }
 
 /// Submits `script` with `sbatch`; returns the job id it printed.
