@@ -88,8 +88,8 @@ pub fn write(binary: &Path, plan: &Plan, out: &Path, job: &Job) -> Result<PathBu
     Ok(path)
 }
 
-/// `cqlarm sweep --slurm`: writes the job script ([`write`]) and, with `submit`, submits it
-/// ([`submit`]); returns the lines to print (what was written, and the job id or the
+/// `cqlarm sweep --slurm`: writes the job script ([`write()`]) and, with `submit_it`, submits it
+/// ([`submit()`]); returns the lines to print (what was written, and the job id or the
 /// command that submits it).
 pub fn prepare(binary: &Path, plan: &Plan, out: &Path, job: &Job, submit_it: bool) -> Result<Vec<String>, SweepError> {
     let script = write(binary, plan, out, job)?;
