@@ -11,7 +11,7 @@ use std::path::Path;
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::cmac::{CpuQ, QSource, ACTIONS, OUT_STRIDE};
+use crate::cmac::{q_row, CpuQ, QSource, ACTIONS};
 use crate::engine::encoder_of;
 use crate::engine::eval::greedy_choice;
 use crate::env::{self, OBS, TASKS};
@@ -127,9 +127,8 @@ impl Agent {
                 Choice::Greedy => greedy_choice(&self.learner, &self.q, i, task, augm),
                 Choice::SoftMax => {
                     let module = self.learner.draw_module(task, augm, &mut self.rng);
-                    let at = |j: usize| ((i * self.learner.q.modules() + module) * 2 + j) * OUT_STRIDE;
-                    let q = [&self.q[at(0)..at(0) + ACTIONS], &self.q[at(1)..at(1) + ACTIONS]];
-                    let p = softmax_each::<2, ACTIONS>(q, self.beta);
+                    let m = self.learner.q.modules();
+                    let p = softmax_each::<2, ACTIONS>([0, 1].map(|j| q_row(&self.q, m, i, module, j)), self.beta);
                     (module, [draw(&p[0], &mut self.rng), draw(&p[1], &mut self.rng)])
                 }
             };
@@ -142,25 +141,12 @@ impl Agent {
 
     /// The learner's task index and the bits u of observation row `i`.
     fn task_and_bits(&self, i: usize, row: &[f32]) -> Result<(usize, u8), AgentError> {
-        let bad = |what: &str| AgentError::Observation(format!("observation row {i}: {what}"));
-        let one_hot = &row[4..4 + TASKS];
-        if one_hot.iter().any(|&v| v != 0.0 && v != 1.0) || one_hot.iter().filter(|&&v| v == 1.0).count() != 1 {
-            return Err(bad("the task one-hot is not a single 1 among 0s"));
-        }
-        let t = one_hot.iter().position(|&v| v == 1.0).expect("one 1");
-        let bits = &row[4 + TASKS..];
-        if bits.iter().any(|&v| v != 0.0 && v != 1.0) {
-            return Err(bad("the bits u are not 0 or 1"));
-        }
-        let augm = bits.iter().enumerate().fold(0u8, |u, (b, &v)| u | (u8::from(v == 1.0) << b));
+        let (t, augm) = env::row_task_and_bits(row).map_err(|what| AgentError::Observation(format!("observation row {i}: {what}")))?;
         let task = self.tasks[t].ok_or_else(|| AgentError::Task {
             row: i,
             task: env::task_list()[t].name.clone(),
             known: self.experiment.tasks().iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", "),
         })?;
-        if row[..4].iter().any(|v| !v.is_finite()) {
-            return Err(bad("a sensed value is not finite"));
-        }
         Ok((task, augm))
     }
 }

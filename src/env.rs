@@ -671,6 +671,28 @@ fn observation(rules: &Rules, lane: &mut Lane, z: [f32; 4]) -> [f32; OBS] {
     row
 }
 
+/// The task (its index in [`task_list`]) and the bits u of an observation row as
+/// [`VecEnv`] writes it; refuses a row whose one-hot is not a single 1 among 0s, whose bits
+/// are not 0 or 1, or whose sensed values are not finite (naming what is wrong).
+pub fn row_task_and_bits(row: &[f32]) -> Result<(usize, u8), &'static str> {
+    if row.len() != OBS {
+        return Err("not a row of OBS values");
+    }
+    let one_hot = &row[4..4 + TASKS];
+    if one_hot.iter().any(|&v| v != 0.0 && v != 1.0) || one_hot.iter().filter(|&&v| v == 1.0).count() != 1 {
+        return Err("the task one-hot is not a single 1 among 0s");
+    }
+    let task = one_hot.iter().position(|&v| v == 1.0).expect("one 1");
+    let bits = &row[4 + TASKS..];
+    if bits.iter().any(|&v| v != 0.0 && v != 1.0) {
+        return Err("the bits u are not 0 or 1");
+    }
+    if row[..4].iter().any(|v| !v.is_finite()) {
+        return Err("a sensed value is not finite");
+    }
+    Ok((task, bits.iter().enumerate().fold(0u8, |u, (b, &v)| u | (u8::from(v == 1.0) << b))))
+}
+
 /// One period of a shard's lanes: command (or park) every lane, the kernel, then each lane's
 /// step, outputs and autoreset.
 fn step_shard(rules: &Rules, shard: &mut Shard, actions: &[i64], mut out: Out<'_>) -> Result<(), EnvError> {

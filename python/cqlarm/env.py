@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium.vector.vector_env import AutoresetMode
 
-from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode
+from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode, _seed
 
 
 class ArmEnv(gym.Env):
@@ -54,10 +54,8 @@ class ArmEnv(gym.Env):
         self._started = False
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
-            raise TypeError(f"seed must be an int or None, got {seed!r}")
-        if seed is not None and not 0 <= int(seed) < 2**64:
-            raise ValueError(f"seed must be in [0, 2**64), got {seed}")
+        if seed is not None:
+            seed = _seed(seed)
         super().reset(seed=seed)
         held_out = (options or {}).get("held_out_start") is not None
         if seed is None and not self._started and not held_out:

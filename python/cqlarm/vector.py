@@ -81,6 +81,16 @@ def _task_spec(task, num_envs: int) -> dict:
     return {"task": np.array([_cqlarm.task_index(str(n)) for n in names], dtype=np.uint8)}
 
 
+def _seed(value: Any, what: str = "seed") -> int:
+    """`value` as a seed: an int (not a bool) in [0, 2**64); a TypeError or ValueError naming
+    `what` otherwise."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{what} must be an int, got {value!r}")
+    if not 0 <= int(value) < 2**64:
+        raise ValueError(f"{what} must be in [0, 2**64), got {value}")
+    return int(value)
+
+
 def _check_render_mode(render_mode):
     if render_mode not in (None, "rgb_array"):
         raise ValueError(
@@ -352,13 +362,7 @@ class ArmVectorEnv(VectorEnv):
             values = list(seed)
             if len(values) != self.num_envs:
                 raise ValueError(f"seed: {len(values)} seeds for {self.num_envs} envs")
-            bad = next((v for v in values if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer))), None)
-            if bad is not None:
-                raise TypeError(f"seed: every seed must be an int, got {bad!r}")
-            out = next((v for v in values if not 0 <= int(v) < 2**64), None)
-            if out is not None:
-                raise ValueError(f"seed: every seed must be in [0, 2**64), got {out}")
-            seeds = np.array([int(v) for v in values], dtype=np.uint64)
+            seeds = np.array([_seed(v, "seed: every seed") for v in values], dtype=np.uint64)
         else:
             raise TypeError(f"seed must be an int, one int per env, or None, got {seed!r}")
         return np.ascontiguousarray(seeds)

@@ -16,7 +16,7 @@ pub mod source;
 pub mod table;
 
 pub use index::{Encoder, Resolution, TILINGS};
-pub use source::{q_values_batch, CpuQ, QSource, OUT_STRIDE};
+pub use source::{q_row, q_values_batch, CpuQ, QSource, OUT_STRIDE};
 pub use table::{QTable, ACTIONS};
 
 /// Cells of one tiling over a position input (Albus' Qp).

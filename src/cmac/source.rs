@@ -50,6 +50,14 @@ impl QSource for CpuQ {
     }
 }
 
+/// The `ACTIONS` Q-values of `joint` under `module` for state `state` in a batch `q` laid out
+/// as [`QSource::q_values`] writes it, for a table of `modules` modules.
+#[inline]
+pub fn q_row(q: &[f32], modules: usize, state: usize, module: usize, joint: usize) -> &[f32] {
+    let at = ((state * modules + module) * 2 + joint) * OUT_STRIDE;
+    &q[at..at + super::ACTIONS]
+}
+
 /// The Q-values of every state for every module, joint and action (a fresh vector); the
 /// CPU side of the interface whose GPU side is `gpu::GpuQ`.
 pub fn q_values_batch(encoder: &LaneEncoder, table: &QTable, states: &[[f32; 4]]) -> Vec<f32> {

@@ -13,7 +13,7 @@ use super::rollout::{self, Lanes, Policy, Step, Trial, TrialRules};
 use super::{encoder_of, observe};
 use crate::arm::lanes::{ArmBatch, LaneKernel};
 use crate::arm::sampler::{self, NoFreeStart};
-use crate::cmac::{CpuQ, QSource, ACTIONS, OUT_STRIDE};
+use crate::cmac::{q_row, CpuQ, QSource, ACTIONS};
 use crate::experiment::Experiment;
 use crate::learner::{argmax, Learner};
 use crate::rng::stream;
@@ -43,8 +43,8 @@ pub fn held_out_noise(task: &Task, k: usize) -> Xoshiro256PlusPlus {
 #[inline]
 pub fn greedy_choice(learner: &Learner, q: &[f32], row: usize, task: usize, augm: u8) -> (usize, [usize; 2]) {
     let module = learner.greedy_module(task, augm);
-    let at = |j: usize| ((row * learner.q.modules() + module) * 2 + j) * OUT_STRIDE;
-    (module, [argmax(&q[at(0)..at(0) + ACTIONS]), argmax(&q[at(1)..at(1) + ACTIONS])])
+    let m = learner.q.modules();
+    (module, [0, 1].map(|j| argmax(q_row(q, m, row, module, j))))
 }
 
 /// Why a greedy evaluation failed: no start state, or the Q-value source.
@@ -263,11 +263,15 @@ pub fn random_success(exp: &Experiment, seed: u64) -> Result<Vec<f64>, NoFreeSta
 
 /// [`evaluate_task`] with Q-values from the CPU.
 pub fn evaluate_task_cpu(exp: &Experiment, learner: &Learner, ti: usize, record: usize) -> Result<TaskEval, NoFreeStart> {
-    let mut source = CpuQ::new(encoder_of(exp));
-    evaluate_task(exp, learner, &mut source, ti, record).map_err(|e| match e {
+    evaluate_task(exp, learner, &mut CpuQ::new(encoder_of(exp)), ti, record).map_err(on_cpu)
+}
+
+/// An evaluation error on the CPU, whose source cannot fail: no free start.
+fn on_cpu(e: EvalError<std::convert::Infallible>) -> NoFreeStart {
+    match e {
         EvalError::NoFreeStart(e) => e,
         EvalError::Source(never) => match never {},
-    })
+    }
 }
 
 /// Greedy success rate of each task of the experiment, with Q-values from `source`.
@@ -278,10 +282,7 @@ pub fn greedy_success_with<S: QSource>(exp: &Experiment, learner: &Learner, sour
 
 /// Greedy success rate of each task, with Q-values from the CPU.
 pub fn greedy_success(exp: &Experiment, learner: &Learner) -> Result<Vec<f64>, NoFreeStart> {
-    greedy_success_with(exp, learner, &mut CpuQ::new(encoder_of(exp))).map_err(|e| match e {
-        EvalError::NoFreeStart(e) => e,
-        EvalError::Source(never) => match never {},
-    })
+    greedy_success_with(exp, learner, &mut CpuQ::new(encoder_of(exp))).map_err(on_cpu)
 }
 
 /// Which device computes the Q-values of greedy evaluation and of the report's surfaces.

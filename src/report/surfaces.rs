@@ -66,9 +66,8 @@ pub fn surface(run: &RunData, learner: &Learner, evaluator: &mut Evaluator, n: u
             .map(|(k, label)| (k - 1, if label.starts_with("module ") { label } else { format!("{label} (module {k})") }))
             .collect()
     };
-    let stride = crate::cmac::OUT_STRIDE;
     let values =
-        Array3::from_shape_fn((modules.len(), n, n), |(p, i, j)| q[(((i * n + j) * m + modules[p].0) * 2 + 1) * stride + action] as f64);
+        Array3::from_shape_fn((modules.len(), n, n), |(p, i, j)| crate::cmac::q_row(&q, m, i * n + j, modules[p].0, 1)[action] as f64);
     Ok(Surface { modules, theta1, theta2, values, action: (action, exp.actions[action]) })
 }
 
