@@ -235,5 +235,16 @@ pub fn save<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), OutputError
 where
     F: FnOnce(Canvas) -> Result<(), String>,
 {
+    register_font();
     write_with(path, |tmp| draw(BitMapBackend::new(tmp, size).into_drawing_area()))
+}
+
+/// Registers the figures' one face, "sans-serif", as the embedded DejaVu Sans (once a process):
+/// plotters' ab_glyph text knows only the fonts registered with it.
+pub fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+            .unwrap_or_else(|_| unreachable!("the embedded DejaVu Sans is a valid TrueType font"))
+    });
 }

@@ -17,6 +17,7 @@ use crate::rundir::OutputError;
 pub fn draw_world(arm: &ArmParams, world: &World, path: &Path) -> Result<(), OutputError> {
     let size = (900, 900);
     let svg = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    super::figures::register_font();
     write_with(path, |tmp| {
         if svg {
             draw(SVGBackend::new(tmp, size).into_drawing_area(), arm, world)
