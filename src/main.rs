@@ -178,8 +178,6 @@ enum Command {
         #[arg(long, conflicts_with_all = ["out", "seed"])]
         judge: bool,
     },
-    /// Check the world (inverse kinematics, closed-loop stability, free starts, blocked
-    /// paths) and draw it (Figure 2).
     /// An animated GIF of a learner's greedy episodes: one frame per control period, the
     /// links and the trail in the colour of the Q-module its gating chose.
     ///
@@ -211,6 +209,8 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Check the world (inverse kinematics, closed-loop stability, free starts, blocked
+    /// paths) and draw it (Figure 2).
     World {
         /// A world file (TOML, see cases/world.toml); the built-in default without it.
         #[arg(long)]

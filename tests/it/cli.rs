@@ -175,6 +175,13 @@ fn every_subcommand_has_help() {
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
     }
+    // The command list gives each command its own line: `world` once had none, its text
+    // sitting at the head of `render`'s.
+    let list = String::from_utf8_lossy(&cqlarm(&["--help"]).stdout).into_owned();
+    for (command, about) in [("world", "Check the world"), ("render", "An animated GIF"), ("report", "Write report.md")] {
+        let line = list.lines().find(|l| l.trim_start().starts_with(&format!("{command} "))).unwrap_or_else(|| panic!("{list}"));
+        assert!(line.contains(about), "{command}: {line}");
+    }
 }
 
 /// `train` with a tiny schedule: 2 + 1 cycles of 60 trials.
