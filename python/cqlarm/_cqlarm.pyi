@@ -75,7 +75,7 @@ def sweep(
     sets: list[str] = ...,
     resume: bool = False,
     checkpoint_every: int = 10,
-    progress: Callable[[int, int, int], object] | None = None,
+    progress: Callable[[int, int, float, float], object] | None = None,
     threads: int | None = None,
     shard: str | None = None,
 ) -> str: ...

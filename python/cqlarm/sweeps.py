@@ -12,6 +12,23 @@ from typing import Any
 from . import _cqlarm
 from .results import Results, load
 
+# The CLI's bar: learner-cycles done of the total, the rates of this call, the ETA.
+_BAR = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} learner-cycles [{elapsed}<{remaining}{postfix}]"
+
+
+def _progress_bar() -> Any:
+    """tqdm's notebook bar where ipywidgets is installed (`pip install cqlarm[notebook]`), its
+    text bar otherwise: `tqdm.auto` would warn in a notebook without ipywidgets."""
+    try:
+        import ipywidgets  # noqa: F401
+    except ImportError:
+        from tqdm.std import tqdm
+
+        return tqdm
+    from tqdm.auto import tqdm
+
+    return tqdm
+
 
 def sweep(
     out: str | os.PathLike[str],
@@ -37,15 +54,23 @@ def sweep(
     bar = None
     callback = None
     if progress:
-        from tqdm.auto import tqdm
+        tqdm = _progress_bar()
 
-        def callback(done, total, rate):
+        def callback(done: int, total: int, steps_per_s: float, cycles_per_s: float) -> None:
             nonlocal bar
+            rates = f"{steps_per_s / 1e3:.0f}k agent steps/s, {cycles_per_s:.2f} learner-cycles/s"
             if bar is None:
-                bar = tqdm(total=total, unit="learner-cycle", desc="sweep")
-            bar.n = done
-            bar.set_postfix_str(f"{rate / 1e3:.0f}k agent steps/s", refresh=False)
-            bar.refresh()
+                if resume and done in (0, total):
+                    # A resumed sweep's count of earlier cycles comes with its first report;
+                    # one that is already done draws no bar.
+                    return
+                # `initial`: a resumed sweep's earlier cycles are done, not this call's work.
+                bar = tqdm(total=total, initial=0 if done == total else done, unit="learner-cycle", desc="sweep", bar_format=_BAR, postfix=rates)
+            bar.set_postfix_str(rates, refresh=False)
+            if done < total:
+                bar.update(done - bar.n)  # redraws at most every 0.1 s
+            else:
+                bar.n = done  # drawn once, by close()
 
     try:
         _cqlarm.sweep(str(out), presets=list(presets or []), plan=None if plan is None else str(plan), seeds=int(seeds), first_seed=int(first_seed), scale=scale, sets=sets, resume=resume, checkpoint_every=int(checkpoint_every), progress=callback, threads=None if threads is None else int(threads), shard=shard)

@@ -428,7 +428,9 @@ fn simulate(case_json: &str, precision: &str) -> PyResult<Vec<String>> {
 
 /// sweep(out, presets, plan, seeds, first_seed, scale, sets, resume, checkpoint_every,
 /// progress): runs a sweep as `cqlarm sweep` does, with the GIL released; `progress(done,
-/// total, agent_steps_per_s)` is called about five times a second. Ctrl-C stops it at the end
+/// total, agent_steps_per_s, learner_cycles_per_s)` is called about five times a second and
+/// once at the end (`done` counts a resumed sweep's earlier cycles; the rates are this call's:
+/// its agent steps and its learner-cycles over its seconds, as the CLI's bar shows them). Ctrl-C stops it at the end
 /// of every learner's current cycle, checkpointed (continue with resume=True).
 #[pyfunction]
 #[pyo3(signature = (
@@ -478,14 +480,19 @@ fn sweep(
     let total = plan.learner_cycles();
     let stop = Arc::new(AtomicBool::new(false));
     let done = Arc::new(AtomicU64::new(0));
-    let rate = Arc::new(AtomicU64::new(0));
+    // The rates as f64 bits: agent steps/s and learner-cycles/s of the cycles ended in this call.
+    let rates = Arc::new([AtomicU64::new(0), AtomicU64::new(0)]);
     let worker = {
-        let (stop, done, rate, out) = (stop.clone(), done.clone(), rate.clone(), out.clone());
+        let (stop, done, rates, out) = (stop.clone(), done.clone(), rates.clone(), out.clone());
         std::thread::spawn(move || {
-            let run = || {
+            let mut ended = 0u64; // one report per learner-cycle ended in this process
+            let mut run = || {
                 cqlarm::sweep::run(&plan, &out, resume, cqlarm::engine::eval::Backend::Cpu, &stop, |p| {
+                    ended += 1;
                     done.store(p.learner_cycles_done, Ordering::Relaxed);
-                    rate.store((p.agent_steps as f64 / p.seconds.max(1e-9)) as u64, Ordering::Relaxed);
+                    let seconds = p.seconds.max(1e-9);
+                    rates[0].store((p.agent_steps as f64 / seconds).to_bits(), Ordering::Relaxed);
+                    rates[1].store((ended as f64 / seconds).to_bits(), Ordering::Relaxed);
                 })
             };
             // On a pool of its own with `threads`, else on rayon's global pool (every core).
@@ -495,6 +502,7 @@ fn sweep(
             }
         })
     };
+    let rates_now = || (f64::from_bits(rates[0].load(Ordering::Relaxed)), f64::from_bits(rates[1].load(Ordering::Relaxed)));
     let mut interrupted = None;
     while !worker.is_finished() {
         py.detach(|| std::thread::sleep(Duration::from_millis(200)));
@@ -503,7 +511,8 @@ fn sweep(
             interrupted.get_or_insert(e);
         }
         if let Some(cb) = &progress {
-            if let Err(e) = cb.call1(py, (done.load(Ordering::Relaxed), total, rate.load(Ordering::Relaxed))) {
+            let (steps, cycles) = rates_now();
+            if let Err(e) = cb.call1(py, (done.load(Ordering::Relaxed), total, steps, cycles)) {
                 stop.store(true, Ordering::Relaxed);
                 interrupted.get_or_insert(e);
             }
@@ -513,7 +522,8 @@ fn sweep(
     match finish {
         cqlarm::sweep::Finish::Done { summaries, floor } => {
             if let Some(cb) = &progress {
-                cb.call1(py, (total, total, rate.load(Ordering::Relaxed)))?;
+                let (steps, cycles) = rates_now();
+                cb.call1(py, (total, total, steps, cycles))?;
             }
             let floor = floor.map(|f| format!("; {}", f.line())).unwrap_or_default();
             Ok(format!("{} learners done: {}{floor}", summaries.len(), out.join("summary.csv").display()))

@@ -1,6 +1,11 @@
 """The single env (`gymnasium.make("cqlarm/Arm-v0")`, gymnasium's `check_env`), `make_vec`
 picking the native vector env, and results from Python (`cqlarm.sweep`, `report`, `load`)."""
 
+import re
+import sys
+import time
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pandas as pd
@@ -102,3 +107,25 @@ def test_the_single_env_has_the_vector_envs_accessors():
     env.set_task("C2")
     _, info = env.reset(seed=4)
     assert cqlarm.TASKS[info["task"]] == "C2"
+
+
+def test_a_sweeps_progress_bar_shows_its_rates_and_draws_its_last_line_once(tmp_path, capsys, monkeypatch):
+    """As in a notebook without ipywidgets: no warning; the text bar's final line ("100%") is
+    drawn once; its learner-cycles/s is this call's (10 cycles over at most the call's time,
+    at least a fifth of it); resuming a finished sweep draws nothing."""
+    monkeypatch.setitem(sys.modules, "ipywidgets", None)  # `import ipywidgets` raises ImportError
+    small = {"schedule.trials_per_cycle": 400, "schedule.cycles_elemental": 3, "schedule.cycles_composite": 2, "eval_starts": 5}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        t0 = time.perf_counter()
+        cqlarm.sweep(out=tmp_path / "sw", presets=["baseline"], seeds=2, set=small, threads=1)
+        wall = time.perf_counter() - t0
+    frames = [f for f in re.split(r"[\r\n]", capsys.readouterr().err) if f.strip()]
+    final = [f for f in frames if "100%" in f]
+    assert len(final) == 1, frames
+    assert "10/10 learner-cycles" in final[0]
+    rate = float(re.search(r"([0-9.]+) learner-cycles/s", final[0]).group(1))
+    assert 10 / wall <= rate * 1.01 and rate * wall <= 10 * 5, (rate, wall)
+    assert re.search(r"[0-9]+k agent steps/s", final[0])
+    cqlarm.sweep(out=tmp_path / "sw", presets=["baseline"], seeds=2, set=small, resume=True)
+    assert capsys.readouterr().err == ""  # nothing left to run: no bar
