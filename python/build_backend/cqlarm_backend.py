@@ -9,8 +9,11 @@ import shutil
 import subprocess
 import sys
 
-import maturin
-from maturin import build_sdist, get_requires_for_build_sdist, prepare_metadata_for_build_editable  # noqa: F401
+from importlib import import_module
+
+
+def _maturin():
+    return import_module("maturin")  # at call time, so that the check itself runs without it
 
 RUST_VERSION = (1, 90)  # Cargo.toml's rust-version (the MSRV); .ci/msrv.py checks it against the dependencies
 BUILD_TIME = "≈ 5 min on 2 cores from a cold cargo cache"
@@ -35,7 +38,7 @@ def _manylinux(config_settings):
     otherwise; without a `--compatibility` of the caller's (config settings or
     MATURIN_PEP517_ARGS), ask for `pypi`: the lowest manylinux tag the extension allows, as
     `maturin build` picks it."""
-    args = maturin.get_maturin_pep517_args(config_settings)
+    args = _maturin().get_maturin_pep517_args(config_settings)
     if "--compatibility" in args or "--manylinux" in args:
         return config_settings
     return {**(config_settings or {}), "maturin.build-args": [*args, "--compatibility", "pypi"]}
@@ -43,7 +46,7 @@ def _manylinux(config_settings):
 
 def get_requires_for_build_wheel(config_settings=None):
     _require_rust()
-    return maturin.get_requires_for_build_wheel(config_settings)
+    return _maturin().get_requires_for_build_wheel(config_settings)
 
 
 get_requires_for_build_editable = get_requires_for_build_wheel
@@ -51,15 +54,28 @@ get_requires_for_build_editable = get_requires_for_build_wheel
 
 def prepare_metadata_for_build_wheel(metadata_directory, config_settings=None):
     _require_rust()
-    return maturin.prepare_metadata_for_build_wheel(metadata_directory, config_settings)
+    return _maturin().prepare_metadata_for_build_wheel(metadata_directory, config_settings)
 
 
 def build_wheel(wheel_directory, config_settings=None, metadata_directory=None):
     _require_rust()
     print(f"cqlarm: compiling the Rust extension (cargo, release), {BUILD_TIME}; pip install -v shows cargo's progress", file=sys.stderr)
-    return maturin.build_wheel(wheel_directory, _manylinux(config_settings), metadata_directory)
+    return _maturin().build_wheel(wheel_directory, _manylinux(config_settings), metadata_directory)
 
 
 def build_editable(wheel_directory, config_settings=None, metadata_directory=None):
     _require_rust()
-    return maturin.build_editable(wheel_directory, config_settings, metadata_directory)
+    return _maturin().build_editable(wheel_directory, config_settings, metadata_directory)
+
+
+def prepare_metadata_for_build_editable(metadata_directory, config_settings=None):
+    _require_rust()
+    return _maturin().prepare_metadata_for_build_editable(metadata_directory, config_settings)
+
+
+def get_requires_for_build_sdist(config_settings=None):
+    return _maturin().get_requires_for_build_sdist(config_settings)
+
+
+def build_sdist(sdist_directory, config_settings=None):
+    return _maturin().build_sdist(sdist_directory, config_settings)
