@@ -5,7 +5,7 @@
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 PY="${VENV:-/tmp/peers-venv}/bin/python"
-OUT="${OUT:-$HERE/results}"
+OUT="${OUT:-$HERE/results/dqn}"
 STEPS="${STEPS:-4000000}"
 mkdir -p "$OUT"
 export XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"

@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""The flat learner beside CQ-L, per env step: a table (stdout, markdown) and a figure.
+
+    python experiments/python/plot_flat.py RESULTS_DIR CQL_SWEEP_DIR OUT.png
+
+RESULTS_DIR holds flat_ppo.py's `ppo-<task>-seed<s>.jsonl` (a line per greedy evaluation);
+CQL_SWEEP_DIR is a `cqlarm sweep` (its `baseline/seed-*/metrics.csv` and `summary.json`).
+CQ-L's x axis is its agent steps on all six tasks together (trials × mean steps, summed over
+cycles); the flat learner's is its env steps on the one task it learns. Both curves are
+success during training (under exploration); the markers are greedy success on the 500
+held-out starts (the flat learner's at each evaluation, CQ-L's at the end of its run).
+"""
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+TASKS = ("T1", "C1", "C2")
+
+
+def flat_runs(results: Path):
+    runs = {}
+    for f in sorted(results.glob("ppo-*-seed*.jsonl")):
+        task, seed = f.stem.split("-")[1], int(f.stem.split("seed")[1])
+        rows = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
+        if rows:
+            runs[(task, seed)] = pd.DataFrame(rows)
+    return runs
+
+
+def cql_runs(sweep: Path):
+    runs = {}
+    for d in sorted((sweep / "baseline").glob("seed-*")):
+        m = pd.read_csv(d / "metrics.csv")
+        summary = json.loads((d / "summary.json").read_text())
+        m["agent_steps"] = (m["trials"] * m["mean_steps"]).cumsum()
+        runs[int(d.name.split("-")[1])] = (m, summary)
+    return runs
+
+
+def greedy_of(summary, task):
+    return summary["greedy_success"].get(task)
+
+
+def main():
+    results, sweep, out = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
+    flat, cql = flat_runs(results), cql_runs(sweep)
+    fig, axes = plt.subplots(1, len(TASKS), figsize=(15, 4.2), sharey=True)
+    print("| learner | task | seeds | env steps | greedy success at the end (per seed) | first evaluation ≥ 0.9 (env steps) |")
+    print("|---|---|---|---:|---|---|")
+    for ax, task in zip(axes, TASKS):
+        seeds = sorted(s for (t, s) in flat if t == task)
+        for s in seeds:
+            df = flat[(task, s)]
+            ax.plot(df["env_steps"] / 1e6, df["train_success"], color="C1", alpha=0.8, label="flat PPO, training" if s == seeds[0] else None)
+            ax.plot(df["env_steps"] / 1e6, df["greedy_success"], "o", color="C1", ms=3, label="flat PPO, greedy" if s == seeds[0] else None)
+        if seeds:
+            ends = [flat[(task, s)]["greedy_success"].iloc[-1] for s in seeds]
+            steps = flat[(task, seeds[0])]["env_steps"].iloc[-1]
+            first = []
+            for s in seeds:
+                df = flat[(task, s)]
+                hit = df[df["greedy_success"] >= 0.9]
+                first.append(f"{hit['env_steps'].iloc[0] / 1e6:.1f} M" if len(hit) else "never")
+            print(f"| flat PPO | {task} | {', '.join(map(str, seeds))} | {steps / 1e6:.1f} M (this task) | "
+                  f"{', '.join(f'{e:.3f}' for e in ends)} | {', '.join(first)} |")
+        ends, total = [], []
+        for i, (s, (m, summary)) in enumerate(sorted(cql.items())):
+            col_t, col_s = f"trials_{task}", f"successes_{task}"
+            seen = m[col_t] > 0
+            ax.plot(m["agent_steps"][seen] / 1e6, m[col_s][seen] / m[col_t][seen], color="C0", alpha=0.8,
+                    label="CQ-L, training (all six tasks' steps)" if i == 0 else None)
+            g = greedy_of(summary, task)
+            if g is not None:
+                ax.plot([m["agent_steps"].iloc[-1] / 1e6], [g], "s", color="C0", ms=5, label="CQ-L, greedy at the end" if i == 0 else None)
+                ends.append(g)
+            total.append(m["agent_steps"].iloc[-1])
+        if cql:
+            print(f"| CQ-L (`--scale quick`) | {task} | {', '.join(map(str, sorted(cql)))} | "
+                  f"{np.mean(total) / 1e6:.2f} M (all six tasks) | {', '.join(f'{e:.3f}' for e in ends)} | — |")
+        ax.set_title(task)
+        ax.set_xlabel("env steps (M)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("success")
+    axes[0].legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"\nwrote {out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
