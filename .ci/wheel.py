@@ -22,7 +22,9 @@ with zipfile.ZipFile(wheel) as z:
     for need in ("cqlarm/py.typed", "cqlarm/_cqlarm.pyi"):
         if need not in names:
             errors.append(f"{need} missing")
-    so = next(n for n in names if n.startswith("cqlarm/_cqlarm") and n.endswith(".so"))
+    so = next((n for n in names if n.startswith("cqlarm/_cqlarm") and n.endswith(".so")), None)
+    if so is None:
+        sys.exit(f"wheel check failed: no cqlarm/_cqlarm*.so in {wheel.name}")
     with tempfile.TemporaryDirectory() as d:
         path = z.extract(so, d)
         ldd = subprocess.run(["ldd", path], capture_output=True, text=True, check=True).stdout

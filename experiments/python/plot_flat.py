@@ -85,6 +85,7 @@ def main():
             print(f"| CQ-L (`--scale quick`) | {task} | {', '.join(map(str, sorted(cql)))} | "
                   f"{np.mean(total) / 1e6:.2f} M (all six tasks) | {', '.join(f'{e:.3f}' for e in ends)} | — |")
         ax.set_title(task)
+        ax.set_xlim(left=0)
         ax.set_xlabel("env steps (M)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success")

@@ -39,7 +39,7 @@ def _manylinux(config_settings):
     MATURIN_PEP517_ARGS), ask for `pypi`: the lowest manylinux tag the extension allows, as
     `maturin build` picks it."""
     args = _maturin().get_maturin_pep517_args(config_settings)
-    if "--compatibility" in args or "--manylinux" in args:
+    if any(a.split("=")[0] in ("--compatibility", "--manylinux") for a in args):
         return config_settings
     return {**(config_settings or {}), "maturin.build-args": [*args, "--compatibility", "pypi"]}
 
@@ -74,8 +74,10 @@ def prepare_metadata_for_build_editable(metadata_directory, config_settings=None
 
 
 def get_requires_for_build_sdist(config_settings=None):
+    _require_rust()  # without cargo, maturin would ask for puccinialin and fetch rustup
     return _maturin().get_requires_for_build_sdist(config_settings)
 
 
 def build_sdist(sdist_directory, config_settings=None):
+    _require_rust()
     return _maturin().build_sdist(sdist_directory, config_settings)

@@ -60,9 +60,9 @@ def sweep(
             nonlocal bar
             rates = f"{steps_per_s / 1e3:.0f}k agent steps/s, {cycles_per_s:.2f} learner-cycles/s"
             if bar is None:
-                if resume and done in (0, total):
-                    # A resumed sweep's count of earlier cycles comes with its first report;
-                    # one that is already done draws no bar.
+                if resume and done in (0, total) and cycles_per_s == 0:
+                    # A resumed sweep's count of earlier cycles comes with its first report
+                    # (the rates are 0 before it); one that is already done draws no bar.
                     return
                 # `initial`: a resumed sweep's earlier cycles are done, not this call's work.
                 bar = tqdm(total=total, initial=0 if done == total else done, unit="learner-cycle", desc="sweep", bar_format=_BAR, postfix=rates)

@@ -4,10 +4,11 @@ without cargo, or with one older than the MSRV, stops with one line that says so
 import importlib.util
 import os
 import stat
-import tomllib
 from pathlib import Path
 
 import pytest
+
+tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
 
 PYTHON = Path(__file__).resolve().parents[1]
 

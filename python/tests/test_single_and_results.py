@@ -7,6 +7,8 @@ import time
 import warnings
 
 import gymnasium as gym
+import tqdm
+import tqdm.std
 import numpy as np
 import pandas as pd
 from gymnasium.utils.env_checker import check_env
@@ -114,9 +116,10 @@ def test_a_sweeps_progress_bar_shows_its_rates_and_draws_its_last_line_once(tmp_
     drawn once; its learner-cycles/s is this call's (10 cycles over at most the call's time,
     at least a fifth of it); resuming a finished sweep draws nothing."""
     monkeypatch.setitem(sys.modules, "ipywidgets", None)  # `import ipywidgets` raises ImportError
+    assert cqlarm.sweeps._progress_bar() is tqdm.std.tqdm  # not tqdm.auto's notebook bar, which warns
     small = {"schedule.trials_per_cycle": 400, "schedule.cycles_elemental": 3, "schedule.cycles_composite": 2, "eval_starts": 5}
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
+        warnings.simplefilter("error", tqdm.TqdmWarning)
         t0 = time.perf_counter()
         cqlarm.sweep(out=tmp_path / "sw", presets=["baseline"], seeds=2, set=small, threads=1)
         wall = time.perf_counter() - t0
@@ -125,7 +128,7 @@ def test_a_sweeps_progress_bar_shows_its_rates_and_draws_its_last_line_once(tmp_
     assert len(final) == 1, frames
     assert "10/10 learner-cycles" in final[0]
     rate = float(re.search(r"([0-9.]+) learner-cycles/s", final[0]).group(1))
-    assert 10 / wall <= rate * 1.01 and rate * wall <= 10 * 5, (rate, wall)
+    assert 10 / wall <= rate + 0.005 and rate * wall <= 10 * 5, (rate, wall)  # printed to 2 decimals
     assert re.search(r"[0-9]+k agent steps/s", final[0])
     cqlarm.sweep(out=tmp_path / "sw", presets=["baseline"], seeds=2, set=small, resume=True)
     assert capsys.readouterr().err == ""  # nothing left to run: no bar
