@@ -60,6 +60,9 @@ def main():
             df = flat[(task, s)]
             ax.plot(df["env_steps"] / 1e6, df["train_success"], color="C1", alpha=0.8, label="flat PPO, training" if s == seeds[0] else None)
             ax.plot(df["env_steps"] / 1e6, df["greedy_success"], "o", color="C1", ms=3, label="flat PPO, greedy" if s == seeds[0] else None)
+            if task != "T1":
+                ax.plot(df["env_steps"] / 1e6, df["greedy_stage1"], "--", color="C1", alpha=0.8,
+                        label="flat PPO, greedy: first subtask done" if s == seeds[0] else None)
         if seeds:
             ends = [flat[(task, s)]["greedy_success"].iloc[-1] for s in seeds]
             steps = flat[(task, seeds[0])]["env_steps"].iloc[-1]
@@ -89,7 +92,9 @@ def main():
         ax.set_xlabel("env steps (M)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success")
-    axes[0].legend(fontsize=8, loc="lower right")
+    for ax in axes:
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, loc="lower right" if ax is axes[0] else "center right")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"\nwrote {out}", file=sys.stderr)
