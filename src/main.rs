@@ -338,7 +338,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     "phase {}, success {:.2}, {:.0}k agent steps/s",
                     m.phase,
                     m.successes as f64 / m.trials.max(1) as f64,
-                    p.agent_steps as f64 / p.seconds.max(1e-9) / 1e3
+                    p.agent_steps_per_second() / 1e3
                 ));
             })?;
             bar.finish_and_clear();
@@ -419,7 +419,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let bar = progress_bar(plan.learner_cycles(), quiet, "learner-cycles");
             let finish = cqlarm::sweep::run(&plan, &out, resume, backend, &stop, |p| {
                 bar.set_position(p.learner_cycles_done);
-                bar.set_message(format!("{:.0}k agent steps/s", p.agent_steps as f64 / p.seconds.max(1e-9) / 1e3));
+                bar.set_message(format!("{:.0}k agent steps/s", p.agent_steps_per_second() / 1e3));
             })?;
             bar.finish_and_clear();
             let summaries = match finish {

@@ -37,6 +37,12 @@ pub struct Summary {
     pub timing: Timing,
 }
 
+/// `count` per second of `seconds` (0 before any time has passed): the one rate formula of
+/// the summaries and the progress reports.
+pub fn per_second(count: u64, seconds: f64) -> f64 {
+    if seconds > 0.0 { count as f64 / seconds } else { 0.0 }
+}
+
 /// The work behind a learner: for the summary's last fields.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Work {
@@ -74,7 +80,7 @@ impl Summary {
             cycles: work.cycles,
             agent_steps: work.agent_steps,
             seconds: work.seconds,
-            agent_steps_per_second: if work.seconds > 0.0 { work.agent_steps as f64 / work.seconds } else { 0.0 },
+            agent_steps_per_second: per_second(work.agent_steps, work.seconds),
             timing,
         })
     }

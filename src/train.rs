@@ -38,6 +38,13 @@ pub struct Progress<'a> {
     pub seconds: f64,
 }
 
+impl Progress<'_> {
+    /// Agent steps per second so far.
+    pub fn agent_steps_per_second(&self) -> f64 {
+        crate::summary::per_second(self.agent_steps, self.seconds)
+    }
+}
+
 /// Trains one learner into a new run directory `out`; `progress` is called after every cycle.
 pub fn train(exp: &Experiment, seed: u64, out: &Path, progress: impl FnMut(&Progress) + Send) -> Result<Summary, TrainError> {
     let dir = RunDir::create(out)?;

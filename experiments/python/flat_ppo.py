@@ -26,6 +26,8 @@ Needs jax and optax, and cqlarm (pip install ./python).
 """
 import argparse
 import json
+import os
+import pickle
 import time
 
 import jax
@@ -37,6 +39,7 @@ from gymnasium.vector.vector_env import AutoresetMode
 import cqlarm
 
 A = 11  # actions per joint
+CHECKPOINT_FORMAT = "flat_ppo checkpoint 1"
 
 
 def init_params(key, obs_dim, hidden):
@@ -151,7 +154,17 @@ def main():
     ap.add_argument("--no-norm", action="store_true", help="raw observations")
     ap.add_argument("--evals", type=int, default=10, help="greedy evaluations over the run")
     ap.add_argument("--eval-starts", type=int, default=500)
+    ap.add_argument("--checkpoint", metavar="PATH", help="save the run's whole state here every --checkpoint-every "
+                    "updates and after each evaluation; if PATH exists, resume from it (its evaluations are printed "
+                    "again first, so stdout is always the whole run)")
+    ap.add_argument("--checkpoint-every", type=int, default=50, metavar="UPDATES")
+    ap.add_argument("--stop-after", type=int, metavar="UPDATES", help="stop (checkpoint saved) after this many "
+                    "updates of this invocation")
     args = ap.parse_args()
+    if args.stop_after is not None and not args.checkpoint:
+        ap.error("--stop-after needs --checkpoint")
+    # The settings a checkpoint must agree with to be resumed.
+    settings = {k: v for k, v in vars(args).items() if k not in ("checkpoint", "checkpoint_every", "stop_after")}
 
     n, T = args.envs, args.rollout
     env = cqlarm.ArmVectorEnv(n, task=args.task, autoreset_mode=AutoresetMode.SAME_STEP, threads=1)
@@ -189,11 +202,42 @@ def main():
     buf_r = np.zeros((T, n), np.float32)
     buf_done = np.zeros((T, n), np.float32)
     rng = np.random.default_rng(args.seed)
-    eval_every = max(1, updates_total // args.evals)
+    # Evaluations after these updates: `--evals` of them, evenly spread, the last at the end.
+    eval_at = {round(k * updates_total / args.evals) for k in range(1, args.evals + 1)}
     episodes, successes, stage1 = 0, 0, 0
-    t0 = time.time()
+    lines = []  # the evaluations printed so far
+    start, seconds_before = 0, 0.0
     norm.update(raw)
-    for u in range(updates_total):
+    if args.checkpoint and os.path.exists(args.checkpoint):
+        with open(args.checkpoint, "rb") as f:
+            ck = pickle.load(f)
+        if ck.get("format") != CHECKPOINT_FORMAT or ck["settings"] != settings:
+            diff = sorted(k for k in settings if ck.get("settings", {}).get(k) != settings[k])
+            raise SystemExit(f"flat_ppo: {args.checkpoint} is a checkpoint of another run (differs in: "
+                             f"{', '.join(diff) or 'format'}); remove it or use the same settings")
+        start, seconds_before, lines = ck["updates"], ck["seconds"], ck["lines"]
+        params = jax.tree_util.tree_map(jnp.asarray, ck["params"])
+        opt_state = jax.tree_util.tree_map(jnp.asarray, ck["opt_state"])
+        key, rng, env, raw = jnp.asarray(ck["key"]), ck["rng"], ck["env"], ck["raw"]
+        norm.mean, norm.var, norm.count = ck["norm"]
+        episodes, successes, stage1 = ck["counters"]
+        for line in lines:
+            print(line, flush=True)
+
+    def save(updates):
+        state = {
+            "format": CHECKPOINT_FORMAT, "settings": settings, "updates": updates,
+            "seconds": seconds_before + time.time() - t0, "lines": lines,
+            "params": jax.device_get(params), "opt_state": jax.device_get(opt_state), "key": np.asarray(key),
+            "rng": rng, "env": env, "raw": raw, "norm": (norm.mean, norm.var, norm.count),
+            "counters": (episodes, successes, stage1),
+        }
+        with open(args.checkpoint + ".tmp", "wb") as f:
+            pickle.dump(state, f)
+        os.replace(args.checkpoint + ".tmp", args.checkpoint)
+
+    t0 = time.time()
+    for u in range(start, updates_total):
         for t in range(T):
             o = norm(raw)
             key, k = jax.random.split(key)
@@ -233,14 +277,21 @@ def main():
             for i in range(args.minibatches):
                 j = perm[i * mb:(i + 1) * mb]
                 params, opt_state = minibatch(params, opt_state, fo[j], fa[j], fl[j], fadv[j], fret[j])
-        if (u + 1) % eval_every == 0 or u + 1 == updates_total:
-            print(json.dumps({
+        evaluated = u + 1 in eval_at
+        if evaluated:
+            lines.append(json.dumps({
                 "learner": "ppo", "task": args.task, "seed": args.seed, "env_steps": (u + 1) * n * T,
                 "train_success": round(successes / max(episodes, 1), 4), "train_stage1": round(stage1 / max(episodes, 1), 4),
                 "episodes": episodes, **greedy_success(params, norm, args.task, args.eval_starts),
-                "seconds": round(time.time() - t0, 1),
-            }), flush=True)
+                "seconds": round(seconds_before + time.time() - t0, 1),
+            }))
+            print(lines[-1], flush=True)
             episodes, successes, stage1 = 0, 0, 0
+        stop = args.stop_after is not None and u + 1 - start >= args.stop_after
+        if args.checkpoint and (evaluated or stop or (u + 1) % args.checkpoint_every == 0):
+            save(u + 1)
+        if stop:
+            return
 
 
 if __name__ == "__main__":

@@ -485,14 +485,11 @@ fn sweep(
     let worker = {
         let (stop, done, rates, out) = (stop.clone(), done.clone(), rates.clone(), out.clone());
         std::thread::spawn(move || {
-            let mut ended = 0u64; // one report per learner-cycle ended in this process
-            let mut run = || {
+            let run = || {
                 cqlarm::sweep::run(&plan, &out, resume, cqlarm::engine::eval::Backend::Cpu, &stop, |p| {
-                    ended += 1;
                     done.store(p.learner_cycles_done, Ordering::Relaxed);
-                    let seconds = p.seconds.max(1e-9);
-                    rates[0].store((p.agent_steps as f64 / seconds).to_bits(), Ordering::Relaxed);
-                    rates[1].store((ended as f64 / seconds).to_bits(), Ordering::Relaxed);
+                    rates[0].store(p.agent_steps_per_second().to_bits(), Ordering::Relaxed);
+                    rates[1].store(p.learner_cycles_per_second().to_bits(), Ordering::Relaxed);
                 })
             };
             // On a pool of its own with `threads`, else on rayon's global pool (every core).

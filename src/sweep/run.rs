@@ -52,13 +52,27 @@ pub enum Finish {
 }
 
 /// Progress, reported after every learner's every cycle (on the worker thread that ended
-/// it, one report at a time, counts never going back): the learner-cycles done, and the agent
-/// steps of the cycles ended in this process.
+/// it, one report at a time, counts never going back): the learner-cycles done (a resumed
+/// sweep's earlier ones included), and the learner-cycles and agent steps ended in this
+/// process, in its `seconds`.
 pub struct Progress {
     pub learner_cycles_done: u64,
     pub learner_cycles: u64,
+    pub cycles_ended: u64,
     pub agent_steps: u64,
     pub seconds: f64,
+}
+
+impl Progress {
+    /// Agent steps per second of this process.
+    pub fn agent_steps_per_second(&self) -> f64 {
+        crate::summary::per_second(self.agent_steps, self.seconds)
+    }
+
+    /// Learner-cycles per second of this process.
+    pub fn learner_cycles_per_second(&self) -> f64 {
+        crate::summary::per_second(self.cycles_ended, self.seconds)
+    }
 }
 
 /// Where a sweep's learners are and what they have done.
@@ -223,6 +237,7 @@ pub fn run(
         report(&Progress {
             learner_cycles_done: *done,
             learner_cycles: total,
+            cycles_ended: *done - cycles_before,
             agent_steps: *steps,
             seconds: start.elapsed().as_secs_f64(),
         });
