@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from scipy import stats  # noqa: E402
 
 TASKS = ("T1", "C1", "C2")
 
@@ -44,6 +45,15 @@ def cql_runs(sweep: Path):
     return runs
 
 
+def mean_ci(x):
+    """The mean and its 95 % Student-t interval over seeds (the seed is the unit), the interval
+    clipped to [0, 1], where a success rate lies."""
+    if len(x) < 2:
+        return f"{x.mean():.3f}"
+    h = stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+    return f"{x.mean():.3f} ({max(x.mean() - h, 0):.3f}–{min(x.mean() + h, 1):.3f})"
+
+
 def greedy_of(summary, task):
     return summary["greedy_success"].get(task)
 
@@ -52,8 +62,8 @@ def main():
     results, sweep, out = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
     flat, cql = flat_runs(results), cql_runs(sweep)
     fig, axes = plt.subplots(1, len(TASKS), figsize=(15, 4.2), sharey=True)
-    print("| learner | task | seeds | env steps | greedy success at the end (per seed) | first evaluation ≥ 0.9 (env steps) |")
-    print("|---|---|---|---:|---|---|")
+    print("| learner | task | seeds | env steps | greedy success at the end (per seed) | mean (95 % t-CI) | first evaluation ≥ 0.9 (env steps) |")
+    print("|---|---|---|---:|---|---|---|")
     for ax, task in zip(axes, TASKS):
         seeds = sorted(s for (t, s) in flat if t == task)
         for s in seeds:
@@ -63,16 +73,17 @@ def main():
             if task != "T1":
                 ax.plot(df["env_steps"] / 1e6, df["greedy_stage1"], "--", color="C1", alpha=0.8,
                         label="flat PPO, greedy: first subtask done" if s == seeds[0] else None)
-        if seeds:
-            ends = [flat[(task, s)]["greedy_success"].iloc[-1] for s in seeds]
-            steps = flat[(task, seeds[0])]["env_steps"].iloc[-1]
+        budgets = sorted({int(flat[(task, s)]["env_steps"].iloc[-1]) for s in seeds})
+        for budget in budgets:  # a row per budget (runs of one length)
+            group = [s for s in seeds if int(flat[(task, s)]["env_steps"].iloc[-1]) == budget]
+            ends = np.array([flat[(task, s)]["greedy_success"].iloc[-1] for s in group])
             first = []
-            for s in seeds:
+            for s in group:
                 df = flat[(task, s)]
                 hit = df[df["greedy_success"] >= 0.9]
                 first.append(f"{hit['env_steps'].iloc[0] / 1e6:.1f} M" if len(hit) else "never")
-            print(f"| flat PPO | {task} | {', '.join(map(str, seeds))} | {steps / 1e6:.1f} M (this task) | "
-                  f"{', '.join(f'{e:.3f}' for e in ends)} | {', '.join(first)} |")
+            print(f"| flat PPO | {task} | {', '.join(map(str, group))} | {budget / 1e6:.1f} M (this task) | "
+                  f"{', '.join(f'{e:.3f}' for e in ends)} | {mean_ci(ends)} | {', '.join(first)} |")
         ends, total = [], []
         for i, (s, (m, summary)) in enumerate(sorted(cql.items())):
             col_t, col_s = f"trials_{task}", f"successes_{task}"
@@ -86,7 +97,8 @@ def main():
             total.append(m["agent_steps"].iloc[-1])
         if cql:
             print(f"| CQ-L (`--scale quick`) | {task} | {', '.join(map(str, sorted(cql)))} | "
-                  f"{np.mean(total) / 1e6:.2f} M (all six tasks) | {', '.join(f'{e:.3f}' for e in ends)} | — |")
+                  f"{np.mean(total) / 1e6:.2f} M (all six tasks) | {', '.join(f'{e:.3f}' for e in ends)} | "
+                  f"{mean_ci(np.array(ends))} | — |")
         ax.set_title(task)
         ax.set_xlim(left=0)
         ax.set_xlabel("env steps (M)")

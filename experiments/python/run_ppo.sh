@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The flat-PPO runs of experiments/python/README.md, one after another on one core:
 #   bash experiments/python/run_ppo.sh CORE TASK STEPS SEED [SEED ...]
-# e.g. `run_ppo.sh 1 T1 6000000 4 5 6`. Settings: hidden 256, 10 epochs, γ 0.999 (calibrated on seeds 0-3,
-# T1). Results: $OUT/ppo-<task>-seed<s>.jsonl, a line per greedy evaluation. A run whose file
+# e.g. `run_ppo.sh 1 T1 6000000 9 10 11`. Settings: hidden 256, 10 epochs, γ 0.999, entropy 0.03 (calibrated
+# on T1, seeds 0-8). Results: $OUT/ppo-<task>-seed<s>.jsonl, a line per greedy evaluation. A run whose file
 # already ends with its last evaluation is skipped, and an unfinished one resumes from its checkpoint
 # ($OUT/checkpoints/, saved every 50 updates; bit-identical to an unbroken run): run the same line again.
 set -euo pipefail
@@ -19,7 +19,7 @@ main() {  # the whole script is read before it runs, so editing this file cannot
     f="$out/ppo-$task-seed$seed.jsonl"
     if [[ -s $f ]] && tail -1 "$f" | grep -q "\"env_steps\": $(( steps / 8192 * 8192 ))"; then echo "done: $f"; continue; fi
     taskset -c "$core" "$py" "$here/flat_ppo.py" --task "$task" --seed "$seed" --steps "$steps" \
-      --hidden 256 --epochs 10 --gamma 0.999 --evals 12 \
+      --hidden 256 --epochs 10 --gamma 0.999 --ent 0.03 --evals 12 \
       --checkpoint "$out/checkpoints/ppo-$task-seed$seed.pkl" > "$f.part" 2> "$out/ppo-$task-seed$seed.log"
     mv "$f.part" "$f"
     rm -f "$out/checkpoints/ppo-$task-seed$seed.pkl"
