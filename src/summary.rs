@@ -40,7 +40,11 @@ pub struct Summary {
 /// `count` per second of `seconds` (0 before any time has passed): the one rate formula of
 /// the summaries and the progress reports.
 pub fn per_second(count: u64, seconds: f64) -> f64 {
-    if seconds > 0.0 { count as f64 / seconds } else { 0.0 }
+    if seconds > 0.0 {
+        count as f64 / seconds
+    } else {
+        0.0
+    }
 }
 
 /// The work behind a learner: for the summary's last fields.

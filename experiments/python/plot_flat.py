@@ -5,7 +5,7 @@
 
 RESULTS_DIR holds flat_ppo.py's `ppo-<task>-seed<s>.jsonl` (a line per greedy evaluation);
 CQL_SWEEP_DIR is a `cqlarm sweep` (its `baseline/seed-*/metrics.csv` and `summary.json`).
-CQ-L's x axis is its agent steps on all six tasks together (trials × mean steps, summed over
+The x axis is logarithmic. CQ-L's is its agent steps on all six tasks together (trials × mean steps, summed over
 cycles); the flat learner's is its env steps on the one task it learns. Both curves are
 success during training (under exploration); the markers are greedy success on the 500
 held-out starts (the flat learner's at each evaluation, CQ-L's at the end of its run).
@@ -100,14 +100,17 @@ def main():
                   f"{np.mean(total) / 1e6:.2f} M (all six tasks) | {', '.join(f'{e:.3f}' for e in ends)} | "
                   f"{mean_ci(np.array(ends))} | — |")
         ax.set_title(task)
-        ax.set_xlim(left=0)
-        ax.set_xlabel("env steps (M)")
+        ax.set_xscale("log")  # CQ-L's run and the flat learner's differ by more than 10x
+        ax.set_xlim(0.01, 30)
+        ax.set_xlabel("env steps (M, log scale)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success")
+    labelled = {}  # one legend for the figure, below the panels, each label once
     for ax in axes:
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8, loc="lower right" if ax is axes[0] else "center right")
-    fig.tight_layout()
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            labelled.setdefault(label, h)
+    fig.legend(labelled.values(), labelled.keys(), loc="lower center", ncol=len(labelled), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(out, dpi=110)
     print(f"\nwrote {out}", file=sys.stderr)
 
