@@ -136,7 +136,10 @@ def greedy_success(params, norm, task, starts):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    ap.add_argument("--task", default="T1")
+    ap.add_argument("--task", default="T1", help="the task learnt and measured")
+    ap.add_argument("--train-on", metavar="TASKS", help="learn these tasks instead (comma-separated, one drawn "
+                    "uniformly at every reset; --task among them), as CQ-L learns its six together; greedy success "
+                    "is then measured on each of them (`greedy_by_task`), --task's in the usual keys")
     ap.add_argument("--steps", type=int, default=2_000_000, help="env steps (all envs together)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--envs", type=int, default=64)
@@ -165,9 +168,15 @@ def main():
         ap.error("--stop-after needs --checkpoint")
     # The settings a checkpoint must agree with to be resumed.
     settings = {k: v for k, v in vars(args).items() if k not in ("checkpoint", "checkpoint_every", "stop_after")}
+    if args.train_on is None:  # a run on --task alone keeps the settings of before --train-on: its checkpoints resume
+        del settings["train_on"]
+    train_on = args.train_on.split(",") if args.train_on else [args.task]
+    if args.task not in train_on or len(set(train_on)) != len(train_on):
+        ap.error(f"--train-on {args.train_on}: each task once, --task ({args.task}) among them")
 
     n, T = args.envs, args.rollout
-    env = cqlarm.ArmVectorEnv(n, task=args.task, autoreset_mode=AutoresetMode.SAME_STEP, threads=1)
+    task = {t: 1.0 for t in train_on} if args.train_on else args.task
+    env = cqlarm.ArmVectorEnv(n, task=task, autoreset_mode=AutoresetMode.SAME_STEP, threads=1)
     raw, _ = env.reset(seed=args.seed * 1000)
     norm = Normaliser(raw.shape[1], enabled=not args.no_norm)
     key = jax.random.PRNGKey(args.seed)
@@ -279,10 +288,12 @@ def main():
                 params, opt_state = minibatch(params, opt_state, fo[j], fa[j], fl[j], fadv[j], fret[j])
         evaluated = u + 1 in eval_at
         if evaluated:
+            greedy = {t: greedy_success(params, norm, t, args.eval_starts) for t in train_on}
+            by_task = {"greedy_by_task": {t: g["greedy_success"] for t, g in greedy.items()}} if args.train_on else {}
             lines.append(json.dumps({
                 "learner": "ppo", "task": args.task, "seed": args.seed, "env_steps": (u + 1) * n * T,
                 "train_success": round(successes / max(episodes, 1), 4), "train_stage1": round(stage1 / max(episodes, 1), 4),
-                "episodes": episodes, **greedy_success(params, norm, args.task, args.eval_starts),
+                "episodes": episodes, **greedy[args.task], **by_task,
                 "seconds": round(seconds_before + time.time() - t0, 1),
             }))
             print(lines[-1], flush=True)

@@ -62,8 +62,8 @@ def main():
     results, sweep, out = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
     flat, cql = flat_runs(results), cql_runs(sweep)
     fig, axes = plt.subplots(1, len(TASKS), figsize=(15, 4.2), sharey=True)
-    print("| learner | task | seeds | env steps | greedy success at the end (per seed) | mean (95 % t-CI) | first evaluation ≥ 0.9 (env steps) |")
-    print("|---|---|---|---:|---|---|---|")
+    print("| learner | task | seeds | env steps | greedy success at the end (per seed) | mean (95 % t-CI) | first evaluation ≥ 0.9 (env steps) | first subtask done, greedy at the end |")
+    print("|---|---|---|---:|---|---|---|---|")
     for ax, task in zip(axes, TASKS):
         seeds = sorted(s for (t, s) in flat if t == task)
         for s in seeds:
@@ -82,8 +82,9 @@ def main():
                 df = flat[(task, s)]
                 hit = df[df["greedy_success"] >= 0.9]
                 first.append(f"{hit['env_steps'].iloc[0] / 1e6:.1f} M" if len(hit) else "never")
+            stage1 = "—" if task == "T1" else ", ".join(f"{flat[(task, s)]['greedy_stage1'].iloc[-1]:.3f}" for s in group)
             print(f"| flat PPO | {task} | {', '.join(map(str, group))} | {budget / 1e6:.1f} M (this task) | "
-                  f"{', '.join(f'{e:.3f}' for e in ends)} | {mean_ci(ends)} | {', '.join(first)} |")
+                  f"{', '.join(f'{e:.3f}' for e in ends)} | {mean_ci(ends)} | {', '.join(first)} | {stage1} |")
         ends, total = [], []
         for i, (s, (m, summary)) in enumerate(sorted(cql.items())):
             col_t, col_s = f"trials_{task}", f"successes_{task}"
@@ -98,7 +99,7 @@ def main():
         if cql:
             print(f"| CQ-L (`--scale quick`) | {task} | {', '.join(map(str, sorted(cql)))} | "
                   f"{np.mean(total) / 1e6:.2f} M (all six tasks) | {', '.join(f'{e:.3f}' for e in ends)} | "
-                  f"{mean_ci(np.array(ends))} | — |")
+                  f"{mean_ci(np.array(ends))} | — | — |")
         ax.set_title(task)
         ax.set_xscale("log")  # CQ-L's run and the flat learner's differ by more than 10x
         ax.set_xlim(0.01, 30)
