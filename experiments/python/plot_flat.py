@@ -3,7 +3,8 @@
 
     python experiments/python/plot_flat.py RESULTS_DIR CQL_SWEEP_DIR OUT.png
 
-RESULTS_DIR holds flat_ppo.py's `ppo-<task>-seed<s>.jsonl` (a line per greedy evaluation);
+RESULTS_DIR holds flat_ppo.py's `ppo-<task>-seed<s>.jsonl` (a line per greedy evaluation), and
+in `six-tasks/` the runs that learnt the six tasks together (`--train-on`, `greedy_by_task`);
 CQL_SWEEP_DIR is a `cqlarm sweep` (its `baseline/seed-*/metrics.csv` and `summary.json`).
 The x axis is logarithmic. CQ-L's is its agent steps on all six tasks together (trials × mean steps, summed over
 cycles); the flat learner's is its env steps on the one task it learns. Both curves are
@@ -35,6 +36,22 @@ def flat_runs(results: Path):
     return runs
 
 
+def six_task_runs(results: Path):
+    """The `--train-on` runs: per seed, a frame with env steps (all tasks together) and each
+    task's greedy success."""
+    runs = {}
+    for f in sorted((results / "six-tasks").glob("ppo-*-seed*.jsonl")):
+        rows = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
+        if rows:
+            runs[int(f.stem.split("seed")[1])] = pd.DataFrame([{"env_steps": r["env_steps"], **r["greedy_by_task"]} for r in rows])
+    return runs
+
+
+def first_at(df, column, threshold=0.9):
+    hit = df[df[column] >= threshold]
+    return f"{hit['env_steps'].iloc[0] / 1e6:.1f} M" if len(hit) else "never"
+
+
 def cql_runs(sweep: Path):
     runs = {}
     for d in sorted((sweep / "baseline").glob("seed-*")):
@@ -60,7 +77,7 @@ def greedy_of(summary, task):
 
 def main():
     results, sweep, out = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
-    flat, cql = flat_runs(results), cql_runs(sweep)
+    flat, six, cql = flat_runs(results), six_task_runs(results), cql_runs(sweep)
     fig, axes = plt.subplots(1, len(TASKS), figsize=(15, 4.2), sharey=True)
     print("| learner | task | seeds | env steps | greedy success at the end (per seed) | mean (95 % t-CI) | first evaluation ≥ 0.9 (env steps) | first subtask done, greedy at the end |")
     print("|---|---|---|---:|---|---|---|---|")
@@ -77,14 +94,20 @@ def main():
         for budget in budgets:  # a row per budget (runs of one length)
             group = [s for s in seeds if int(flat[(task, s)]["env_steps"].iloc[-1]) == budget]
             ends = np.array([flat[(task, s)]["greedy_success"].iloc[-1] for s in group])
-            first = []
-            for s in group:
-                df = flat[(task, s)]
-                hit = df[df["greedy_success"] >= 0.9]
-                first.append(f"{hit['env_steps'].iloc[0] / 1e6:.1f} M" if len(hit) else "never")
+            first = [first_at(flat[(task, s)], "greedy_success") for s in group]
             stage1 = "—" if task == "T1" else ", ".join(f"{flat[(task, s)]['greedy_stage1'].iloc[-1]:.3f}" for s in group)
             print(f"| flat PPO | {task} | {', '.join(map(str, group))} | {budget / 1e6:.1f} M (this task) | "
                   f"{', '.join(f'{e:.3f}' for e in ends)} | {mean_ci(ends)} | {', '.join(first)} | {stage1} |")
+        if six:
+            for i, (s, df) in enumerate(sorted(six.items())):
+                ax.plot(df["env_steps"] / 1e6, df[task], "x", color="C2", ms=4,
+                        label="flat PPO on the six tasks, greedy (all six tasks' steps)" if i == 0 else None)
+            runs = sorted(six.items())
+            ends = np.array([df[task].iloc[-1] for _, df in runs])
+            print(f"| flat PPO, the six tasks together | {task} | {', '.join(str(s) for s, _ in runs)} | "
+                  f"{np.mean([df['env_steps'].iloc[-1] for _, df in runs]) / 1e6:.1f} M (all six tasks) | "
+                  f"{', '.join(f'{e:.3f}' for e in ends)} | {mean_ci(ends)} | "
+                  f"{', '.join(first_at(df, task) for _, df in runs)} | — |")
         ends, total = [], []
         for i, (s, (m, summary)) in enumerate(sorted(cql.items())):
             col_t, col_s = f"trials_{task}", f"successes_{task}"
