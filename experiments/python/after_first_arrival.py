@@ -7,8 +7,8 @@ CHECKPOINT is a `flat_ppo.py --checkpoint` file (a run stopped with `--stop-afte
 policy after U updates, bit-identical to the unbroken run's). Its greedy policy runs `cqlarm
 eval`'s held-out starts of the run's task once each, as `flat_ppo.py`'s evaluation does; for
 the trials that reached the first destination it prints how many steps they went on, how
-they ended (`cqlarm.EVENTS`), and whether at a joint limit (the world's allowed ranges) or
-on an obstacle.
+they ended (`cqlarm.EVENTS`), and whether at a joint limit (the run's world's allowed
+ranges) or on an obstacle.
 """
 import argparse
 import pickle
@@ -18,17 +18,11 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
-from gymnasium.vector.vector_env import AutoresetMode
 
 import cqlarm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import flat_ppo  # noqa: E402
-
-# The default world's allowed joint ranges (src/arm/world.rs): leaving one is a collision.
-THETA1 = (np.pi / 4, 7 * np.pi / 4)
-THETA2 = (-3 * np.pi / 4, 3 * np.pi / 4)
-
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -43,31 +37,24 @@ def main():
     params = jax.tree_util.tree_map(jnp.asarray, ck["params"])
     norm = flat_ppo.Normaliser(len(ck["norm"][0]))
     norm.mean, norm.var, norm.count = ck["norm"]
+    world = ck["env"].experiment["world"]  # the run's own (the training env travels in the checkpoint)
 
-    env = cqlarm.ArmVectorEnv(n, task=task, autoreset_mode=AutoresetMode.DISABLED, threads=1)
-    obs, _ = env.reset(options={"held_out_start": 0})
-    done, success = np.zeros(n, bool), np.zeros(n, bool)
+    success = np.zeros(n, bool)
     steps, arrived_at = np.zeros(n, int), np.full(n, -1)
     event, state = np.zeros(n, int), np.zeros((n, 4))
-    while not done.all():
-        a = np.asarray(flat_ppo.greedy(params, norm(obs)))
-        if done.any():  # so that the batch can step; the new trials are not counted
-            env.reset(options={"reset_mask": done.copy()})
-        obs, _, term, trunc, info = env.step(a)
-        live = ~done
+    for env, live, term, trunc, info in flat_ppo.greedy_trials(params, norm, task, n):
         steps += live
         first = live & (info["stage"] >= 1) & (arrived_at < 0)
         arrived_at[first] = steps[first]
         end = live & (term | trunc)
         event[end], state[end] = info["event"][end], env.states()[end]
         success |= info["success"] & live
-        done |= term | trunc
-    env.close()
 
     reached = arrived_at >= 0
     after = steps[reached] - arrived_at[reached]
     th1, th2 = state[reached, 0], state[reached, 2]
-    at_limit = (th1 <= THETA1[0] + 1e-3) | (th1 >= THETA1[1] - 1e-3) | (th2 <= THETA2[0] + 1e-3) | (th2 >= THETA2[1] - 1e-3)
+    (lo1, hi1), (lo2, hi2) = world["theta1_range"], world["theta2_range"]
+    at_limit = (th1 <= lo1 + 1e-3) | (th1 >= hi1 - 1e-3) | (th2 <= lo2 + 1e-3) | (th2 >= hi2 - 1e-3)
     ends = {cqlarm.EVENTS.get(int(e), str(e)): int((event[reached] == e).sum()) for e in np.unique(event[reached])}
     print(f"{task}, after {ck['updates']} updates: greedy success {success.mean():.3f}, first destination reached "
           f"{reached.mean():.3f} ({reached.sum()} of {n} starts)")

@@ -104,28 +104,37 @@ class Normaliser:
         return np.clip((x - self.mean) / np.sqrt(self.var + 1e-8), -10, 10).astype(np.float32)
 
 
-def greedy_success(params, norm, task, starts):
-    """Greedy success on the task's first `starts` held-out starts of `cqlarm eval`: env i runs
-    start i once (DISABLED autoreset); finished envs step on, their results not counted."""
+def greedy_trials(params, norm, task, starts):
+    """The greedy policy on the task's first `starts` held-out starts of `cqlarm eval`: env i runs
+    start i once (DISABLED autoreset); finished envs step on, their results not counted. Yields
+    (env, live, term, trunc, info) after every step, `live` marking the envs still in their trial
+    (the arrays are the env's buffers: read them before the next step)."""
     env = cqlarm.ArmVectorEnv(starts, task=task, autoreset_mode=AutoresetMode.DISABLED, threads=1, copy=False)
-    obs, _ = env.reset(options={"held_out_start": 0})
-    done = np.zeros(starts, bool)
+    try:
+        obs, _ = env.reset(options={"held_out_start": 0})
+        done = np.zeros(starts, bool)
+        while not done.all():
+            a = np.asarray(greedy(params, norm(obs)))
+            if done.any():  # so that the batch can step; the new trials are not counted
+                env.reset(options={"reset_mask": done.copy()})
+            obs, _, term, trunc, info = env.step(a)
+            yield env, ~done, term, trunc, info
+            done |= term | trunc
+    finally:
+        env.close()
+
+
+def greedy_success(params, norm, task, starts):
+    """Greedy success, first-subtask success, collisions and steps a success on `greedy_trials`."""
     success = np.zeros(starts, bool)
     collided = np.zeros(starts, bool)
     stage = np.zeros(starts, int)
     steps = np.zeros(starts, int)
-    while not done.all():
-        a = np.asarray(greedy(params, norm(obs)))
-        if done.any():  # so that the batch can step; the new trials are not counted
-            env.reset(options={"reset_mask": done.copy()})
-        obs, _, term, trunc, info = env.step(a)
-        live = ~done
+    for _, live, term, _, info in greedy_trials(params, norm, task, starts):
         success |= info["success"] & live
         collided |= term & ~info["success"] & live
         stage = np.where(live, info["stage"], stage)
         steps += live
-        done |= term | trunc
-    env.close()
     return {
         "greedy_success": float(success.mean()),
         "greedy_stage1": float((stage >= 1).mean()),

@@ -99,10 +99,10 @@ def main():
             print(f"| flat PPO | {task} | {', '.join(map(str, group))} | {budget / 1e6:.1f} M (this task) | "
                   f"{', '.join(f'{e:.3f}' for e in ends)} | {mean_ci(ends)} | {', '.join(first)} | {stage1} |")
         if six:
-            for i, (s, df) in enumerate(sorted(six.items())):
+            runs = sorted(six.items())
+            for i, (s, df) in enumerate(runs):
                 ax.plot(df["env_steps"] / 1e6, df[task], "x", color="C2", ms=4,
                         label="flat PPO on the six tasks, greedy (all six tasks' steps)" if i == 0 else None)
-            runs = sorted(six.items())
             ends = np.array([df[task].iloc[-1] for _, df in runs])
             print(f"| flat PPO, the six tasks together | {task} | {', '.join(str(s) for s, _ in runs)} | "
                   f"{np.mean([df['env_steps'].iloc[-1] for _, df in runs]) / 1e6:.1f} M (all six tasks) | "
