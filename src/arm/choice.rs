@@ -22,6 +22,30 @@ pub struct Chosen {
     /// build ([`LaneKernel::step_some`]): as many as one lane alone takes to cost what a whole
     /// chunk of `choice` does, measured at start-up (below the chunk's width).
     pub solo: usize,
+    /// What a group of at most 8 arms runs instead of a 16-lane `choice`: the same instruction
+    /// set at 8 lanes, with its own `solo`. Set only where `choice` was measured and its 8-lane
+    /// build at more than half its rate, since 8 arms in a 16-lane chunk pay for 16 (a
+    /// 16-learner sweep on 2 threads has groups of 8); `CQLARM_SIMD` is taken as it is.
+    pub narrow: Option<(Choice, usize)>,
+}
+
+impl Chosen {
+    /// The choice and `solo` that a group of `arms` arms runs: [`Chosen::narrow`] where it
+    /// fits in it, else `choice`. Every choice trains the same bits; only the speed differs.
+    pub fn for_arms(&self, arms: usize) -> (Choice, usize) {
+        match self.narrow {
+            Some((narrow, solo)) if arms <= narrow.lanes => (narrow, solo),
+            _ => (self.choice, self.solo),
+        }
+    }
+
+    /// [`Chosen::narrow`] for a measured `choice`: its 8-lane twin where that ran at more than
+    /// half its rate.
+    fn narrowed(choice: Choice, measured: &[(Choice, f64)]) -> Option<(Choice, usize)> {
+        let rate = |c: Choice| measured.iter().find(|(m, _)| *m == c).map(|m| m.1);
+        let narrow = Choice { isa: choice.isa, lanes: crate::simd::LANE_WIDTHS[0] };
+        (narrow.lanes < choice.lanes && rate(narrow)? > rate(choice)? / 2.0).then(|| (narrow, calibrate_solo(narrow)))
+    }
 }
 
 impl std::fmt::Display for Chosen {
@@ -31,7 +55,11 @@ impl std::fmt::Display for Chosen {
             let all: Vec<String> = self.measured.iter().map(|(c, r)| format!("{c} {:.0}M", r / 1e6)).collect();
             write!(f, ": {} substeps/s on one core", all.join(", "))?;
         }
-        write!(f, "; up to {} lanes in use run alone)", self.solo)
+        write!(f, "; up to {} lanes in use run alone", self.solo)?;
+        if let Some((narrow, solo)) = self.narrow {
+            write!(f, "; a group of up to {} arms runs {narrow}, up to {solo} alone", narrow.lanes)?;
+        }
+        write!(f, ")")
     }
 }
 
@@ -52,7 +80,9 @@ impl LaneKernel {
 pub fn chosen() -> &'static Chosen {
     static CHOSEN: OnceLock<Chosen> = OnceLock::new();
     CHOSEN.get_or_init(|| match Choice::from_env() {
-        Some(Ok(choice)) => Chosen { choice, how: crate::simd::CHOICE_VAR, measured: Vec::new(), solo: calibrate_solo(choice) },
+        Some(Ok(choice)) => {
+            Chosen { choice, how: crate::simd::CHOICE_VAR, measured: Vec::new(), solo: calibrate_solo(choice), narrow: None }
+        }
         _ => calibrate(),
     })
 }
@@ -90,7 +120,8 @@ pub fn calibrate() -> Chosen {
     let substeps = (ARMS * PERIODS) as f64 * arm.substeps() as f64;
     let measured: Vec<(Choice, f64)> = candidates.iter().zip(&best).map(|(&c, t)| (c, substeps / t.as_secs_f64().max(1e-9))).collect();
     let choice = measured.iter().max_by(|a, b| a.1.total_cmp(&b.1)).expect("Generic is always a candidate").0;
-    Chosen { choice, how: "measured", measured, solo: calibrate_solo(choice) }
+    let narrow = Chosen::narrowed(choice, &measured);
+    Chosen { choice, how: "measured", solo: calibrate_solo(choice), narrow, measured }
 }
 
 /// How many lanes in use `choice` runs one at a time: the whole chunk's time over one lane's
@@ -128,4 +159,27 @@ pub fn calibrate_solo(choice: Choice) -> usize {
         t_one = t_one.min(time(&alone, &one));
     }
     ((t_chunk.as_secs_f64() / t_one.as_secs_f64().max(1e-12)) as usize).min(n - 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::Isa;
+
+    #[test]
+    fn a_group_that_fits_in_8_lanes_runs_the_8_lane_twin_only_where_it_was_measured_faster() {
+        let (x8, x16) = (Choice { isa: Isa::Generic, lanes: 8 }, Choice { isa: Isa::Generic, lanes: 16 });
+        // 8 arms cost a 16-lane chunk 16/10 and an 8-lane one 8/6: the twin is faster.
+        let narrow = Chosen::narrowed(x16, &[(x8, 6.0), (x16, 10.0)]);
+        assert_eq!(narrow.map(|n| n.0), Some(x8));
+        let chosen = Chosen { choice: x16, how: "measured", measured: vec![(x8, 6.0), (x16, 10.0)], solo: 1, narrow };
+        assert_eq!(chosen.for_arms(8).0, x8);
+        assert_eq!(chosen.for_arms(1).0, x8);
+        assert_eq!(chosen.for_arms(9), (x16, 1));
+        // At under half the rate, 8 lanes of 8 cost more than 16 lanes of 16.
+        assert_eq!(Chosen::narrowed(x16, &[(x8, 4.0), (x16, 10.0)]), None);
+        // Nothing narrower than 8; nothing unmeasured.
+        assert_eq!(Chosen::narrowed(x8, &[(x8, 6.0), (x16, 10.0)]), None);
+        assert_eq!(Chosen::narrowed(x16, &[(x16, 10.0)]), None);
+    }
 }

@@ -68,6 +68,14 @@ impl Group {
     }
 }
 
+/// Learners per group for `runs` learners of `arms` arms each at `choice`: a group fills one
+/// SIMD chunk, unless that would leave threads idle. A group that fits in 8 lanes at 16 gets
+/// the same size at 8, so narrowing it ([`Engine::with_runs`]) keeps the grouping.
+fn group_size(choice: crate::simd::Choice, arms: usize, runs: usize) -> usize {
+    let per_chunk = choice.lanes.div_ceil(arms).max(1);
+    per_chunk.min(runs.div_ceil(rayon::current_num_threads()).max(1))
+}
+
 /// Learners × arms stepped in lockstep.
 ///
 /// The learners are split into groups of about one physics chunk of arms (8 or 16 lanes,
@@ -91,12 +99,20 @@ pub struct Engine {
 impl Engine {
     /// An engine for the learners of `seeds`, all of experiment `exp` (validated).
     pub fn new(exp: Experiment, seeds: &[u64]) -> Self {
-        Self::with_choice(exp, seeds, crate::arm::choice::chosen().choice)
+        let runs = seeds.iter().map(|&s| Run::new(&exp, s)).collect();
+        Self::with_runs(exp, runs)
     }
 
-    /// An engine over learners already part-way through training (from checkpoints).
+    /// An engine over learners already part-way through training (from checkpoints). It runs
+    /// this machine's choice, or its 8-lane twin where a group fills no more than 8 lanes
+    /// ([`Chosen::for_arms`](crate::arm::choice::Chosen::for_arms)).
     pub fn with_runs(exp: Experiment, runs: Vec<Run>) -> Self {
-        Self::with_runs_and_choice(exp, runs, crate::arm::choice::chosen().choice)
+        let chosen = crate::arm::choice::chosen();
+        let arms = exp.schedule.arms;
+        let (choice, solo) = chosen.for_arms(group_size(chosen.choice, arms, runs.len()) * arms);
+        let mut engine = Self::with_runs_and_choice(exp, runs, choice);
+        engine.set_solo(solo);
+        engine
     }
 
     /// An engine whose hot loops run instruction set and lane width `choice` (for tests and
@@ -109,9 +125,7 @@ impl Engine {
     fn with_runs_and_choice(exp: Experiment, runs: Vec<Run>, choice: crate::simd::Choice) -> Self {
         let kernel = LaneKernel::new(&exp.arm, Some(&exp.world)).with_choice(choice);
         let encoder = encoder_of(&exp);
-        // A group fills one SIMD chunk, unless that would leave threads idle.
-        let per_chunk = choice.lanes.div_ceil(exp.schedule.arms).max(1);
-        let group = per_chunk.min(runs.len().div_ceil(rayon::current_num_threads()).max(1));
+        let group = group_size(choice, exp.schedule.arms, runs.len());
         let mut engine = Self { rules: TrialRules::new(&exp), kernel, encoder, runs, group, groups: Vec::new(), exp };
         engine.set_group(group);
         engine

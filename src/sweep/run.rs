@@ -137,6 +137,7 @@ fn log_session(
         "pid": std::process::id(),
         "simd": chosen.choice.to_string(),
         "solo": chosen.solo,
+        "narrow": chosen.narrow.map(|(c, _)| c.to_string()),
         "resumed": resumed,
         "learner_cycles_before": before,
         "learner_cycles_run": ran,
