@@ -15,14 +15,16 @@
 # src/engine, src/learner, src/arm, src/cmac or src/simd (docs/tests.md); record its output
 # in experiments/speed/README.md with the commit.
 #
-# Both binaries train the same learners: BASE's sweep gets the work tree's parameter set
-# through --set wherever the two binaries' defaults differ (pin.py), and both run on the work
-# tree's instruction set and lane width (CQLARM_SIMD). The sweeps' agent steps are compared:
-# if they differ, the learners are not the same and the line says so.
+# Both binaries' sweeps train the same learners: BASE's gets the work tree's parameter set
+# through --set wherever the two binaries' defaults differ (pin.py; learner_step cannot be
+# given it, and trains each binary's compiled-in set), and both run on one instruction set and
+# lane width, the work tree's start-up choice, pinned by CQLARM_SIMD (so a group's 8-lane twin,
+# Chosen::for_arms, is off in both: the kernels are compared like for like). The sweeps' agent
+# steps are compared: if they differ, the learners are not the same and the line says so.
 #
 #   bash experiments/speed/regress.sh              # against the README's last timed commit
 #   bash experiments/speed/regress.sh 336476c      # against any commit
-#   PAIRS=8 bash experiments/speed/regress.sh      # more pairs (default 4: ≈ 4 minutes of runs)
+#   PAIRS=8 bash experiments/speed/regress.sh      # more pairs (default 4: ≈ 7 minutes, 3 of them counting)
 #
 # Built binaries are kept in $WORK/bin/<commit>/ (a second run against the same BASE builds
 # only the work tree); the builds share this checkout's target directory.
@@ -73,7 +75,7 @@ cpu="$(lscpu | sed -n 's/^Model name:\s*//p'), family $(lscpu | sed -n 's/^CPU f
 pin=()
 [ "${PIN:-1}" = 0 ] || mapfile -t pin < <(python3 experiments/speed/pin.py "$A/cqlarm" "$B/cqlarm" "$WORK")
 echo "== $(date -u +%FT%TZ) $short (A) against the work tree $label (B); $cpu; $PAIRS ABBA pairs"
-[ "${#pin[@]}" -eq 0 ] || echo "BASE runs with the work tree's parameters: ${pin[*]}"
+[ "${#pin[@]}" -eq 0 ] || echo "BASE runs with the work tree's parameters: ${pin[*]} (its sweeps; learner_step trains each binary's compiled-in paper set, which --set cannot reach)"
 
 results="$WORK/results.txt"; : > "$results"
 
