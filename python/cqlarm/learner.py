@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from . import _cqlarm
+from . import _args, _cqlarm
 
 
 class Learner:
@@ -37,9 +37,8 @@ class Learner:
     def load(cls, run_dir: str | os.PathLike[str], seed: int = 0) -> "Learner":
         """The learner of a run directory (one holding `manifest.json` and `checkpoint.bin`);
         `seed` seeds the draws of `act(..., explore=True)`."""
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
-            raise ValueError(f"seed must be an int in [0, 2**64), got {seed!r}")
-        return cls(_cqlarm.Learner(str(run_dir), int(seed)), Path(run_dir))
+        seed = _args.integer("seed", seed, 0, 2**64, "2**64")
+        return cls(_cqlarm.Learner(str(run_dir), seed), Path(run_dir))
 
     @property
     def tasks(self) -> tuple[str, ...]:
@@ -71,7 +70,7 @@ class Learner:
         rows = np.ascontiguousarray(a.reshape(1, -1) if single else a, dtype=np.float32)
         if rows.ndim != 2:
             raise ValueError(f"obs must have shape (n, {_cqlarm.OBS}) or ({_cqlarm.OBS},), got {a.shape}")
-        actions, modules = self._core.act(rows, bool(explore))
+        actions, modules = self._core.act(rows, _args.boolean("explore", explore))
         return (actions[0], modules[0, ...]) if single else (actions, modules)
 
     def __repr__(self) -> str:

@@ -9,7 +9,7 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from . import _cqlarm
+from . import _args, _cqlarm
 from .results import Results, load
 
 # The CLI's bar: learner-cycles done of the total, the rates of this call, the ETA.
@@ -48,6 +48,11 @@ def sweep(
     seeds from `first_seed`, at scale "quick" or "paper", with `set` overrides ({key: value},
     as `--set`), into directory `out`; returns `cqlarm.load(out)`. `threads`: the sweep's
     threads (default every core); `shard="i/n"`: only shard i of n, as `cqlarm sweep --shard`."""
+    seeds = _args.integer("seeds", seeds, 1, 2**64, "2**64")
+    first_seed = _args.integer("first_seed", first_seed, 0, 2**64, "2**64")
+    checkpoint_every = _args.integer("checkpoint_every", checkpoint_every, 1, 2**32, "2**32")
+    threads = None if threads is None else _args.integer("threads", threads, 1)
+    resume, progress = _args.boolean("resume", resume), _args.boolean("progress", progress)
     if isinstance(presets, str):
         presets = [presets]
     sets = [f"{k}={v}" for k, v in (set or {}).items()]
@@ -73,7 +78,7 @@ def sweep(
                 bar.n = done  # drawn once, by close()
 
     try:
-        _cqlarm.sweep(str(out), presets=list(presets or []), plan=None if plan is None else str(plan), seeds=int(seeds), first_seed=int(first_seed), scale=scale, sets=sets, resume=resume, checkpoint_every=int(checkpoint_every), progress=callback, threads=None if threads is None else int(threads), shard=shard)
+        _cqlarm.sweep(str(out), presets=list(presets or []), plan=None if plan is None else str(plan), seeds=seeds, first_seed=first_seed, scale=scale, sets=sets, resume=resume, checkpoint_every=checkpoint_every, progress=callback, threads=threads, shard=shard)
     finally:
         if bar is not None:
             bar.close()

@@ -33,7 +33,7 @@ from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 from gymnasium.vector.vector_env import AutoresetMode
 
-from . import _cqlarm
+from . import _args, _cqlarm
 
 TASKS: tuple[str, ...] = tuple(_cqlarm.TASKS)
 """The tasks in the observation's one-hot order."""
@@ -292,7 +292,7 @@ class ArmVectorEnv(VectorEnv):
             logger.warn("render() without a render_mode: pass render_mode='rgb_array' to the constructor")
             return None
         self._live("render")
-        ids = [0] if env_ids is None else [int(i) for i in np.atleast_1d(np.asarray(env_ids))]
+        ids = [0] if env_ids is None else _args.ids("env_ids", env_ids)
         width, height = self._render_size
         return self._core.render(ids, width=width, height=height)
 

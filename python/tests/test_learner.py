@@ -75,6 +75,10 @@ def test_bad_learner_input_is_refused_in_one_line(run, tmp_path):
         cqlarm.Learner.load(tmp_path / "none")
     with pytest.raises(ValueError, match="seed"):
         cqlarm.Learner.load(run, seed=-1)
+    with pytest.raises(TypeError, match="seed must be an int"):
+        cqlarm.Learner.load(run, seed=1.5)
+    with pytest.raises(TypeError, match="explore must be a bool"):
+        learner.act(np.zeros((1, cqlarm._cqlarm.OBS), dtype=np.float32), explore="no")
     obs = np.zeros((1, cqlarm._cqlarm.OBS), dtype=np.float32)
     with pytest.raises(ValueError, match="not a single 1"):
         learner.act(obs)

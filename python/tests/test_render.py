@@ -33,6 +33,11 @@ def test_vector_env_renders_batch_first():
     np.testing.assert_array_equal(envs.render([3])[0], frames[1])
     with pytest.raises(ValueError, match="out of range"):
         envs.render([4])
+    # An id is an int: 1.7 and True are refused, not read as env 1.
+    for bad in (1.7, True, [0.0], np.array([1.0])):
+        with pytest.raises(TypeError, match="env_ids must be ints"):
+            envs.render(bad)
+    assert envs.render(np.int64(3)).shape == (1, 64, 96, 3)
 
 
 def test_render_without_a_mode_gives_none_and_human_is_refused():

@@ -132,3 +132,27 @@ def test_a_sweeps_progress_bar_shows_its_rates_and_draws_its_last_line_once(tmp_
     assert re.search(r"[0-9]+k agent steps/s", final[0])
     cqlarm.sweep(out=tmp_path / "sw", presets=["baseline"], seeds=2, set=small, resume=True)
     assert capsys.readouterr().err == ""  # nothing left to run: no bar
+
+
+def test_sweep_refuses_scalars_of_the_wrong_type_instead_of_truncating_them(tmp_path):
+    """seeds="1", 1.9 or True, a float first_seed or checkpoint_every, checkpoint_every 0, a
+    string for resume: each a TypeError or ValueError naming the argument, before anything is
+    written."""
+    import pytest
+
+    cases = [
+        (TypeError, "seeds must be an int", {"seeds": "1"}),
+        (TypeError, "seeds must be an int", {"seeds": 1.9}),
+        (TypeError, "seeds must be an int", {"seeds": True}),
+        (ValueError, "seeds must be in", {"seeds": 0}),
+        (TypeError, "first_seed must be an int", {"first_seed": 2.7}),
+        (TypeError, "checkpoint_every must be an int", {"checkpoint_every": 2.5}),
+        (ValueError, r"checkpoint_every must be in \[1, 2\*\*32\), got 0", {"checkpoint_every": 0}),
+        (TypeError, "threads must be an int", {"threads": 1.0}),
+        (TypeError, "resume must be a bool", {"resume": "no"}),
+        (TypeError, "progress must be a bool", {"progress": 0}),
+    ]
+    for error, match, kwargs in cases:
+        with pytest.raises(error, match=match):
+            cqlarm.sweep(out=tmp_path / "bad", presets=["baseline"], **{"progress": False, **kwargs})
+        assert not (tmp_path / "bad").exists(), kwargs

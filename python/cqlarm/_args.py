@@ -1,0 +1,37 @@
+"""Checks of the Python face's scalar arguments: the type and range a parameter takes, or a
+TypeError or ValueError naming it. Nothing is coerced: a float, a string or a bool where an
+int is wanted is refused, not truncated, and only a bool is a bool (numpy's rules for
+`np.zeros(2.5)`, not Python's `int()`)."""
+
+from typing import Any
+
+import numpy as np
+
+
+def integer(name: str, value: Any, low: int = 0, high: int | None = None, high_text: str | None = None) -> int:
+    """`value` as an int in [low, high) (no upper bound where `high` is None)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an int, got {value!r}")
+    v = int(value)
+    if v < low or (high is not None and v >= high):
+        bound = f"in [{low}, {high_text or high})" if high is not None else f"at least {low}"
+        raise ValueError(f"{name} must be {bound}, got {v}")
+    return v
+
+
+def boolean(name: str, value: Any) -> bool:
+    """`value` as a bool: True, False or a numpy bool."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be a bool, got {value!r}")
+    return bool(value)
+
+
+def ids(name: str, value: Any) -> list[int]:
+    """`value` (an int or a sequence or array of ints) as a list of ints; bools and floats are
+    refused, ranges are the caller's."""
+    a = np.atleast_1d(np.asarray(value))
+    if a.size and a.dtype.kind not in "iu":
+        raise TypeError(f"{name} must be ints, got {value!r}")
+    if a.ndim != 1:
+        raise ValueError(f"{name} must be an int or a 1-d sequence of ints, got shape {a.shape}")
+    return [int(i) for i in a]
