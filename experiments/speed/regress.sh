@@ -79,6 +79,9 @@ echo "== $(date -u +%FT%TZ) $short (A) against the work tree $label (B); $cpu; $
 
 results="$WORK/results.txt"; : > "$results"
 
+# agent_steps <sweep dir>: its learners' agent steps, summed (summary.csv).
+agent_steps() { awk -F, 'NR==1{for(i=1;i<=NF;i++) if($i=="agent_steps") c=i} NR>1{s+=$c} END{print s}' "$1/summary.csv"; }
+
 # instructions <bin dir> <tag> <seeds> <trials a cycle> <elemental cycles> <composite cycles> [--set …]:
 # "<instructions> <agent steps>" of a sweep on one thread under cachegrind. Valgrind runs no
 # AVX-512, so an avx512 choice is counted at avx2 (both binaries alike).
@@ -89,7 +92,7 @@ instructions() {
   CQLARM_SIMD="$vg_simd" RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null \
     "$bin/cqlarm" sweep --seeds "$seeds" --scale paper --trials-per-cycle "$tpc" --cycles-elemental "$ce" --cycles-composite "$cc" \
     --quiet --out "$WORK/vg-$tag" "$@" 2>&1 >/dev/null | sed -n 's/.*I *refs: *//p' | tr -d ,
-  awk -F, 'NR==1{for(i=1;i<=NF;i++) if($i=="agent_steps") c=i} NR>1{s+=$c} END{print s}' "$WORK/vg-$tag/summary.csv"
+  agent_steps "$WORK/vg-$tag"
 }
 if command -v valgrind >/dev/null; then
   # A lone learner (the width-1 path) and 4 learners in one group (the lanes), each at a small
@@ -113,7 +116,7 @@ sweep() {
   rm -rf "$WORK/sweep-$who"
   /usr/bin/time -f "%e" -o "$WORK/time-$who" "$bin/cqlarm" sweep "${SWEEP[@]}" --out "$WORK/sweep-$who" "$@" >/dev/null
   local steps
-  steps=$(awk -F, 'NR==1{for(i=1;i<=NF;i++) if($i=="agent_steps") c=i} NR>1{s+=$c} END{print s}' "$WORK/sweep-$who/summary.csv")
+  steps=$(agent_steps "$WORK/sweep-$who")
   echo "sweep_16_seeds $(awk -v s="$steps" -v t="$(cat "$WORK/time-$who")" 'BEGIN {print s / t / 1e6}') $steps"
 }
 bench() {

@@ -84,11 +84,7 @@ def _task_spec(task, num_envs: int) -> dict:
 def _seed(value: Any, what: str = "seed") -> int:
     """`value` as a seed: an int (not a bool) in [0, 2**64); a TypeError or ValueError naming
     `what` otherwise."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{what} must be an int, got {value!r}")
-    if not 0 <= int(value) < 2**64:
-        raise ValueError(f"{what} must be in [0, 2**64), got {value}")
-    return int(value)
+    return _args.integer(what, value, 0, 2**64, "2**64")
 
 
 def _check_render_mode(render_mode):
@@ -146,8 +142,7 @@ class ArmVectorEnv(VectorEnv):
         mode = AutoresetMode(autoreset_mode)
         if action_mode not in ("per_joint", "joint"):
             raise ValueError(f"action_mode must be 'per_joint' (MultiDiscrete([11, 11])) or 'joint' (Discrete(121)), got {action_mode!r}")
-        if not isinstance(copy, (bool, np.bool_)):
-            raise TypeError(f"copy must be a bool, got {copy!r}")
+        _args.boolean("copy", copy)
         if set is not None and not isinstance(set, dict):
             raise TypeError(f"set must be a dict {{parameter: value}}, got {set!r}")
         spec = _task_spec(task, int(num_envs)) if int(num_envs) > 0 else {}
