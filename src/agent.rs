@@ -23,6 +23,9 @@ use crate::rundir::{OutputError, RunDir};
 /// The stream id of a learner's exploration draws under the seed it is loaded with.
 const EXPLORE: u64 = 0x0061_6374;
 
+/// The rows [`Agent::act`] evaluates at a time.
+const ACT_BLOCK: usize = 4096;
+
 /// What `act` or `load` refuses: one line naming the problem.
 #[derive(Debug, thiserror::Error)]
 pub enum AgentError {
@@ -115,26 +118,32 @@ impl Agent {
         }
         let n = obs.len() / OBS;
         assert!(actions.len() == 2 * n && modules.len() == n, "outputs for {n} rows");
-        let mut rows = Vec::with_capacity(n);
-        self.states.clear();
+        // Every row is checked before any is acted on: a refused batch draws nothing.
         for (i, row) in obs.chunks_exact(OBS).enumerate() {
-            rows.push(self.task_and_bits(i, row)?);
-            self.states.push([row[0], row[1], row[2], row[3]]);
+            self.task_and_bits(i, row)?;
         }
-        let Ok(()) = self.source.q_values(&self.learner.q, &self.states, &mut self.q);
-        for (i, &(task, augm)) in rows.iter().enumerate() {
-            let (module, a) = match choice {
-                Choice::Greedy => greedy_choice(&self.learner, &self.q, i, task, augm),
-                Choice::SoftMax => {
-                    let module = self.learner.draw_module(task, augm, &mut self.rng);
-                    let m = self.learner.q.modules();
-                    let p = softmax_each::<2, ACTIONS>([0, 1].map(|j| q_row(&self.q, m, i, module, j)), self.beta);
-                    (module, [draw(&p[0], &mut self.rng), draw(&p[1], &mut self.rng)])
-                }
-            };
-            modules[i] = module as i64;
-            actions[2 * i] = a[0] as i64;
-            actions[2 * i + 1] = a[1] as i64;
+        // In blocks of rows, so that the Q-values a call holds (a few MiB) do not grow with
+        // the batch; each row's choice is the same in any block (its draws in row order).
+        for (block, rows) in obs.chunks(ACT_BLOCK * OBS).enumerate() {
+            let first = block * ACT_BLOCK;
+            self.states.clear();
+            self.states.extend(rows.chunks_exact(OBS).map(|row| [row[0], row[1], row[2], row[3]]));
+            let Ok(()) = self.source.q_values(&self.learner.q, &self.states, &mut self.q);
+            for (i, row) in rows.chunks_exact(OBS).enumerate() {
+                let (task, augm) = self.task_and_bits(first + i, row)?;
+                let (module, a) = match choice {
+                    Choice::Greedy => greedy_choice(&self.learner, &self.q, i, task, augm),
+                    Choice::SoftMax => {
+                        let module = self.learner.draw_module(task, augm, &mut self.rng);
+                        let m = self.learner.q.modules();
+                        let p = softmax_each::<2, ACTIONS>([0, 1].map(|j| q_row(&self.q, m, i, module, j)), self.beta);
+                        (module, [draw(&p[0], &mut self.rng), draw(&p[1], &mut self.rng)])
+                    }
+                };
+                modules[first + i] = module as i64;
+                actions[2 * (first + i)] = a[0] as i64;
+                actions[2 * (first + i) + 1] = a[1] as i64;
+            }
         }
         Ok(())
     }

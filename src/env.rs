@@ -27,7 +27,8 @@ use crate::arm::{code, ArmParams, World};
 use crate::cmac::ACTIONS;
 use crate::engine::rollout::{park, Trial, TrialRules};
 use crate::engine::{eval, observe};
-use crate::experiment::{Experiment, ExperimentError};
+use crate::experiment::{value_differences, Experiment, ExperimentError};
+use crate::memory::{filled, OutOfMemory};
 use crate::render::{Painter, Style, StyleError, TrailPoint, View};
 use crate::rng::{stream, uniform};
 use crate::simd::W16;
@@ -56,7 +57,8 @@ pub const ANGLE_BOUND: f32 = 2.0 * PI;
 pub const SPEED_BOUND: f32 = 100.0;
 
 /// When a finished lane starts its next trial (gymnasium's `AutoresetMode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Autoreset {
     /// On the step after the one that finished it: that step ignores the lane's action and
     /// returns its start observation, reward 0, neither terminated nor truncated.
@@ -142,6 +144,8 @@ pub enum EnvError {
     NoFreeStart(#[from] NoFreeStart),
     #[error(transparent)]
     Experiment(#[from] ExperimentError),
+    #[error(transparent)]
+    Memory(#[from] OutOfMemory),
 }
 
 /// The per-lane info of a step: the event code (`arm::code`), the stage (subtasks done), the
@@ -260,18 +264,26 @@ struct Lane {
 }
 
 /// The format of [`EnvState`]; a state of another format is refused.
-pub const STATE_FORMAT: u32 = 1;
+pub const STATE_FORMAT: u32 = 2;
 
 /// Everything an environment's future depends on besides the actions it is given: per lane,
 /// the true state, the trial, the task choice, the stream and where it stands
 /// ([`VecEnv::snapshot`], [`VecEnv::restore`]). Serialised as JSON, the floats of the arm's
 /// state as their bits so that a state restores to the last bit.
+///
+/// It also records where it came from, so that it only restores into an environment that
+/// runs the same rules: the experiment's parts the lanes run ([`EnvState::rules`]) and the
+/// autoreset mode. (The number of envs is the number of lanes.)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnvState {
     /// [`STATE_FORMAT`].
     pub format: u32,
     /// The cqlarm version that wrote it.
     pub version: String,
+    /// The arm, world, rewards, step limits, action set and sensor noise of the experiment
+    /// the lanes ran ([`VecEnv::rules`]).
+    pub rules: serde_json::Value,
+    pub autoreset: Autoreset,
     pub lanes: Vec<LaneState>,
 }
 
@@ -337,13 +349,20 @@ impl VecEnv {
         // pool balances lanes that finish their periods early.
         let shard_len = num_envs.div_ceil(4 * threads.max(1)).div_ceil(W16).max(1) * W16;
         let lane = Lane { trial: Trial::new(0, 0), choice, rng: stream(0, &[LANE]), status: Status::New, trials: 0 };
-        let shards = (0..num_envs)
-            .step_by(shard_len)
-            .map(|start| {
-                let n = shard_len.min(num_envs - start);
-                Shard { batch: ArmBatch::new(n), lanes: vec![lane.clone(); n] }
-            })
-            .collect();
+        // Fallibly: a number of envs the machine cannot hold is an error naming the whole
+        // request (every lane's state and arm), not an abort.
+        let too_many = || OutOfMemory {
+            what: format!("{num_envs} envs"),
+            bytes: num_envs as u128 * (size_of::<Lane>() + ArmBatch::BYTES_PER_LANE) as u128,
+        };
+        let mut shards = Vec::new();
+        shards.try_reserve_exact(num_envs.div_ceil(shard_len)).map_err(|_| too_many())?;
+        for start in (0..num_envs).step_by(shard_len) {
+            let n = shard_len.min(num_envs - start);
+            let batch = ArmBatch::try_new(n).map_err(|_| too_many())?;
+            let lanes = filled("", n, lane.clone()).map_err(|_| too_many())?;
+            shards.push(Shard { batch, lanes });
+        }
         let rules = Rules {
             experiment: exp.clone(),
             trial,
@@ -429,13 +448,48 @@ impl VecEnv {
                 }
             })
             .collect();
-        EnvState { format: STATE_FORMAT, version: env!("CARGO_PKG_VERSION").to_string(), lanes }
+        EnvState {
+            format: STATE_FORMAT,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            rules: self.rules(),
+            autoreset: self.rules.autoreset,
+            lanes,
+        }
+    }
+
+    /// What of the experiment the lanes run, as a state records it: the arm, the world, the
+    /// rewards, the step limits, the action set and the sensor noise (its floats as the short
+    /// decimals files show).
+    pub fn rules(&self) -> serde_json::Value {
+        #[derive(Serialize)]
+        struct Parts<'a> {
+            arm: &'a ArmParams,
+            world: &'a World,
+            rewards: &'a tasks::Rewards,
+            step_limits: &'a tasks::StepLimits,
+            actions: &'a [f32; ACTIONS],
+            sensor_noise: f32,
+        }
+        let e = &self.rules.experiment;
+        let parts = Parts {
+            arm: &e.arm,
+            world: &e.world,
+            rewards: &e.rewards,
+            step_limits: &e.step_limits,
+            actions: &e.actions,
+            sensor_noise: e.learner.sensor_noise,
+        };
+        // Through text, so that an f32 reads back as the decimal it was written as.
+        serde_json::from_str(&serde_json::to_string(&parts).expect("serialisable")).expect("JSON parses back")
     }
 
     /// Puts every lane in the state `state` recorded: from here the environment runs as the
-    /// one that recorded it, under the same actions. Refuses, changing nothing, a state of
-    /// another format or version, of another number of envs, or one whose tasks or weights
-    /// are not the environment's.
+    /// one that recorded it, under the same actions. Refuses in one line, changing nothing, a
+    /// state of another format or version, of another experiment (naming a field that
+    /// differs), autoreset mode or number of envs, and a lane whose task, bits or task choice
+    /// are not the environment's, whose steps pass its task's step limit, whose trial count
+    /// disagrees with its status or cannot grow, or whose random stream is all zeros (a
+    /// xoshiro stream that stays zero for ever).
     pub fn restore(&mut self, state: &EnvState) -> Result<(), EnvError> {
         let bad = |why: String| Err(EnvError::Argument(why));
         let version = env!("CARGO_PKG_VERSION");
@@ -445,8 +499,27 @@ impl VecEnv {
                 state.format, state.version
             ));
         }
+        if let Some((field, theirs, ours)) = value_differences(&state.rules, &self.rules()).into_iter().next() {
+            return bad(format!("a state of another experiment: its {field} is {theirs}, this environment's {ours}"));
+        }
+        if state.autoreset != self.rules.autoreset {
+            return bad(format!("a state of autoreset mode {:?}, for an environment of mode {:?}", state.autoreset, self.rules.autoreset));
+        }
         if state.lanes.len() != self.len {
             return bad(format!("a state of {} envs, for {} envs", state.lanes.len(), self.len));
+        }
+        let zero_stream: Xoshiro256PlusPlus = serde_json::from_str(r#"{"s":[0,0,0,0]}"#).expect("a xoshiro state");
+        for (i, l) in state.lanes.iter().enumerate() {
+            let limit = self.rules.trial.tasks.get(l.task).map(|t| self.rules.experiment.step_limits.of(t));
+            if limit.is_some_and(|limit| l.steps > limit) {
+                return bad(format!("env {i} of the state: {} steps, past its task's step limit of {}", l.steps, limit.unwrap_or(0)));
+            }
+            if (l.status == Status::New) != (l.trials == 0) || l.trials == u64::MAX {
+                return bad(format!("env {i} of the state: {} trials started does not fit its status {:?}", l.trials, l.status));
+            }
+            if l.rng == zero_stream {
+                return bad(format!("env {i} of the state: its random stream is all zeros (it would never change)"));
+            }
         }
         for (i, l) in state.lanes.iter().enumerate() {
             let weights_ok = l.cumulative_weights.len() == TASKS
@@ -576,6 +649,15 @@ impl VecEnv {
     }
 }
 
+/// What [`Frames::new`] refuses: a style out of range, or trails the machine cannot hold.
+#[derive(Debug, thiserror::Error)]
+pub enum FramesError {
+    #[error(transparent)]
+    Style(#[from] StyleError),
+    #[error(transparent)]
+    Memory(#[from] OutOfMemory),
+}
+
 /// Frames of the lanes (`render_mode="rgb_array"`): the arm, the world, the trial's current
 /// destination ringed, its task and stage, and the end effector's trail over the frames
 /// rendered since the trial began (a learner outside cqlarm has no module to colour).
@@ -586,8 +668,9 @@ pub struct Frames {
 }
 
 impl Frames {
-    pub fn new(env: &VecEnv, style: Style) -> Result<Frames, StyleError> {
-        Ok(Frames { painter: Painter::new(&env.rules.arm, &env.rules.world, style)?, trails: vec![(0, Vec::new()); env.len()] })
+    pub fn new(env: &VecEnv, style: Style) -> Result<Frames, FramesError> {
+        let trails = filled(&format!("the frame trails of {} envs", env.len()), env.len(), (0, Vec::new()))?;
+        Ok(Frames { painter: Painter::new(&env.rules.arm, &env.rules.world, style)?, trails })
     }
 
     /// The frames' width and height, pixels.

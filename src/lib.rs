@@ -6,8 +6,8 @@
 //! layers below it (`tests/it/layers.rs` checks the `use crate::` lines against this order).
 //! "SPEC §n" throughout the code is section n of `docs/spec.md`, the contract.
 //!
-//! 0. [`simd`], [`rng`], [`stats`]: the lane abstraction, the random streams every draw comes
-//!    from, statistics across seeds;
+//! 0. [`simd`], [`rng`], [`stats`], [`memory`]: the lane abstraction, the random streams every
+//!    draw comes from, statistics across seeds, allocations a caller sizes;
 //! 1. [`arm`]: the two-link arm (SPEC §1) — parameters and world as data, the scalar f64
 //!    reference, the batched f32 kernel, the sampler and the world's analysis;
 //! 2. [`cmac`]: the CMAC coding, the weight tables and the Q-evaluation interface (SPEC §3);
@@ -38,6 +38,7 @@ pub mod experiment;
 pub mod gpu;
 pub mod learner;
 pub mod measures;
+pub mod memory;
 pub mod render;
 pub mod replay;
 pub mod report;

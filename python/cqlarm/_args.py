@@ -35,3 +35,21 @@ def ids(name: str, value: Any) -> list[int]:
     if a.ndim != 1:
         raise ValueError(f"{name} must be an int or a 1-d sequence of ints, got shape {a.shape}")
     return [int(i) for i in a]
+
+
+def number(name: str, value: Any, low: float = 0.0) -> float:
+    """`value` as a finite float of at least `low`: an int or a float (not a bool, not a
+    string)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not (np.isfinite(v) and v >= low):
+        raise ValueError(f"{name} must be a finite number of at least {low:g}, got {v}")
+    return v
+
+
+def choice(name: str, value: Any, names: dict[str, Any]) -> Any:
+    """The member `names[value]`, or a ValueError listing the names."""
+    if isinstance(value, str) and value in names:
+        return names[value]
+    raise ValueError(f"{name} must be one of {', '.join(map(repr, names))}, got {value!r}")

@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium.vector.vector_env import AutoresetMode
 
-from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode, _seed
+from .vector import INFO_KEYS, ArmVectorEnv, _check_render_mode, _seed, _task_text, _with_step_limit
 
 
 class ArmEnv(gym.Env):
@@ -52,6 +52,8 @@ class ArmEnv(gym.Env):
         self.joint_actions = self._vec.joint_actions
         self.render_mode = render_mode
         self._started = False
+        self._task_text = _task_text(task)
+        self._spec = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         if seed is not None:
@@ -96,6 +98,33 @@ class ArmEnv(gym.Env):
     def set_task(self, task: str | Mapping[str, float]) -> None:
         """The task choice (a name, or {name: weight}) from the next reset."""
         self._vec.set_task(task)
+        self._task_text = _task_text(task)
+
+    def get_state(self) -> bytes:
+        """The env's full state as bytes (`ArmVectorEnv.get_state`'s, for one env): the true
+        arm state to the bit, the trial, the task choice and the random stream."""
+        return self._vec.get_state()
+
+    def set_state(self, state: bytes) -> None:
+        """Puts the env in `state` (from `get_state` of an `ArmEnv` of the same experiment):
+        from here it runs as that env would under the same actions. A state of another
+        experiment, format or version, or with counters out of range, is refused with a
+        one-line ValueError, changing nothing."""
+        self._vec.set_state(state)
+        self._started = True
+
+    @property
+    def spec(self) -> Any:
+        """The registration's EnvSpec (set by `gymnasium.make`), with `max_episode_steps` the
+        longest trial of any task (`step_limits`) unless one was given."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: Any) -> None:
+        self._spec = _with_step_limit(value, self.experiment)
+
+    def __repr__(self) -> str:
+        return f"ArmEnv(task={self._task_text}, action_mode={self._vec.action_mode!r}, render_mode={self.render_mode!r})"
 
     def state(self) -> np.ndarray:
         """The true (noise-free) [θ1, θ̇1, θ2, θ̇2], a new (4,) array."""

@@ -22,6 +22,7 @@ copied by the caller.
 
 from __future__ import annotations
 
+import dataclasses as _dataclasses
 import json as _json
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -87,6 +88,14 @@ def _seed(value: Any, what: str = "seed") -> int:
     return _args.integer(what, value, 0, 2**64, "2**64")
 
 
+def _autoreset_mode(value: Any) -> AutoresetMode:
+    """gymnasium's AutoresetMode: a member, its value ("NextStep") or its name ("NEXT_STEP")."""
+    if isinstance(value, AutoresetMode):
+        return value
+    names = {m.value: m for m in AutoresetMode} | {m.name: m for m in AutoresetMode}
+    return _args.choice("autoreset_mode", value, names)
+
+
 def _check_render_mode(render_mode):
     if render_mode not in (None, "rgb_array"):
         raise ValueError(
@@ -136,10 +145,13 @@ class ArmVectorEnv(VectorEnv):
         experiment: dict[str, Any] | None = None,
         action_mode: str = "per_joint",
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
-            raise TypeError(f"num_envs must be an int, got {num_envs!r}")
+        num_envs = _args.integer("num_envs", num_envs, 1, 2**63, "2**63")
         _check_render_mode(render_mode)
-        mode = AutoresetMode(autoreset_mode)
+        mode = _autoreset_mode(autoreset_mode)
+        size = (_args.integer("render_width", render_width, 0, 2**32, "2**32"), _args.integer("render_height", render_height, 0, 2**32, "2**32"))
+        noise = None if sensor_noise is None else _args.number("sensor_noise", sensor_noise)
+        if threads is not None:
+            threads = _args.integer("threads", threads, 1, 2**32, "2**32")
         if action_mode not in ("per_joint", "joint"):
             raise ValueError(f"action_mode must be 'per_joint' (MultiDiscrete([11, 11])) or 'joint' (Discrete(121)), got {action_mode!r}")
         _args.boolean("copy", copy)
@@ -151,18 +163,18 @@ class ArmVectorEnv(VectorEnv):
         self._core = _cqlarm.VecEnv(
             int(num_envs),
             autoreset=mode.value,
-            sensor_noise=None if sensor_noise is None else float(sensor_noise),
+            sensor_noise=noise,
             world=None if world is None else str(world),
             sets=sets,
             threads=threads,
             experiment_json=None if experiment is None else _json.dumps(experiment),
+            frame_size=size,
             **first,
         )
         if "task" in spec and len(spec["task"]) > 1:
             self._core.set_task(task=spec["task"])
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
-        self._render_size = (int(render_width), int(render_height))
         self.copy = copy
         self.single_observation_space = _observation_space()
         per_joint = len(self._core.actions)
@@ -181,6 +193,11 @@ class ArmVectorEnv(VectorEnv):
         self._buf = self._core.buffers()
         self._all = np.ones(self.num_envs, dtype=bool)
         self._seeded = False
+        # Each env's seed (of its last seeded reset), for get_attr("np_random_seed").
+        self._env_seeds = np.zeros(self.num_envs, dtype=np.uint64)
+        self._views: list[_EnvView] | None = None
+        self._task_text = _task_text(task)
+        self._spec = None
         # What rebuilds this env (pickle, deepcopy): its resolved experiment stands for the
         # world, the noise and the overrides; the task choice travels in the state.
         self._args = dict(
@@ -189,8 +206,8 @@ class ArmVectorEnv(VectorEnv):
             autoreset_mode=mode,
             copy=copy,
             render_mode=render_mode,
-            render_width=int(render_width),
-            render_height=int(render_height),
+            render_width=size[0],
+            render_height=size[1],
             experiment=self.experiment,
             action_mode=action_mode,
         )
@@ -221,7 +238,13 @@ class ArmVectorEnv(VectorEnv):
             seeds = None
         else:
             seeds = self._seeds(seed)
-        super().reset(seed=seed if isinstance(seed, int) else None)
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+            super().reset(seed=int(seed))
+        elif seed is not None:
+            # One seed per env: np_random from all of them, np_random_seed the tuple of them.
+            values = [int(v) for v in seeds]
+            self._np_random = np.random.Generator(np.random.PCG64(np.random.SeedSequence(values)))
+            self._np_random_seed = tuple(values)  # type: ignore[assignment]
         if mask is not None:
             mask = np.asarray(mask)
             if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
@@ -233,6 +256,8 @@ class ArmVectorEnv(VectorEnv):
             self._core.reset(mask=mask, held_out_start=int(held_out))
         else:
             self._core.reset(seeds=seeds, mask=mask)
+            if seeds is not None:
+                self._env_seeds = np.where(self._all if mask is None else mask, seeds, self._env_seeds)
         self._seeded = True
         b = self._buf
         which = self._all if mask is None else mask
@@ -259,6 +284,9 @@ class ArmVectorEnv(VectorEnv):
             a = np.stack([a // n, a % n], axis=1)
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        if a.dtype.kind == "u" and a.size and a.max() > np.iinfo(np.int64).max:
+            k = int(np.argmax(a.reshape(-1) > np.iinfo(np.int64).max))
+            raise ValueError(f"env {k // 2}: action {a.reshape(-1)[k]} out of range 0..{len(self.joint_actions)}")
         self._core.step(np.ascontiguousarray(a, dtype=np.int64))
         b = self._buf
         info = {}
@@ -288,11 +316,50 @@ class ArmVectorEnv(VectorEnv):
             return None
         self._live("render")
         ids = [0] if env_ids is None else _args.ids("env_ids", env_ids)
-        width, height = self._render_size
-        return self._core.render(ids, width=width, height=height)
+        return self._core.render(ids)
 
     def close_extras(self, **kwargs):
         self._core = None
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """gymnasium's `call`: for every env, its attribute `name` as an `ArmEnv` would have
+        it, called with `args` and `kwargs` where it is a method (e.g. `call("state")`,
+        `call("set_task", "T2")`, `call("render")`), else its value. An attribute set with
+        `set_attr` is returned as set."""
+        self._live("call")
+        return tuple(_attribute(view, name, args, kwargs) for view in self._env_views())
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """gymnasium's `get_attr`: every env's attribute `name` (see `call`)."""
+        return self.call(name)
+
+    def set_attr(self, name: str, values: list[Any] | tuple[Any, ...] | Any) -> None:
+        """gymnasium's `set_attr`: sets attribute `name` of every env (one value per env in a
+        list or tuple, else the same value for all). An `ArmEnv` attribute that cannot be set
+        (`experiment`, `observation_space`, ...) raises AttributeError, as on an `ArmEnv`."""
+        self._live("set_attr")
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(f"set_attr: {len(values)} values for {self.num_envs} envs (one per env, or a single value)")
+        for view, value in zip(self._env_views(), values):
+            setattr(view, name, value)
+
+    @property
+    def spec(self) -> Any:
+        """The registration's EnvSpec (set by `gymnasium.make_vec`), with `max_episode_steps`
+        the longest trial of any task (`step_limits`) unless one was given."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: Any) -> None:
+        self._spec = _with_step_limit(value, self.experiment)
+
+    def __repr__(self) -> str:
+        return (
+            f"ArmVectorEnv(num_envs={self.num_envs}, task={self._task_text}, autoreset_mode="
+            f"{self.metadata['autoreset_mode'].value!r}, action_mode={self.action_mode!r}, render_mode={self.render_mode!r})"
+        )
 
     # -- beyond gymnasium --------------------------------------------------------------------
 
@@ -304,6 +371,7 @@ class ArmVectorEnv(VectorEnv):
         if mask is not None:
             mask = np.ascontiguousarray(np.asarray(mask, dtype=bool))
         self._core.set_task(mask=mask, **spec)
+        self._task_text = _task_text(task) if mask is None or mask.all() else "<per env>"
 
     def states(self) -> np.ndarray:
         """The true (noise-free) [θ1, θ̇1, θ2, θ̇2] of every env, a new (num_envs, 4) array."""
@@ -332,7 +400,16 @@ class ArmVectorEnv(VectorEnv):
     def __getstate__(self) -> dict[str, Any]:
         """Pickle and deepcopy: the constructor's arguments, the state, the np_random."""
         self._live("pickle")
-        return {"args": self._args, "state": self.get_state(), "np_random": getattr(self, "_np_random", None), "seeded": self._seeded}
+        return {
+            "args": self._args,
+            "state": self.get_state(),
+            "np_random": getattr(self, "_np_random", None),
+            "np_random_seed": getattr(self, "_np_random_seed", None),
+            "seeded": self._seeded,
+            "env_seeds": self._env_seeds,
+            "task_text": self._task_text,
+            "spec": self._spec,
+        }
 
     def __setstate__(self, d: dict[str, Any]) -> None:
         self.__init__(**d["args"])  # type: ignore[misc]
@@ -340,6 +417,8 @@ class ArmVectorEnv(VectorEnv):
         self._seeded = d["seeded"]
         if d["np_random"] is not None:
             self._np_random = d["np_random"]
+        self._np_random_seed = d["np_random_seed"]
+        self._env_seeds, self._task_text, self._spec = d["env_seeds"].copy(), d["task_text"], d["spec"]
 
     def _seeds(self, seed):
         if seed is None:
@@ -362,9 +441,92 @@ class ArmVectorEnv(VectorEnv):
             raise TypeError(f"seed must be an int, one int per env, or None, got {seed!r}")
         return np.ascontiguousarray(seeds)
 
+    def _env_views(self) -> list[_EnvView]:
+        if self._views is None:
+            self._views = [_EnvView(self, i) for i in range(self.num_envs)]
+        return self._views
+
     def _live(self, what: str):
         if self._core is None:
             raise RuntimeError(f"{what}() after close(): the environment is closed")
 
     def _out(self, a):
         return a.copy() if self.copy else a
+
+
+def _task_text(task: Any) -> str:
+    """A task choice as a repr shows it."""
+    text = repr(list(task) if isinstance(task, (tuple, np.ndarray)) else task)
+    return text if len(text) <= 60 else text[:56] + " ...]"
+
+
+def _with_step_limit(spec: Any, experiment: dict[str, Any]) -> Any:
+    """`spec` with `max_episode_steps` the longest trial of the experiment's step limits,
+    where it has none (a trial of a shorter task ends before it, truncated)."""
+    if spec is None or spec.max_episode_steps is not None:
+        return spec
+    return _dataclasses.replace(spec, max_episode_steps=max(experiment["step_limits"].values()))
+
+
+def _attribute(view: Any, name: str, args: tuple[Any, ...], kwargs: dict[str, Any]) -> Any:
+    if name.startswith("_"):
+        raise AttributeError(f"{name!r} is private")
+    value = getattr(view, name)
+    return value(*args, **kwargs) if callable(value) else value
+
+
+class _EnvView:
+    """Env i of an `ArmVectorEnv` as `call`, `get_attr` and `set_attr` see it: the attributes
+    and methods an `ArmEnv` has, answered for that env, and any attribute set on it."""
+
+    def __init__(self, vec: ArmVectorEnv, i: int) -> None:
+        self._vec, self._i = vec, i
+
+    @property
+    def experiment(self) -> dict[str, Any]:
+        return self._vec.experiment
+
+    @property
+    def joint_actions(self) -> np.ndarray:
+        return self._vec.joint_actions
+
+    @property
+    def observation_space(self) -> spaces.Space[Any]:
+        return self._vec.single_observation_space
+
+    @property
+    def action_space(self) -> spaces.Space[Any]:
+        return self._vec.single_action_space
+
+    @property
+    def render_mode(self) -> str | None:
+        return self._vec.render_mode
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        return {"render_modes": ["rgb_array"], "render_fps": self._vec.metadata["render_fps"]}
+
+    @property
+    def spec(self) -> Any:
+        return self._vec.spec
+
+    @property
+    def np_random_seed(self) -> int:
+        """The seed of the env's last seeded reset."""
+        return int(self._vec._env_seeds[self._i])
+
+    def state(self) -> np.ndarray:
+        """The env's true [θ1, θ̇1, θ2, θ̇2] (as `ArmEnv.state`)."""
+        return self._vec.states()[self._i]
+
+    def render(self) -> np.ndarray | None:
+        """The env's frame now (as `ArmEnv.render`)."""
+        if self._vec.render_mode is None:
+            return self._vec.render()
+        return self._vec.render([self._i])[0]
+
+    def set_task(self, task: str | Mapping[str, float]) -> None:
+        """The env's task choice from its next reset (as `ArmEnv.set_task`)."""
+        mask = np.zeros(self._vec.num_envs, dtype=bool)
+        mask[self._i] = True
+        self._vec.set_task(task, mask)

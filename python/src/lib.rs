@@ -13,8 +13,9 @@ use std::time::Duration;
 
 use cqlarm::env::{self, Autoreset, EnvError, Info, Out, TaskChoice, OBS};
 use cqlarm::experiment::{Experiment, ExperimentError, Overrides, Scale};
+use cqlarm::memory::{filled, OutOfMemory};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -33,12 +34,35 @@ fn experiment_error(e: ExperimentError) -> PyErr {
     })
 }
 
+/// A request for memory that cannot be met: Python's `MemoryError`, naming it and its size.
+fn memory_error(e: OutOfMemory) -> PyErr {
+    PyMemoryError::new_err(e.to_string())
+}
+
 fn env_error(e: EnvError) -> PyErr {
     match e {
         EnvError::Finished { .. } | EnvError::NotReset { .. } => PyRuntimeError::new_err(e.to_string()),
         EnvError::Experiment(e) => experiment_error(e),
+        EnvError::Memory(e) => memory_error(e),
         other => value_error(other),
     }
+}
+
+/// A new 1-d numpy array of `len` zeros, allocated fallibly (numpy's own allocation would
+/// take the process down where the memory is not there).
+fn zeros<'py, T: numpy::Element + Clone + Default>(py: Python<'py>, what: &str, len: usize) -> PyResult<Bound<'py, PyArray1<T>>> {
+    Ok(PyArray1::from_vec(py, filled(what, len, T::default()).map_err(memory_error)?))
+}
+
+/// [`zeros`] of shape (rows, cols).
+fn zeros2<'py, T: numpy::Element + Clone + Default>(
+    py: Python<'py>,
+    what: &str,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<T>>> {
+    let len = rows.checked_mul(cols).ok_or_else(|| memory_error(OutOfMemory { what: what.into(), bytes: rows as u128 * cols as u128 }))?;
+    zeros(py, what, len)?.reshape([rows, cols])
 }
 
 /// The experiment an environment takes its arm, world, rewards, step limits, action set and
@@ -67,13 +91,13 @@ struct InfoArrays {
 }
 
 impl InfoArrays {
-    fn new(py: Python<'_>, n: usize) -> Self {
-        InfoArrays {
-            event: PyArray1::zeros(py, n, false).unbind(),
-            stage: PyArray1::zeros(py, n, false).unbind(),
-            task: PyArray1::zeros(py, n, false).unbind(),
-            success: PyArray1::zeros(py, n, false).unbind(),
-        }
+    fn new(py: Python<'_>, n: usize, what: &str) -> PyResult<Self> {
+        Ok(InfoArrays {
+            event: zeros(py, what, n)?.unbind(),
+            stage: zeros(py, what, n)?.unbind(),
+            task: zeros(py, what, n)?.unbind(),
+            success: zeros(py, what, n)?.unbind(),
+        })
     }
 }
 
@@ -99,6 +123,8 @@ struct VecEnv {
     final_info: InfoArrays,
     /// The renderer, made at the first `render` (or again for another size).
     frames: Option<env::Frames>,
+    /// The frames' width and height when `render` is given none.
+    frame_size: [u32; 2],
 }
 
 fn autoreset(mode: &str) -> PyResult<Autoreset> {
@@ -158,11 +184,12 @@ impl VecEnv {
 #[pymethods]
 impl VecEnv {
     /// VecEnv(num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=None,
-    /// world=None, sets=[], threads=None, experiment_json=None)
+    /// world=None, sets=[], threads=None, experiment_json=None, frame_size=(256, 256)):
+    /// every size is checked here, and the buffers are allocated fallibly (`MemoryError`).
     #[new]
     #[pyo3(signature = (
         num_envs, task=None, weights=None, autoreset="NextStep", sensor_noise=None, world=None, sets=Vec::new(), threads=None,
-        experiment_json=None
+        experiment_json=None, frame_size=(256, 256)
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -176,6 +203,7 @@ impl VecEnv {
         sets: Vec<String>,
         threads: Option<usize>,
         experiment_json: Option<String>,
+        frame_size: (u32, u32),
     ) -> PyResult<Self> {
         if num_envs < 1 {
             return Err(value_error(format!("num_envs must be at least 1, got {num_envs}")));
@@ -189,6 +217,13 @@ impl VecEnv {
             Some(t) => t,
             None => std::thread::available_parallelism().map_or(1, |t| t.get()),
         };
+        let frame_size = [frame_size.0, frame_size.1];
+        cqlarm::render::Style { size: frame_size, ..Default::default() }
+            .check()
+            .map_err(|e| value_error(format!("render_width × render_height: {e}")))?;
+        if let Some(sigma) = sensor_noise.filter(|s| !s.is_finite()) {
+            return Err(value_error(format!("sensor_noise must be a finite σ of at least 0, got {sigma}")));
+        }
         let mode = self::autoreset(autoreset)?;
         let choice = choice(task, weights)?;
         let exp = experiment(experiment_json.as_deref(), world, sensor_noise, sets)?;
@@ -197,37 +232,46 @@ impl VecEnv {
             .num_threads(threads)
             .build()
             .map_err(|e| PyRuntimeError::new_err(format!("cannot start {threads} threads: {e}")))?;
+        // All the output arrays' bytes, as the one request they are.
+        let bytes = n as u128 * (2 * OBS * 4 + 4 + 2 + 1 + 2 * 4) as u128;
+        let too_many = |_| memory_error(OutOfMemory { what: format!("the output arrays of {n} envs"), bytes });
+        let what = "";
         Ok(VecEnv {
             env,
             pool,
-            obs: PyArray2::zeros(py, [n, OBS], false).unbind(),
-            reward: PyArray1::zeros(py, n, false).unbind(),
-            terminated: PyArray1::zeros(py, n, false).unbind(),
-            truncated: PyArray1::zeros(py, n, false).unbind(),
-            info: InfoArrays::new(py, n),
-            final_obs: PyArray2::zeros(py, [n, OBS], false).unbind(),
-            final_mask: PyArray1::zeros(py, n, false).unbind(),
-            final_info: InfoArrays::new(py, n),
+            obs: zeros2(py, what, n, OBS).map_err(too_many)?.unbind(),
+            reward: zeros(py, what, n).map_err(too_many)?.unbind(),
+            terminated: zeros(py, what, n).map_err(too_many)?.unbind(),
+            truncated: zeros(py, what, n).map_err(too_many)?.unbind(),
+            info: InfoArrays::new(py, n, what).map_err(too_many)?,
+            final_obs: zeros2(py, what, n, OBS).map_err(too_many)?.unbind(),
+            final_mask: zeros(py, what, n).map_err(too_many)?.unbind(),
+            final_info: InfoArrays::new(py, n, what).map_err(too_many)?,
             frames: None,
+            frame_size,
         })
     }
 
-    /// render(env_ids, width=256, height=256) -> a new (len(env_ids), height, width, 3) uint8
-    /// array: each env's frame now (`cqlarm::render`), its end-effector's trail over the
-    /// frames rendered since its trial began.
-    #[pyo3(signature = (env_ids, width=256, height=256))]
-    fn render<'py>(&mut self, py: Python<'py>, env_ids: Vec<i64>, width: u32, height: u32) -> PyResult<Bound<'py, numpy::PyArray4<u8>>> {
+    /// render(env_ids) -> a new (len(env_ids), height, width, 3) uint8 array at the
+    /// constructor's frame size: each env's frame now (`cqlarm::render`), its end-effector's
+    /// trail over the frames rendered since its trial began. Allocated fallibly (`MemoryError`).
+    fn render<'py>(&mut self, py: Python<'py>, env_ids: Vec<i64>) -> PyResult<Bound<'py, numpy::PyArray4<u8>>> {
         let n = self.env.len();
         if let Some(&bad) = env_ids.iter().find(|&&i| i < 0 || i as usize >= n) {
             return Err(value_error(format!("env id {bad} out of range 0..{n}")));
         }
-        if self.frames.as_ref().is_none_or(|f| f.size() != [width, height]) {
-            let style = cqlarm::render::Style { size: [width, height], ..Default::default() };
-            self.frames = Some(env::Frames::new(&self.env, style).map_err(value_error)?);
+        let [width, height] = self.frame_size;
+        if self.frames.is_none() {
+            let style = cqlarm::render::Style { size: self.frame_size, ..Default::default() };
+            self.frames = Some(env::Frames::new(&self.env, style).map_err(|e| match e {
+                env::FramesError::Memory(e) => memory_error(e),
+                other => value_error(other),
+            })?);
         }
         let frames = self.frames.as_mut().expect("made above");
         let one = (width * height * 3) as usize;
-        let mut pixels = vec![0u8; one * env_ids.len()];
+        let what = format!("{} frames of {width} × {height} pixels", env_ids.len());
+        let mut pixels = filled(&what, one * env_ids.len(), 0u8).map_err(memory_error)?;
         for (k, &i) in env_ids.iter().enumerate() {
             frames.rgb(&self.env, i as usize, &mut pixels[k * one..(k + 1) * one]);
         }
@@ -377,7 +421,8 @@ impl Learner {
         let n = obs.shape()[0];
         let rows = obs.as_slice().map_err(|_| value_error("obs must be C-contiguous"))?;
         let choice = if explore { cqlarm::agent::Choice::SoftMax } else { cqlarm::agent::Choice::Greedy };
-        let (mut actions, mut modules) = (vec![0i64; 2 * n], vec![0i64; n]);
+        let what = format!("the actions of {n} observation rows");
+        let (mut actions, mut modules) = (filled(&what, 2 * n, 0i64).map_err(memory_error)?, filled(&what, n, 0i64).map_err(memory_error)?);
         self.agent.act(rows, choice, &mut actions, &mut modules).map_err(value_error)?;
         Ok((PyArray1::from_vec(py, actions).reshape([n, 2])?, PyArray1::from_vec(py, modules)))
     }

@@ -9,17 +9,6 @@ import pytest
 import cqlarm
 
 
-@pytest.fixture(scope="module")
-def run(cli, tmp_path_factory):
-    """A quick learner (seed 5, 30 + 6 cycles of 1,000 trials, 40 held-out starts) that
-    succeeds on part of its starts (greedy T1 0.775, C1 0.55)."""
-    out = tmp_path_factory.mktemp("learner") / "run"
-    args = [cli, "train", "--seed", "5", "--scale", "quick", "--trials-per-cycle", "1000"]
-    args += ["--cycles-elemental", "30", "--cycles-composite", "6", "--eval-starts", "40", "--quiet", "--out", str(out)]
-    subprocess.run(args, check=True, capture_output=True)
-    return out
-
-
 def outside_loop(learner, task, n):
     """Each env's first trial from eval's held-out starts 0..n-1, greedy: its success."""
     envs = cqlarm.ArmVectorEnv(n, task=task, experiment=learner.experiment, copy=True)

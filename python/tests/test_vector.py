@@ -3,6 +3,7 @@ autoreset mode, reset masks, seeds, spaces, the three ends of a trial, the per-e
 bit-identity with `cqlarm simulate`, and clear errors for bad arguments. Fixed seeds throughout."""
 
 import json
+import re
 import subprocess
 
 import gymnasium as gym
@@ -343,15 +344,30 @@ def test_wrong_types_and_ranges_name_the_argument():
         (ValueError, r"seed must be in \[0, 2\*\*64 - num_envs\]", lambda: envs.reset(seed=2**64 - 2)),
         (ValueError, r"seed: every seed must be in \[0, 2\*\*64\)", lambda: envs.reset(seed=[0, 1, 2**64])),
         (TypeError, "options must be a dict", lambda: envs.reset(options=[("task", "T1")])),
+        # Sizes are checked in the constructor, not at the first render.
+        (ValueError, r"render_width × render_height: a frame of 5 × 256 pixels: each side must be 16 to 4096", lambda: ArmVectorEnv(2, render_mode="rgb_array", render_width=5)),
+        (ValueError, r"render_height must be in \[0, 2\*\*32\)", lambda: ArmVectorEnv(2, render_height=2**40)),
+        (TypeError, "render_width must be an int", lambda: ArmVectorEnv(2, render_width=256.0)),
+        (ValueError, "sensor_noise must be a finite number of at least 0, got nan", lambda: ArmVectorEnv(2, sensor_noise=float("nan"))),
+        (TypeError, "sensor_noise must be a number, got 'x'", lambda: ArmVectorEnv(2, sensor_noise="x")),
+        (ValueError, "autoreset_mode must be one of 'NextStep', 'SameStep', 'Disabled', 'NEXT_STEP'", lambda: ArmVectorEnv(2, autoreset_mode="disabled")),
+        (TypeError, "threads must be an int", lambda: ArmVectorEnv(2, threads=1.0)),
+        (ValueError, "env 1: action 18446744073709551615 out of range 0..11", lambda: envs.step(np.array([[0, 0], [0, 2**64 - 1], [0, 0]], dtype=np.uint64))),
     ]
     for kind, says, call in cases:
         with pytest.raises(kind, match=says) as e:
             call()
         assert "\n" not in str(e.value) and "--set" not in str(e.value), str(e.value)
     obs, _ = envs.reset(seed=2**64 - 3)  # the largest first seed for 3 envs
+    assert envs.np_random_seed == 2**64 - 3
+    envs.reset(seed=[5, 6, 7])
+    assert envs.np_random_seed == (5, 6, 7) and envs.get_attr("np_random_seed") == (5, 6, 7)
+    envs.reset()
+    assert envs.np_random_seed == (5, 6, 7), "a reset without a seed keeps the seed"
     single = gym.make("cqlarm/Arm-v0", task="T1")
     with pytest.raises(TypeError, match="seed must be an int"):
         single.reset(seed=1.5)
+    envs.reset(seed=0)
     envs.close()
     for call in [lambda: envs.step(np.zeros((3, 2), int)), lambda: envs.reset(seed=0), envs.states]:
         with pytest.raises(RuntimeError, match=r"after close\(\)"):
@@ -405,7 +421,8 @@ def test_a_copied_env_continues_bit_for_bit(copy_with):
     """Property: an env copied mid-run (pickle, copy.deepcopy, or get_state/set_state into a
     fresh env) gives the original's future bit for bit under the same actions — through
     autoresets, with sensor noise and a task sampler, so the streams and the choice travel
-    too; and the copy is independent of the original."""
+    too; and the copy is independent of the original. The same for one ArmEnv (pickle and
+    get_state/set_state), whose state an ArmEnv of another experiment refuses."""
     import copy as copying
     import pickle
 
@@ -431,12 +448,17 @@ def test_a_copied_env_continues_bit_for_bit(copy_with):
     single.reset(seed=2)
     single.step(np.array([3, 4]))
     other = pickle.loads(pickle.dumps(single))
+    third = cqlarm.ArmEnv(task="T1")  # its own task choice is replaced by the state's
+    third.set_state(single.get_state())
     for a in actions[:30]:
-        r1, r2 = single.step(a[0]), other.step(a[0])
+        r1, r2, r3 = single.step(a[0]), other.step(a[0]), third.step(a[0])
         np.testing.assert_array_equal(r1[0], r2[0])
-        assert r1[1:4] == r2[1:4]
+        np.testing.assert_array_equal(r1[0], r3[0])
+        assert r1[1:4] == r2[1:4] == r3[1:4]
         if r1[2] or r1[3]:
             break
+    with pytest.raises(ValueError, match="another experiment"):
+        cqlarm.ArmEnv(task="C1", sensor_noise=0.1).set_state(single.get_state())
 
 
 def test_a_state_of_another_shape_or_version_is_refused():
@@ -447,7 +469,7 @@ def test_a_state_of_another_shape_or_version_is_refused():
         ArmVectorEnv(2, task="T1").set_state(state)
     text = json.loads(state)
     text["version"] = "0.0.1"
-    with pytest.raises(ValueError, match="format 1 from cqlarm 0.0.1"):
+    with pytest.raises(ValueError, match="format 2 from cqlarm 0.0.1"):
         envs.set_state(json.dumps(text).encode())
     with pytest.raises(ValueError, match="set_state: not a state"):
         envs.set_state(b"garbage")
@@ -459,6 +481,42 @@ def test_a_state_of_another_shape_or_version_is_refused():
     with pytest.raises(ValueError, match="env 1 of the state"):
         envs.set_state(json.dumps(text).encode())
     np.testing.assert_array_equal(envs.states(), before)
+
+
+def _edited(state: bytes, edit) -> bytes:
+    text = json.loads(state)
+    edit(text)
+    return json.dumps(text).encode()
+
+
+def test_a_state_knows_its_experiment_and_its_counters():
+    """Property: set_state refuses, in one line and changing nothing, a state from an env of
+    another experiment (naming the field), of another autoreset mode, with a lane's steps past
+    its task's limit (2**32 - 1 would have wrapped to 0), a trial count that does not fit its
+    status, or an all-zero random stream; an env of the same experiment built another way (the
+    experiment passed as a dict) takes it."""
+    envs = ArmVectorEnv(2, task="C1")
+    envs.reset(seed=4)
+    envs.step(np.zeros((2, 2), dtype=np.int64))
+    state, before = envs.get_state(), envs.states()
+    cases = [
+        (ArmVectorEnv(2, task="C1", set={"rewards.step_cost": 0.05}), state, "another experiment: its rewards.step_cost is 0.025, this environment's 0.05"),
+        (ArmVectorEnv(2, task="C1", sensor_noise=0.1), state, "its sensor_noise is 0.0, this environment's 0.1"),
+        (ArmVectorEnv(2, task="C1", autoreset_mode="SameStep"), state, "autoreset mode"),
+        (envs, _edited(state, lambda t: t["lanes"][1].update(steps=2**32 - 1)), "env 1 of the state: 4294967295 steps, past its task's step limit of 250"),
+        (envs, _edited(state, lambda t: t["lanes"][0].update(trials=0)), "env 0 of the state: 0 trials started"),
+        (envs, _edited(state, lambda t: t["lanes"][0]["rng"].update(s=[0, 0, 0, 0])), "env 0 of the state: its random stream is all zeros"),
+    ]
+    for env, bad, message in cases:
+        kept = env.get_state()
+        with pytest.raises(ValueError, match=re.escape(message)) as e:
+            env.set_state(bad)
+        assert "\n" not in str(e.value) and str(e.value).startswith("set_state: ")
+        assert env.get_state() == kept
+    np.testing.assert_array_equal(envs.states(), before)
+    twin = ArmVectorEnv(2, task="C1", experiment=envs.experiment)
+    twin.set_state(state)
+    np.testing.assert_array_equal(twin.states(), before)
 
 
 def test_joint_actions_are_the_per_joint_pairs():
@@ -483,3 +541,56 @@ def test_joint_actions_are_the_per_joint_pairs():
         ArmVectorEnv(2, action_mode="flat")
     single = cqlarm.ArmEnv(task="C1", action_mode="joint")
     check_env(single, skip_render_check=True)
+
+
+def test_the_vector_api_matches_sync_vector_env():
+    """Property: one script gives the same results on ArmVectorEnv(3) and on gymnasium's
+    SyncVectorEnv of three ArmEnvs: the observations, rewards, ends and successes of 300 steps
+    of random actions from reset(seed=11), through NextStep autoresets; get_attr of the
+    experiment, the spaces, the spec's step limit and np_random_seed; call("state");
+    set_attr then get_attr of a new attribute (one value per env, and one for all);
+    call("set_task", "T2") then a seeded reset; and the same errors for a read-only attribute
+    (AttributeError) and a wrong number of values (ValueError)."""
+
+    def script(envs):
+        out = [envs.reset(seed=11)[0]]
+        rng = np.random.default_rng(0)
+        ends = 0
+        for _ in range(300):
+            obs, reward, terminated, truncated, info = envs.step(rng.integers(0, 11, size=(3, 2)))
+            out += [obs, reward.astype(np.float32), terminated, truncated, info["success"], info["stage"]]
+            ends += int((terminated | truncated).sum())
+        assert ends >= 3, f"the run crosses trial ends ({ends})"
+        for name in ["np_random_seed", "experiment", "observation_space", "action_space", "joint_actions"]:
+            out.append(envs.get_attr(name))
+        out.append(envs.call("state"))
+        envs.set_attr("tag", ["a", "b", "c"])
+        out.append(envs.get_attr("tag"))
+        envs.set_attr("tag", 5)
+        out.append(envs.call("tag"))
+        out.append(envs.call("set_task", "T2"))
+        out.append(envs.reset(seed=12)[0])
+        with pytest.raises(AttributeError):
+            envs.set_attr("experiment", {})
+        with pytest.raises(ValueError):
+            envs.set_attr("tag", [1, 2])
+        return out
+
+    native = gym.make_vec("cqlarm/Arm-v0", num_envs=3, task="C1")
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make("cqlarm/Arm-v0", task="C1", disable_env_checker=True) for _ in range(3)])
+    ours, theirs = script(native), script(sync)
+    assert len(ours) == len(theirs)
+    for k, (a, b) in enumerate(zip(ours, theirs)):
+        if isinstance(a, tuple):
+            assert len(a) == len(b) == 3, k
+            for x, y in zip(a, b):
+                if isinstance(x, np.ndarray):
+                    np.testing.assert_array_equal(x, y, err_msg=f"item {k}")
+                else:
+                    assert x == y, f"item {k}: {x!r} != {y!r}"
+        else:
+            np.testing.assert_array_equal(a, b, err_msg=f"item {k}")
+    assert native.spec.max_episode_steps == 400 == sync.get_attr("spec")[0].max_episode_steps
+    # call("set_task") set each env's task on its own.
+    assert repr(native) == "ArmVectorEnv(num_envs=3, task=<per env>, autoreset_mode='NextStep', action_mode='per_joint', render_mode=None)"
+    assert repr(sync.envs[0].unwrapped) == "ArmEnv(task='T2', action_mode='per_joint', render_mode=None)"

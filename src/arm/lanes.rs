@@ -16,6 +16,7 @@
 //! joint (sin(θ1+θ2) and cos(θ1+θ2) follow from the sum formulas), and the values at the
 //! end of a substep serve both its collision check and the first RK4 stage of the next.
 
+use crate::memory::{filled, OutOfMemory};
 use crate::simd::multiversion;
 
 #[cfg(target_arch = "x86_64")]
@@ -52,17 +53,28 @@ pub struct ArmBatch {
 impl ArmBatch {
     /// B arms, all at rest at θ = 0 with zero commands and no arrival checks.
     pub fn new(len: usize) -> Self {
-        Self {
-            th1: vec![0.0; len],
-            thd1: vec![0.0; len],
-            th2: vec![0.0; len],
-            thd2: vec![0.0; len],
-            cmd1: vec![0.0; len],
-            cmd2: vec![0.0; len],
-            arrival_mask: vec![0; len],
-            event: vec![0; len],
-            substep: vec![0; len],
-        }
+        Self::try_new(len).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The bytes a lane takes: six f32 and three u8 columns.
+    pub const BYTES_PER_LANE: usize = 6 * 4 + 3;
+
+    /// [`ArmBatch::new`], or the error naming the memory it could not have.
+    pub fn try_new(len: usize) -> Result<Self, OutOfMemory> {
+        let what = format!("an arm batch of {len} lanes");
+        let zeros = || filled(&what, len, 0.0f32);
+        let codes = || filled(&what, len, 0u8);
+        Ok(Self {
+            th1: zeros()?,
+            thd1: zeros()?,
+            th2: zeros()?,
+            thd2: zeros()?,
+            cmd1: zeros()?,
+            cmd2: zeros()?,
+            arrival_mask: codes()?,
+            event: codes()?,
+            substep: codes()?,
+        })
     }
 
     pub fn len(&self) -> usize {

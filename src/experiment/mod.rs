@@ -435,26 +435,6 @@ impl Experiment {
     /// The fields in which this experiment differs from `other`, as (path, other's value,
     /// this one's value), leaves only, in document order; the names are left out.
     pub fn differences(&self, other: &Experiment) -> Vec<(String, String, String)> {
-        fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<(String, String, String)>) {
-            use serde_json::Value::Object;
-            match (a, b) {
-                (Object(x), Object(y)) => {
-                    for (k, va) in x {
-                        let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
-                        match y.get(k) {
-                            Some(vb) => walk(&p, va, vb, out),
-                            None => out.push((p, va.to_string(), "(absent)".into())),
-                        }
-                    }
-                    for (k, vb) in y.iter().filter(|(k, _)| !x.contains_key(*k)) {
-                        out.push((format!("{path}.{k}"), "(absent)".into(), vb.to_string()));
-                    }
-                }
-                _ if a != b => out.push((path.to_string(), a.to_string(), b.to_string())),
-                _ => {}
-            }
-        }
-        let mut out = Vec::new();
         let strip = |e: &Experiment| {
             // Through text, so that f32 fields read back as the short decimals files show.
             let text = serde_json::to_string(e).expect("an experiment serialises");
@@ -464,9 +444,35 @@ impl Experiment {
             map.remove("preset");
             v
         };
-        walk("", &strip(other), &strip(self), &mut out);
-        out
+        value_differences(&strip(other), &strip(self))
     }
+}
+
+/// The leaves in which JSON value `a` differs from `b`, as (path, a's value, b's value), in
+/// document order (a key one side lacks is "(absent)" there).
+pub fn value_differences(a: &serde_json::Value, b: &serde_json::Value) -> Vec<(String, String, String)> {
+    fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<(String, String, String)>) {
+        use serde_json::Value::Object;
+        match (a, b) {
+            (Object(x), Object(y)) => {
+                let join = |k: &str| if path.is_empty() { k.to_string() } else { format!("{path}.{k}") };
+                for (k, va) in x {
+                    match y.get(k) {
+                        Some(vb) => walk(&join(k), va, vb, out),
+                        None => out.push((join(k), va.to_string(), "(absent)".into())),
+                    }
+                }
+                for (k, vb) in y.iter().filter(|(k, _)| !x.contains_key(*k)) {
+                    out.push((join(k), "(absent)".into(), vb.to_string()));
+                }
+            }
+            _ if a != b => out.push((path.to_string(), a.to_string(), b.to_string())),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", a, b, &mut out);
+    out
 }
 
 /// What a command line changes in every variant it trains: the schedule's sizes, the held-out

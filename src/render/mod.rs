@@ -94,6 +94,15 @@ const MODULE_BASE: u8 = 11;
 pub const SEPARATOR: u8 = JOINT;
 
 impl Style {
+    /// Whether a painter can draw in this style: each side of the frame 16 to 4096 pixels.
+    pub fn check(&self) -> Result<(), StyleError> {
+        let [w, h] = self.size;
+        if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
+            return Err(StyleError::Size(w, h));
+        }
+        Ok(())
+    }
+
     /// The palette a frame's indices refer to: the fixed colours, then the modules'.
     pub fn palette(&self) -> Vec<Rgb> {
         let mut p = vec![self.background, self.pedestal, self.obstacle];
@@ -190,10 +199,8 @@ pub struct Painter {
 
 impl Painter {
     pub fn new(arm: &ArmParams, world: &World, style: Style) -> Result<Self, StyleError> {
+        style.check()?;
         let [w, h] = style.size;
-        if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
-            return Err(StyleError::Size(w, h));
-        }
         let reach = (arm.l1 + arm.l2) * 1.08;
         let scale = w.min(h) as f64 / (2.0 * reach);
         let origin = [w as f64 / 2.0, h as f64 / 2.0];

@@ -121,3 +121,40 @@ fn agent_err(run: &std::path::Path, row: &[f32]) -> String {
     let (mut a, mut m) = (vec![0; 2 * n], vec![0; n]);
     agent.act(row, Choice::Greedy, &mut a, &mut m).unwrap_err().to_string()
 }
+
+/// Property: a batch acts as its rows would one piece at a time — greedy and soft-max, for a
+/// batch of 10,000 rows (more than `act` evaluates at once) against pieces of 700 rows under
+/// the same seed — and a batch refused for its last row draws nothing (the next soft-max
+/// call draws what a fresh agent's first call draws).
+#[test]
+fn a_large_batch_acts_as_its_pieces() {
+    let dir = scratch("agent", "blocks");
+    let run = trained(&dir, &[]);
+    let t = task_list().iter().position(|x| x.name == "C3").unwrap() as u8;
+    let n = 10_000;
+    let exp = Agent::load(&run, 0).unwrap().experiment().clone();
+    let mut envs = VecEnv::new(&exp, n, TaskChoice::Fixed(t), Autoreset::NextStep, 1).unwrap();
+    let mut b = Buffers::new(n);
+    envs.reset(Some(&(0..n as u64).collect::<Vec<_>>()), None, b.out()).unwrap();
+    for choice in [Choice::Greedy, Choice::SoftMax] {
+        let (mut whole, mut whole_m) = (vec![0; 2 * n], vec![0; n]);
+        Agent::load(&run, 5).unwrap().act(&b.obs, choice, &mut whole, &mut whole_m).unwrap();
+        let mut pieces = Agent::load(&run, 5).unwrap();
+        let (mut parts, mut parts_m) = (vec![0; 2 * n], vec![0; n]);
+        for (k, rows) in b.obs.chunks(700 * OBS).enumerate() {
+            let m = rows.len() / OBS;
+            pieces.act(rows, choice, &mut parts[2 * 700 * k..][..2 * m], &mut parts_m[700 * k..][..m]).unwrap();
+        }
+        assert_eq!((&whole, &whole_m), (&parts, &parts_m), "{choice:?}: the whole batch and its pieces choose alike");
+    }
+    let mut bad = b.obs.clone();
+    bad[(n - 1) * OBS + 4] = 1.0;
+    let mut agent = Agent::load(&run, 5).unwrap();
+    let (mut a, mut m) = (vec![0; 2 * n], vec![0; n]);
+    let e = agent.act(&bad, Choice::SoftMax, &mut a, &mut m).unwrap_err().to_string();
+    assert!(e.starts_with(&format!("observation row {}", n - 1)), "{e}");
+    let (mut fresh, mut fresh_m) = (vec![0; 2 * n], vec![0; n]);
+    agent.act(&b.obs, Choice::SoftMax, &mut a, &mut m).unwrap();
+    Agent::load(&run, 5).unwrap().act(&b.obs, Choice::SoftMax, &mut fresh, &mut fresh_m).unwrap();
+    assert_eq!((a, m), (fresh, fresh_m), "a refused batch drew nothing");
+}

@@ -340,8 +340,8 @@ fn a_lanes_frame_depends_on_that_lane_and_its_trail_on_its_trial() {
 
 /// Property: an environment restored from a snapshot taken mid-run continues as the original
 /// does, bit for bit, under the same actions (through autoresets, with sensor noise and a
-/// task sampler: the streams and the choice travel); a snapshot for another number of envs is
-/// refused and changes nothing.
+/// task sampler: the streams and the choice travel); a snapshot for another number of envs,
+/// another experiment or another autoreset mode is refused and changes nothing.
 #[test]
 fn a_restored_snapshot_continues_bit_for_bit() {
     let exp = experiment(0.05);
@@ -375,4 +375,11 @@ fn a_restored_snapshot_continues_bit_for_bit() {
     let err = small.restore(&snap).unwrap_err().to_string();
     assert!(err.contains("a state of 37 envs, for 36 envs"), "{err}");
     assert_eq!(small.snapshot(), before);
+    // A state knows the rules it ran under: another experiment or autoreset mode is refused.
+    let mut quiet = VecEnv::new(&experiment(0.0), n, TaskChoice::Fixed(0), Autoreset::NextStep, 1).unwrap();
+    let err = quiet.restore(&snap).unwrap_err().to_string();
+    assert_eq!(err, "a state of another experiment: its sensor_noise is 0.05, this environment's 0.0");
+    let mut disabled = VecEnv::new(&exp, n, TaskChoice::Fixed(0), Autoreset::Disabled, 1).unwrap();
+    let err = disabled.restore(&snap).unwrap_err().to_string();
+    assert_eq!(err, "a state of autoreset mode NextStep, for an environment of mode Disabled");
 }
