@@ -6,8 +6,9 @@
 //! layers below it (`tests/it/layers.rs` checks the `use crate::` lines against this order).
 //! "SPEC §n" throughout the code is section n of `docs/spec.md`, the contract.
 //!
-//! 0. [`simd`], [`rng`], [`stats`], [`memory`]: the lane abstraction, the random streams every
-//!    draw comes from, statistics across seeds, allocations a caller sizes;
+//! 0. [`simd`], [`rng`], [`stats`], [`memory`], [`threads`]: the lane abstraction, the random
+//!    streams every draw comes from, statistics across seeds, allocations a caller sizes, the
+//!    thread pools a caller sizes;
 //! 1. [`arm`]: the two-link arm (SPEC §1) — parameters and world as data, the scalar f64
 //!    reference, the batched f32 kernel, the sampler and the world's analysis;
 //! 2. [`cmac`]: the CMAC coding, the weight tables and the Q-evaluation interface (SPEC §3);
@@ -50,6 +51,7 @@ pub mod stats;
 pub mod summary;
 pub mod sweep;
 pub mod tasks;
+pub mod threads;
 pub mod train;
 
 pub use error::Error;

@@ -382,13 +382,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             };
             if let Some(t) = threads {
-                if t == 0 {
-                    return Err(Error::Usage("--threads must be at least 1".into()));
-                }
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(t)
-                    .build_global()
-                    .map_err(|e| Error::Process { what: format!("cannot start {t} threads"), source: std::io::Error::other(e) })?;
+                cqlarm::threads::global(t).map_err(|e| Error::Usage(format!("--{e}")))?;
             }
             if dry_run {
                 let rate = cqlarm::sweep::plan::probe_rate(&plan)?;

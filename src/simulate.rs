@@ -84,7 +84,7 @@ pub struct Loaded {
 
 /// Reads and validates a case file (`-` reads standard input).
 pub fn load(path: &Path) -> Result<Loaded, CaseError> {
-    let shown = path.display().to_string();
+    let shown = crate::experiment::shown(&path.display().to_string());
     let text = if path == Path::new("-") { std::io::read_to_string(std::io::stdin()) } else { std::fs::read_to_string(path) }
         .map_err(|source| CaseError::Read { path: shown.clone(), source })?;
     let base = path.parent().filter(|_| path != Path::new("-"));

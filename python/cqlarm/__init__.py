@@ -16,7 +16,7 @@ import gymnasium as _gym
 
 from . import _cqlarm
 from .reports import report
-from .results import load
+from .results import ReportResults, Results, RunResults, SweepResults, load
 from .simulation import simulate
 from .sweeps import sweep
 from .vector import ArmVectorEnv, TASKS, EVENTS
@@ -24,7 +24,21 @@ from .env import ArmEnv
 from .learner import Learner
 
 __version__ = _cqlarm.VERSION
-__all__ = ["ArmVectorEnv", "ArmEnv", "Learner", "TASKS", "EVENTS", "load", "sweep", "report", "simulate"]
+__all__ = [
+    "ArmVectorEnv",
+    "ArmEnv",
+    "Learner",
+    "TASKS",
+    "EVENTS",
+    "load",
+    "sweep",
+    "report",
+    "simulate",
+    "Results",
+    "RunResults",
+    "SweepResults",
+    "ReportResults",
+]
 
 
 if "cqlarm/Arm-v0" not in _gym.registry:

@@ -26,15 +26,20 @@ def boolean(name: str, value: Any) -> bool:
     return bool(value)
 
 
-def ids(name: str, value: Any) -> list[int]:
-    """`value` (an int or a sequence or array of ints) as a list of ints; bools and floats are
-    refused, ranges are the caller's."""
+def ids(name: str, value: Any, n: int) -> list[int]:
+    """`value` (an int or a sequence or array of ints) as a list of ints in [0, n); bools and
+    floats are refused."""
     a = np.atleast_1d(np.asarray(value))
-    if a.size and a.dtype.kind not in "iu":
+    exact = a.dtype == object and all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in a.flat)
+    if a.size and a.dtype.kind not in "iu" and not exact:
         raise TypeError(f"{name} must be ints, got {value!r}")
     if a.ndim != 1:
         raise ValueError(f"{name} must be an int or a 1-d sequence of ints, got shape {a.shape}")
-    return [int(i) for i in a]
+    out = [int(i) for i in a]
+    bad = next((i for i in out if not 0 <= i < n), None)
+    if bad is not None:
+        raise ValueError(f"{name}: env id {bad} out of range 0..{n}")
+    return out
 
 
 def number(name: str, value: Any, low: float = 0.0) -> float:

@@ -67,7 +67,8 @@ class Learner:
         if a.dtype.kind != "f":
             raise TypeError(f"obs must be float observations, got dtype {a.dtype}")
         single = a.ndim == 1
-        rows = np.ascontiguousarray(a.reshape(1, -1) if single else a, dtype=np.float32)
+        with np.errstate(over="ignore"):  # a float64 beyond f32's range is inf, refused below
+            rows = np.ascontiguousarray(a.reshape(1, -1) if single else a, dtype=np.float32)
         if rows.ndim != 2:
             raise ValueError(f"obs must have shape (n, {_cqlarm.OBS}) or ({_cqlarm.OBS},), got {a.shape}")
         actions, modules = self._core.act(rows, _args.boolean("explore", explore))

@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from . import _args, _cqlarm
-from .results import Results, load
+from .results import SweepResults, load
 
 # The CLI's bar: learner-cycles done of the total, the rates of this call, the ETA.
 _BAR = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} learner-cycles [{elapsed}<{remaining}{postfix}]"
@@ -43,7 +43,7 @@ def sweep(
     progress: bool = True,
     threads: int | None = None,
     shard: str | None = None,
-) -> Results:
+) -> SweepResults:
     """Runs presets (names, or "all") and/or the variants of a plan file (TOML) over `seeds`
     seeds from `first_seed`, at scale "quick" or "paper", with `set` overrides ({key: value},
     as `--set`), into directory `out`; returns `cqlarm.load(out)`. `threads`: the sweep's
@@ -53,6 +53,15 @@ def sweep(
     checkpoint_every = _args.integer("checkpoint_every", checkpoint_every, 1, 2**32, "2**32")
     threads = None if threads is None else _args.integer("threads", threads, 1)
     resume, progress = _args.boolean("resume", resume), _args.boolean("progress", progress)
+    for name, value in [("scale", scale), ("shard", shard)]:
+        if value is not None and not isinstance(value, str) or value is None and name == "scale":
+            raise TypeError(f"{name} must be a string, got {value!r}")
+    if presets is not None and not isinstance(presets, str) and not (isinstance(presets, (list, tuple)) and all(isinstance(p, str) for p in presets)):
+        raise TypeError(f"presets must be a name or a list of names, got {presets!r}")
+    if plan is not None and not isinstance(plan, (str, os.PathLike)):
+        raise TypeError(f"plan must be a path, got {plan!r}")
+    if set is not None and not isinstance(set, Mapping):
+        raise TypeError(f"set must be a dict {{parameter: value}}, got {set!r}")
     if isinstance(presets, str):
         presets = [presets]
     sets = [f"{k}={v}" for k, v in (set or {}).items()]
@@ -82,4 +91,7 @@ def sweep(
     finally:
         if bar is not None:
             bar.close()
-    return load(out)
+    res = load(out)
+    if not isinstance(res, SweepResults):
+        raise RuntimeError(f"{out}: the sweep left no sweep directory")
+    return res

@@ -88,6 +88,16 @@ def _seed(value: Any, what: str = "seed") -> int:
     return _args.integer(what, value, 0, 2**64, "2**64")
 
 
+def _experiment_json(experiment: Any) -> str:
+    """An experiment dict (a manifest's `experiment`, `env.experiment`) as the core reads it."""
+    if not isinstance(experiment, dict):
+        raise TypeError(f"experiment must be a dict (a manifest's experiment, e.g. Learner.experiment), got {experiment!r}")
+    try:
+        return _json.dumps(experiment, allow_nan=False)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"experiment: not an experiment as JSON ({e})") from None
+
+
 def _autoreset_mode(value: Any) -> AutoresetMode:
     """gymnasium's AutoresetMode: a member, its value ("NextStep") or its name ("NEXT_STEP")."""
     if isinstance(value, AutoresetMode):
@@ -97,7 +107,7 @@ def _autoreset_mode(value: Any) -> AutoresetMode:
 
 
 def _check_render_mode(render_mode):
-    if render_mode not in (None, "rgb_array"):
+    if render_mode is not None and not (isinstance(render_mode, str) and render_mode == "rgb_array"):
         raise ValueError(
             f"render_mode {render_mode!r} is not offered: 'rgb_array' (frames as arrays, e.g. for "
             "gymnasium.wrappers.RecordVideo) or None; no window of its own ('human': gymnasium.make(..., "
@@ -152,8 +162,7 @@ class ArmVectorEnv(VectorEnv):
         noise = None if sensor_noise is None else _args.number("sensor_noise", sensor_noise)
         if threads is not None:
             threads = _args.integer("threads", threads, 1, 2**32, "2**32")
-        if action_mode not in ("per_joint", "joint"):
-            raise ValueError(f"action_mode must be 'per_joint' (MultiDiscrete([11, 11])) or 'joint' (Discrete(121)), got {action_mode!r}")
+        action_mode = _args.choice("action_mode", action_mode, {"per_joint": "per_joint", "joint": "joint"})
         _args.boolean("copy", copy)
         if set is not None and not isinstance(set, dict):
             raise TypeError(f"set must be a dict {{parameter: value}}, got {set!r}")
@@ -167,7 +176,7 @@ class ArmVectorEnv(VectorEnv):
             world=None if world is None else str(world),
             sets=sets,
             threads=threads,
-            experiment_json=None if experiment is None else _json.dumps(experiment),
+            experiment_json=None if experiment is None else _experiment_json(experiment),
             frame_size=size,
             **first,
         )
@@ -315,7 +324,7 @@ class ArmVectorEnv(VectorEnv):
             logger.warn("render() without a render_mode: pass render_mode='rgb_array' to the constructor")
             return None
         self._live("render")
-        ids = [0] if env_ids is None else _args.ids("env_ids", env_ids)
+        ids = [0] if env_ids is None else _args.ids("env_ids", env_ids, self.num_envs)
         return self._core.render(ids)
 
     def close_extras(self, **kwargs):

@@ -34,6 +34,13 @@ fn experiment_error(e: ExperimentError) -> PyErr {
     })
 }
 
+fn threads_error(e: cqlarm::threads::ThreadsError) -> PyErr {
+    match e {
+        cqlarm::threads::ThreadsError::Range(_) => value_error(e),
+        cqlarm::threads::ThreadsError::Start { .. } => PyRuntimeError::new_err(e.to_string()),
+    }
+}
+
 /// A request for memory that cannot be met: Python's `MemoryError`, naming it and its size.
 fn memory_error(e: OutOfMemory) -> PyErr {
     PyMemoryError::new_err(e.to_string())
@@ -212,11 +219,7 @@ impl VecEnv {
         if n > 1 << 24 {
             return Err(value_error(format!("num_envs {n} is more than the limit of {}", 1 << 24)));
         }
-        let threads = match threads {
-            Some(0) => return Err(value_error("threads must be at least 1")),
-            Some(t) => t,
-            None => std::thread::available_parallelism().map_or(1, |t| t.get()),
-        };
+        let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |t| t.get()));
         let frame_size = [frame_size.0, frame_size.1];
         cqlarm::render::Style { size: frame_size, ..Default::default() }
             .check()
@@ -228,10 +231,7 @@ impl VecEnv {
         let choice = choice(task, weights)?;
         let exp = experiment(experiment_json.as_deref(), world, sensor_noise, sets)?;
         let env = env::VecEnv::new(&exp, n, choice, mode, threads).map_err(env_error)?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| PyRuntimeError::new_err(format!("cannot start {threads} threads: {e}")))?;
+        let pool = cqlarm::threads::pool(threads).map_err(threads_error)?;
         // All the output arrays' bytes, as the one request they are.
         let bytes = n as u128 * (2 * OBS * 4 + 4 + 2 + 1 + 2 * 4) as u128;
         let too_many = |_| memory_error(OutOfMemory { what: format!("the output arrays of {n} envs"), bytes });
@@ -500,16 +500,7 @@ fn sweep(
 ) -> PyResult<String> {
     let shard: Option<cqlarm::sweep::Shard> =
         shard.map(|s| s.parse().map_err(|e: String| value_error(e.replace("--shard ", "shard=")))).transpose()?;
-    let pool = match threads {
-        Some(0) => return Err(value_error("threads must be at least 1")),
-        Some(t) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(t)
-                .build()
-                .map_err(|e| PyRuntimeError::new_err(format!("cannot start {t} threads: {e}")))?,
-        ),
-        None => None,
-    };
+    let pool = threads.map(cqlarm::threads::pool).transpose().map_err(threads_error)?;
     let scale = match scale {
         "quick" => Scale::Quick,
         "paper" => Scale::Paper,

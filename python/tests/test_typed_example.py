@@ -42,6 +42,22 @@ def greedy_success(run: Path, task: str, starts: int) -> float:
     return float(success.mean())
 
 
+def sweep_and_report(out: Path) -> tuple[float, int, tuple[int, ...]]:
+    """The documented results usage: a sweep's summary by column, a report's tidy table and
+    arrays."""
+    small = {"schedule.trials_per_cycle": 20, "schedule.cycles_elemental": 2, "schedule.cycles_composite": 1, "eval_starts": 4}
+    res = cqlarm.sweep(out=out, presets=["baseline"], seeds=1, set=small, progress=False)
+    greedy = float(res.summary["greedy_C1"].mean())
+    rep = cqlarm.report(out)
+    head = rep.tidy.head()
+    return greedy, len(head), rep.arrays["baseline_curves"].shape
+
+
+def test_the_typed_results_run(tmp_path: Path) -> None:
+    greedy, rows, shape = sweep_and_report(tmp_path / "sw")
+    assert 0.0 <= greedy <= 1.0 and rows == 3 and shape == (1, 3, 6)
+
+
 def test_the_typed_loop_runs() -> None:
     envs = cqlarm.ArmVectorEnv(4, task="C1")
     transitions = collect(envs, 20, seed=3)

@@ -134,10 +134,16 @@ pub enum WorldError {
     Invalid { field: String, message: String },
 }
 
+/// `text` with its control characters escaped (a newline as `\n`), so that a message that
+/// quotes a caller's value (a path, a parameter) stays on one line.
+pub fn one_line(text: &str) -> String {
+    text.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
+}
+
 impl World {
     /// Reads a TOML world file and validates it; half-plane normals are normalised.
     pub fn load(path: &Path) -> Result<Self, WorldError> {
-        let shown = path.display().to_string();
+        let shown = one_line(&path.display().to_string());
         let text = std::fs::read_to_string(path).map_err(|source| WorldError::Read { path: shown.clone(), source })?;
         Self::from_toml(&text).map_err(|e| match e {
             WorldError::Parse { message, .. } => WorldError::Parse { path: shown, message },

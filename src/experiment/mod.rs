@@ -203,11 +203,13 @@ fn invalid(field: impl Into<String>, message: impl Into<String>) -> ExperimentEr
     ExperimentError::Invalid { field: field.into(), message: message.into() }
 }
 
-/// A value as shown in a message: long ones are cut.
+/// A value as shown in a message: on one line (a control character escaped, `\n`), and cut
+/// when long.
 pub(crate) fn shown(text: &str) -> String {
     const MAX: usize = 80;
+    let text = crate::arm::world::one_line(text);
     if text.chars().count() <= MAX {
-        text.to_string()
+        text
     } else {
         format!("{}… ({} characters)", text.chars().take(MAX).collect::<String>(), text.chars().count())
     }

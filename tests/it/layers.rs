@@ -6,7 +6,7 @@ use std::path::Path;
 
 /// The layers, lowest first. A module of layer k may use the modules of layers 0..k.
 const LAYERS: &[&[&str]] = &[
-    &["simd", "rng", "stats", "memory"],
+    &["simd", "rng", "stats", "memory", "threads"],
     &["arm"],
     &["cmac", "render"],
     &["gpu"],
