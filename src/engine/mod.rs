@@ -14,11 +14,13 @@
 //! ([`scheduler`]).
 //!
 //! By verb: `run` sets a learner's run up and keeps its place in the schedule ([`Run`]),
-//! `training` steps learners × arms and learns ([`Engine`]), [`eval`] evaluates greedily;
+//! `lockstep` steps learners × arms in groups ([`Engine`]) under `training`'s policy, which
+//! learns; [`eval`] evaluates greedily;
 //! [`rollout`] is the loop all of them run, [`metrics`] what a cycle's end records.
 
 pub mod eval;
 pub mod floats;
+mod lockstep;
 pub mod metrics;
 pub mod rollout;
 mod run;
@@ -33,10 +35,10 @@ use crate::cmac::index::LaneEncoder;
 use crate::cmac::Encoder;
 use crate::experiment::Experiment;
 
+pub use lockstep::Engine;
 pub use metrics::{arrival_column, arrival_columns, bias_column, bias_columns, gating_column, gating_columns, CycleMetrics, MetricsTable};
 pub use run::{weight_stream, Run, RunState};
 pub use scheduler::{run_engines, Alone, Boundary, Timing};
-pub use training::Engine;
 
 /// Why training cannot go on.
 #[derive(Debug, thiserror::Error)]

@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::training::{group_periods, Engine, Group};
+use super::lockstep::{group_periods, Engine, Group};
 use super::{EngineError, Run};
 use crate::arm::lanes::LaneKernel;
 use crate::cmac::index::LaneEncoder;
