@@ -38,7 +38,7 @@ pub struct CycleMetrics {
     pub bias: Vec<f32>,
     /// Arrivals in the cycle (steps that switch a bit on, the final one included) from every
     /// (task, augm) row, in [`arrival_columns`] order: the steps that train a row's gating in
-    /// phase 2. Empty in metrics written before it was counted.
+    /// phase 2. Empty where a metrics file has no arrival columns.
     #[serde(default)]
     pub arrivals: Vec<u32>,
 }
@@ -148,7 +148,7 @@ pub fn render_csv(exp: &Experiment, rows: &[CycleMetrics]) -> String {
         r.extend(m.task_trials.iter().map(u32::to_string));
         r.extend(m.task_successes.iter().map(u32::to_string));
         r.extend(m.gating.iter().chain(&m.bias).map(|v| v.to_string()));
-        // (A row counted before arrivals were has empty cells: NaN when read.)
+        // (A row without arrivals has empty cells: NaN when read.)
         r.extend((0..arrivals.len()).map(|i| m.arrivals.get(i).map(u32::to_string).unwrap_or_default()));
         w.write_record(&r).expect("in memory");
     }

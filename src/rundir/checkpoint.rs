@@ -75,7 +75,7 @@ pub fn decode(bytes: &[u8], exp: &Experiment) -> Result<(Run, Vec<CycleMetrics>)
         return Err(format!("{} rows of metrics for {} cycles done", header.metrics.len(), header.state.cycles_done));
     }
     let (tasks, gating, bias, rows) = (exp.tasks().len(), gating_columns(exp).len(), bias_columns(exp).len(), exp.gating_rows().len());
-    // (Metrics of cycles counted before the arrivals were have none.)
+    // (Metrics without arrival columns have none to check.)
     let columns = |m: &CycleMetrics| {
         m.task_trials.len() == tasks
             && m.task_successes.len() == tasks

@@ -107,8 +107,13 @@ impl Choice {
 }
 
 /// Defines `$name(isa, args…) -> ret` that runs the `#[inline(always)]` function `$body`
-/// compiled for the chosen [`Isa`] (everything inlined into it is compiled so too); an ISA
-/// the CPU lacks falls back to `Generic`.
+/// compiled for the chosen [`Isa`]; an ISA the CPU lacks falls back to `Generic`.
+///
+/// Only what is inlined into `$body` is compiled for the ISA. A callee that is not (a
+/// function without `#[inline(always)]`, a closure LLVM keeps out of line) runs plain
+/// x86-64 code, its 8-lane vectors spilled to the stack: a hot loop puts its whole period
+/// behind one entry (the physics' `period_x8`, the learner's `group_periods`), with every
+/// helper it calls `#[inline(always)]` (`experiments/speed/README.md` measures the cost).
 macro_rules! multiversion {
     ($(#[$meta:meta])* $vis:vis fn $name:ident$(<$($lt:lifetime),+>)?($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $body:path) => {
         $(#[$meta])*

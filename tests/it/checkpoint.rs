@@ -114,8 +114,8 @@ fn a_checkpoint_read_with_another_initial_weight_range_is_refused() {
     assert!(e.contains("do not rebuild"), "{e}");
 }
 
-/// Property: a format-2 checkpoint (every weight, as cqlarm wrote them until 2026-12-15) is
-/// still read, to the same run.
+/// Property: a format-2 checkpoint (every weight stored, not only the changed ones) is read,
+/// to the same run.
 #[test]
 fn a_format_2_checkpoint_still_reads() {
     let exp = tiny();

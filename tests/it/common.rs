@@ -1,8 +1,12 @@
 //! Helpers shared by the integration tests.
-#![allow(dead_code)]
 
 use std::path::Path;
 use std::process::{Command, Output};
+
+/// The schedule of the tests that train through the CLI: 2 + 2 cycles of 90 trials at the
+/// quick scale's rates, greedy evaluation from 30 starts.
+pub const TINY: [&str; 10] =
+    ["--scale", "quick", "--trials-per-cycle", "90", "--cycles-elemental", "2", "--cycles-composite", "2", "--eval-starts", "30"];
 
 /// Runs the `cqlarm` binary built for these tests.
 pub fn cqlarm(args: &[&str]) -> Output {

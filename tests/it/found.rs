@@ -7,10 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common::{cqlarm, ok, one_line_failure, read, scratch};
-
-const TINY: [&str; 10] =
-    ["--scale", "quick", "--trials-per-cycle", "60", "--cycles-elemental", "2", "--cycles-composite", "1", "--eval-starts", "20"];
+use crate::common::{cqlarm, ok, one_line_failure, read, scratch, TINY};
 
 fn sweep(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["sweep", "--quiet", "--seeds", "1", "--out", out.to_str().unwrap()];

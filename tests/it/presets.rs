@@ -4,7 +4,7 @@
 
 use std::collections::BTreeSet;
 
-use crate::common::{cqlarm, ok, read};
+use crate::common::{cqlarm, ok, read, TINY};
 use cqlarm::engine::eval::greedy_success;
 use cqlarm::engine::Engine;
 use cqlarm::experiment::{presets, Experiment, Scale};
@@ -56,9 +56,6 @@ fn each_preset_changes_only_what_its_name_promises() {
 fn scratch(name: &str) -> crate::common::Scratch {
     crate::common::scratch("presets", name)
 }
-
-const TINY: [&str; 10] =
-    ["--scale", "quick", "--trials-per-cycle", "90", "--cycles-elemental", "2", "--cycles-composite", "2", "--eval-starts", "30"];
 
 /// Property: each of the paper's comparison presets trains into a complete run directory, and
 /// its learner in a sweep (beside the others) is `train`'s byte for byte.

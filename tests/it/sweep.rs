@@ -5,15 +5,11 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common::{cqlarm, ok, one_line_failure, read};
+use crate::common::{cqlarm, ok, one_line_failure, read, TINY};
 
 fn scratch(name: &str) -> crate::common::Scratch {
     crate::common::scratch("sweep", name)
 }
-
-/// The schedule of these tests: 3 + 2 cycles of 120 trials, quick scale's rates.
-const TINY: [&str; 10] =
-    ["--scale", "quick", "--trials-per-cycle", "120", "--cycles-elemental", "3", "--cycles-composite", "2", "--eval-starts", "40"];
 
 /// A longer schedule for the kill-and-resume test: 8 + 2 cycles, a checkpoint every 2.
 const LONG: [&str; 12] = [
