@@ -51,88 +51,14 @@ enum Command {
     /// Phase 1 presents the elemental tasks, phase 2 all tasks; the run directory gets
     /// manifest.json, metrics.csv (one row per cycle), checkpoint.bin and summary.json
     /// (greedy success on held-out starts, the modules chosen, the decomposition).
-    Train {
-        /// The learner's seed: every random draw comes from streams derived from it.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// The preset to train: the paper's §7 ablations and its comparisons (`--ablation`
-        /// is another name for it).
-        #[arg(long, alias = "ablation", default_value = "baseline", value_parser = preset_parser())]
-        preset: String,
-        /// The run directory (created; one that already holds a run is refused).
-        /// Default: runs/train/<preset>-seed<S>.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        #[command(flatten)]
-        config: ExperimentArgs,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Train(TrainArgs),
     /// Train seeds × variants in lockstep, one run directory per learner, and summarise.
     ///
     /// The variants are presets (--preset, repeatable) or the variants of a plan file
     /// (--plan). Writes DIR/manifest.json (the plan), DIR/<variant>/seed-<s>/ (as `train`),
     /// and DIR/summary.csv (one row per learner). Checkpoints at cycle boundaries let
     /// `--resume` continue a killed sweep to the same result.
-    Sweep {
-        /// Number of seeds: learners get seeds first-seed .. first-seed + N − 1.
-        #[arg(long, required_unless_present = "from_plan")]
-        seeds: Option<u64>,
-        /// The first seed.
-        #[arg(long, default_value_t = 0)]
-        first_seed: u64,
-        /// Presets to run (repeatable), or `all`: the paper's ablations and its comparisons
-        /// (`--ablation` is another name for it). Default: baseline (without --plan).
-        #[arg(long = "preset", alias = "ablation", value_parser = preset_or_all_parser())]
-        presets: Vec<String>,
-        /// A plan file (TOML) listing the variants: [[variant]] name, preset, set = {...}.
-        #[arg(long)]
-        plan: Option<PathBuf>,
-        /// Run the whole plan that `sweep --slurm` wrote (DIR/job-plan.json: its experiments,
-        /// seeds and checkpoint interval exactly), or a shard of it with --shard: what the job
-        /// array's tasks run.
-        #[arg(
-            long,
-            value_name = "FILE",
-            conflicts_with_all = [
-                "seeds", "first_seed", "presets", "plan", "checkpoint_every", "scale", "trials_per_cycle", "cycles_elemental",
-                "cycles_composite", "arms", "eval_starts", "world", "sets", "slurm"
-            ]
-        )]
-        from_plan: Option<PathBuf>,
-        /// The sweep directory. Default: runs/sweep.
-        #[arg(long, default_value = "runs/sweep")]
-        out: PathBuf,
-        /// Worker threads (default: one per core).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Continue the sweep in --out from its checkpoints (the configuration must match).
-        #[arg(long)]
-        resume: bool,
-        /// Run only shard i of n (0-based: learner k belongs to shard k mod n), e.g. for a
-        /// Slurm job array: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-        #[arg(long)]
-        shard: Option<cqlarm::sweep::Shard>,
-        /// Print the plan (learners, each variant's difference from the baseline, memory,
-        /// estimated agent steps and time) and stop.
-        #[arg(long)]
-        dry_run: bool,
-        /// Write each learner's checkpoint every this many cycles (and at its end).
-        #[arg(long, default_value_t = cqlarm::train::CHECKPOINT_EVERY)]
-        checkpoint_every: u32,
-        /// Where the Q-values of the final greedy evaluation are computed (the same numbers
-        /// either way; gpu needs a build with --features gpu).
-        #[arg(long, value_enum, default_value = "cpu")]
-        backend: Backend,
-        #[command(flatten)]
-        config: ExperimentArgs,
-        #[command(flatten)]
-        slurm: SlurmArgs,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Sweep(SweepArgs),
     /// The progress of a sweep or a folder of its shards, read while it runs.
     ///
     /// Per directory: finished, running (the lock's holder, the newest checkpoint's age) or
@@ -184,31 +110,7 @@ enum Command {
     /// The episodes are `eval`'s trials from the same held-out starts (episode i of
     /// `--start 0` is `eval`'s trial i). `--untrained` shows the same seed's learner at cycle
     /// 0; `--compare` puts cycle 0 and the checkpoint side by side.
-    Render {
-        /// A run directory written by `train` or `sweep`.
-        run_dir: PathBuf,
-        /// The task (T1–T3, C1, …): default the run's first composite task.
-        #[arg(long)]
-        task: Option<String>,
-        /// Episodes, one after another.
-        #[arg(long, default_value_t = 2)]
-        episodes: usize,
-        /// The first held-out start (the index of `eval`'s trial).
-        #[arg(long, default_value_t = 0)]
-        start: usize,
-        /// The learner at cycle 0 (before training) instead of the checkpoint.
-        #[arg(long, conflicts_with = "compare")]
-        untrained: bool,
-        /// Cycle 0 and the checkpoint side by side.
-        #[arg(long)]
-        compare: bool,
-        /// The frame's size: N (square) or WxH, pixels.
-        #[arg(long, default_value = "256", value_parser = frame_size)]
-        size: [u32; 2],
-        /// Where the GIF goes. Default: RUN_DIR/render-<task>.gif (-untrained, -compare).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Render(RenderArgs),
     /// Check the world (inverse kinematics, closed-loop stability, free starts, blocked
     /// paths) and draw it (Figure 2).
     World {
@@ -222,6 +124,116 @@ enum Command {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
+}
+
+// `cqlarm train`'s arguments (the subcommand's help is its variant's).
+#[derive(clap::Args)]
+struct TrainArgs {
+    /// The learner's seed: every random draw comes from streams derived from it.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// The preset to train: the paper's §7 ablations and its comparisons (`--ablation`
+    /// is another name for it).
+    #[arg(long, alias = "ablation", default_value = "baseline", value_parser = preset_parser())]
+    preset: String,
+    /// The run directory (created; one that already holds a run is refused).
+    /// Default: runs/train/<preset>-seed<S>.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    config: ExperimentArgs,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+// `cqlarm sweep`'s arguments (the subcommand's help is its variant's).
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// Number of seeds: learners get seeds first-seed .. first-seed + N − 1.
+    #[arg(long, required_unless_present = "from_plan")]
+    seeds: Option<u64>,
+    /// The first seed.
+    #[arg(long, default_value_t = 0)]
+    first_seed: u64,
+    /// Presets to run (repeatable), or `all`: the paper's ablations and its comparisons
+    /// (`--ablation` is another name for it). Default: baseline (without --plan).
+    #[arg(long = "preset", alias = "ablation", value_parser = preset_or_all_parser())]
+    presets: Vec<String>,
+    /// A plan file (TOML) listing the variants: [[variant]] name, preset, set = {...}.
+    #[arg(long)]
+    plan: Option<PathBuf>,
+    /// Run the whole plan that `sweep --slurm` wrote (DIR/job-plan.json: its experiments,
+    /// seeds and checkpoint interval exactly), or a shard of it with --shard: what the job
+    /// array's tasks run.
+    #[arg(
+        long,
+        value_name = "FILE",
+        conflicts_with_all = [
+            "seeds", "first_seed", "presets", "plan", "checkpoint_every", "scale", "trials_per_cycle", "cycles_elemental",
+            "cycles_composite", "arms", "eval_starts", "world", "sets", "slurm"
+        ]
+    )]
+    from_plan: Option<PathBuf>,
+    /// The sweep directory. Default: runs/sweep.
+    #[arg(long, default_value = "runs/sweep")]
+    out: PathBuf,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Continue the sweep in --out from its checkpoints (the configuration must match).
+    #[arg(long)]
+    resume: bool,
+    /// Run only shard i of n (0-based: learner k belongs to shard k mod n), e.g. for a
+    /// Slurm job array: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long)]
+    shard: Option<cqlarm::sweep::Shard>,
+    /// Print the plan (learners, each variant's difference from the baseline, memory,
+    /// estimated agent steps and time) and stop.
+    #[arg(long)]
+    dry_run: bool,
+    /// Write each learner's checkpoint every this many cycles (and at its end).
+    #[arg(long, default_value_t = cqlarm::rundir::CHECKPOINT_EVERY)]
+    checkpoint_every: u32,
+    /// Where the Q-values of the final greedy evaluation are computed (the same numbers
+    /// either way; gpu needs a build with --features gpu).
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: Backend,
+    #[command(flatten)]
+    config: ExperimentArgs,
+    #[command(flatten)]
+    slurm: SlurmArgs,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+// `cqlarm render`'s arguments (the subcommand's help is its variant's).
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// A run directory written by `train` or `sweep`.
+    run_dir: PathBuf,
+    /// The task (T1–T3, C1, …): default the run's first composite task.
+    #[arg(long)]
+    task: Option<String>,
+    /// Episodes, one after another.
+    #[arg(long, default_value_t = 2)]
+    episodes: usize,
+    /// The first held-out start (the index of `eval`'s trial).
+    #[arg(long, default_value_t = 0)]
+    start: usize,
+    /// The learner at cycle 0 (before training) instead of the checkpoint.
+    #[arg(long, conflicts_with = "compare")]
+    untrained: bool,
+    /// Cycle 0 and the checkpoint side by side.
+    #[arg(long)]
+    compare: bool,
+    /// The frame's size: N (square) or WxH, pixels.
+    #[arg(long, default_value = "256", value_parser = frame_size)]
+    size: [u32; 2],
+    /// Where the GIF goes. Default: RUN_DIR/render-<task>.gif (-untrained, -compare).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 /// `sweep --slurm`: write (and submit) the sweep as a Slurm job array instead of running it.
@@ -312,7 +324,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(Error::Stopped) => ExitCode::from(143),
         Err(e) => {
-            eprintln!("error: {}", e.line());
+            eprintln!("error: {}", in_cli_terms(e).line());
             ExitCode::FAILURE
         }
     }
@@ -326,120 +338,8 @@ fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Simulate { case, precision } => simulate_cmd(&case, precision),
         Command::World { world, png, svg } => world_cmd(world, png, svg),
-        Command::Train { seed, preset, out, config, quiet } => {
-            let mut exp = Experiment::preset(&preset, config.scale)?;
-            config.overrides().apply(&mut exp)?;
-            let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{preset}-seed{seed}")));
-            let bar = progress_bar(exp.schedule.cycles() as u64, quiet, "cycle");
-            let summary = cqlarm::train::train(&exp, seed, &out, |p| {
-                let m = p.metrics;
-                bar.set_position(m.cycle as u64);
-                bar.set_message(format!(
-                    "phase {}, success {:.2}, {:.0}k agent steps/s",
-                    m.phase,
-                    m.successes as f64 / m.trials.max(1) as f64,
-                    p.agent_steps_per_second() / 1e3
-                ));
-            })?;
-            bar.finish_and_clear();
-            eprintln!("wrote {}", out.display());
-            emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
-        }
-        Command::Sweep {
-            seeds,
-            first_seed,
-            presets: chosen,
-            plan,
-            from_plan,
-            out,
-            threads,
-            resume,
-            shard,
-            dry_run,
-            checkpoint_every,
-            backend,
-            config,
-            slurm,
-            quiet,
-        } => {
-            // The request, when the plan comes from the command line: `--dry-run` describes
-            // each variant against its baseline.
-            let (plan, request) = match &from_plan {
-                Some(path) => (cqlarm::sweep::Plan::from_job_file(path, shard)?, None),
-                None => {
-                    let variants = cqlarm::sweep::Request::variants(&chosen, plan.as_deref())?;
-                    let seeds = seeds.expect("clap requires --seeds without --from-plan");
-                    let request = cqlarm::sweep::Request {
-                        seeds,
-                        first_seed,
-                        variants,
-                        scale: config.scale,
-                        overrides: config.overrides(),
-                        shard,
-                        checkpoint_every,
-                    };
-                    (cqlarm::sweep::Plan::build(&request)?, Some(request))
-                }
-            };
-            if let Some(t) = threads {
-                cqlarm::threads::global(t).map_err(|e| Error::Usage(format!("--{e}")))?;
-            }
-            if dry_run {
-                let rate = cqlarm::sweep::plan::probe_rate(&plan)?;
-                let baseline = match &request {
-                    Some(r) => r.baseline()?,
-                    None => Experiment::baseline(plan.scale),
-                };
-                return emit(&plan.describe(&out, &baseline, rate, rayon::current_num_threads()));
-            }
-            if slurm.slurm {
-                if shard.is_some() || resume {
-                    return Err(Error::Usage("--slurm shards the sweep itself: drop --shard and --resume".into()));
-                }
-                let job = cqlarm::sweep::slurm::Job {
-                    tasks: slurm.array_size.unwrap_or_else(|| plan.learners.len().min(16)),
-                    partition: slurm.partition,
-                    time: slurm.time,
-                    cpus_per_task: slurm.cpus_per_task,
-                };
-                let binary =
-                    std::env::current_exe().map_err(|source| Error::Process { what: "cannot find this program's path".into(), source })?;
-                let out =
-                    std::path::absolute(&out).map_err(|source| Error::Process { what: format!("--out {}", out.display()), source })?;
-                return emit(&cqlarm::sweep::slurm::prepare(&binary, &plan, &out, &job, slurm.submit)?.join("\n"));
-            }
-            backend.check()?;
-            let stop = stop_on_signals()?;
-            let bar = progress_bar(plan.learner_cycles(), quiet, "learner-cycles");
-            let finish = cqlarm::sweep::run(&plan, &out, resume, backend, &stop, |p| {
-                bar.set_position(p.learner_cycles_done);
-                bar.set_message(format!("{:.0}k agent steps/s", p.agent_steps_per_second() / 1e3));
-            })?;
-            bar.finish_and_clear();
-            let summaries = match finish {
-                cqlarm::sweep::Finish::Done { summaries, floor } => {
-                    if let Some(f) = floor {
-                        eprintln!("{}", f.line());
-                    }
-                    summaries
-                }
-                cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
-                    eprintln!(
-                        "stopped: every learner at the end of a cycle ({learner_cycles_done} of {learner_cycles} \
-                        learner-cycles done), checkpointed there: continue with --resume"
-                    );
-                    // 128 + SIGTERM: the status a scheduler expects of a job it asked to stop.
-                    return Err(Error::Stopped);
-                }
-            };
-            let decomposed = summaries.iter().filter(|s| s.all_decomposed()).count();
-            eprintln!(
-                "wrote {} ({} learners, {decomposed} decomposed every composite)",
-                out.join("summary.csv").display(),
-                summaries.len()
-            );
-            emit(cqlarm::sweep::summary::csv(&plan, &summaries).trim_end())
-        }
+        Command::Train(args) => args.run(),
+        Command::Sweep(args) => args.run(),
         Command::Report { dirs, judge: true, .. } => {
             let mut lines = Vec::new();
             for dir in &dirs {
@@ -455,66 +355,140 @@ fn run(cli: Cli) -> Result<(), Error> {
             let written = cqlarm::report::report(&dirs, &out, &options)?;
             emit(&written.iter().map(|p| format!("wrote {}", p.display())).collect::<Vec<_>>().join("\n"))
         }
-        Command::Status { dir } => {
-            let (dirs, missing) = cqlarm::sweep::status::status(&dir)?;
-            let mut lines: Vec<String> = dirs.iter().map(|d| d.line()).collect();
-            let (done, total): (u64, u64) = dirs.iter().fold((0, 0), |(a, b), d| (a + d.learner_cycles_done, b + d.learner_cycles));
-            if dirs.len() > 1 {
-                lines.push(format!("all: learner-cycles {done}/{total} ({:.1} %)", 100.0 * done as f64 / total.max(1) as f64));
-            }
-            for m in missing {
-                lines.push(format!("missing: {m} (no directory holds it yet)"));
-            }
-            emit(&lines.join("\n"))
-        }
-        Command::Render { run_dir, task, episodes, start, untrained, compare, size, out } => {
-            use cqlarm::replay::{film, write_gif, Request, Stage};
-            let stage = if compare {
-                Stage::Both
-            } else if untrained {
-                Stage::Untrained
-            } else {
-                Stage::End
-            };
-            let style = cqlarm::render::Style { size, ..Default::default() };
-            let film = film(&Request { run_dir: run_dir.clone(), task, episodes, start, stage, style })?;
-            let suffix = match stage {
-                Stage::End => "",
-                Stage::Untrained => "-untrained",
-                Stage::Both => "-compare",
-            };
-            let out = out.unwrap_or_else(|| run_dir.join(format!("render-{}{suffix}.gif", film.task)));
-            write_gif(&film, &out)?;
-            let bytes = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
-            let f = &film.frames[0];
-            let mut lines = vec![format!(
-                "wrote {} ({} frames of {}×{}, {:.0} kB)",
-                out.display(),
-                film.frames.len(),
-                f.width,
-                f.height,
-                bytes as f64 / 1e3
-            )];
-            let names = ["untrained", "trained"];
-            for (k, eps) in film.episodes.iter().enumerate() {
-                let who = match stage {
-                    Stage::Both => names[k],
-                    Stage::Untrained => names[0],
-                    Stage::End => names[1],
-                };
-                for e in eps {
-                    let modules = e.modules.iter().map(usize::to_string).collect::<Vec<_>>().join(" → ");
-                    let verdict = if e.success { "reached" } else { "not reached" };
-                    lines.push(format!("{who} {}, start {}: {verdict} in {} steps, Q-modules {modules}", film.task, e.start, e.steps));
-                }
-            }
-            emit(&lines.join("\n"))
-        }
+        Command::Status { dir } => emit(&cqlarm::sweep::status::lines(&dir)?.join("\n")),
+        Command::Render(args) => args.run(),
         Command::Eval { run_dir, starts, backend } => {
             let summary = cqlarm::train::evaluate_dir(&run_dir, starts, backend)?;
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
     }
+}
+
+impl TrainArgs {
+    fn run(self) -> Result<(), Error> {
+        let mut exp = Experiment::preset(&self.preset, self.config.scale)?;
+        self.config.overrides().apply(&mut exp)?;
+        let out = self.out.unwrap_or_else(|| PathBuf::from(format!("runs/train/{}-seed{}", self.preset, self.seed)));
+        let bar = progress_bar(exp.schedule.cycles() as u64, self.quiet, "cycle");
+        let summary = cqlarm::train::train(&exp, self.seed, &out, |p| {
+            let m = p.metrics;
+            bar.set_position(m.cycle as u64);
+            let success = m.successes as f64 / m.trials.max(1) as f64;
+            bar.set_message(format!("phase {}, success {success:.2}, {:.0}k agent steps/s", m.phase, p.agent_steps_per_second() / 1e3));
+        })?;
+        bar.finish_and_clear();
+        eprintln!("wrote {}", out.display());
+        emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
+    }
+}
+
+impl SweepArgs {
+    /// The plan (from the command line, or a Slurm job's plan file), then one of: its
+    /// description (`--dry-run`), its Slurm job (`--slurm`), or the sweep itself.
+    fn run(self) -> Result<(), Error> {
+        let (plan, request) = match &self.from_plan {
+            Some(path) => (cqlarm::sweep::Plan::from_job_file(path, self.shard)?, None),
+            None => {
+                let request = cqlarm::sweep::Request {
+                    seeds: self.seeds.expect("clap requires --seeds without --from-plan"),
+                    first_seed: self.first_seed,
+                    variants: cqlarm::sweep::Request::variants(&self.presets, self.plan.as_deref())?,
+                    scale: self.config.scale,
+                    overrides: self.config.overrides(),
+                    shard: self.shard,
+                    checkpoint_every: self.checkpoint_every,
+                };
+                (cqlarm::sweep::Plan::build(&request)?, Some(request))
+            }
+        };
+        if let Some(t) = self.threads {
+            cqlarm::threads::global(t).map_err(|e| Error::Usage(format!("--{e}")))?;
+        }
+        if self.dry_run {
+            return emit(&plan.dry_run(&self.out, request.as_ref())?);
+        }
+        if self.slurm.slurm {
+            return emit(&self.slurm.prepare(&plan, &self.out, self.shard.is_some() || self.resume)?.join("\n"));
+        }
+        let stop = stop_on_signals()?;
+        let bar = progress_bar(plan.learner_cycles(), self.quiet, "learner-cycles");
+        let finish = cqlarm::sweep::watched(&plan, &self.out, self.resume, self.backend, None, &stop, |p| {
+            bar.set_position(p.learner_cycles_done);
+            bar.set_message(format!("{:.0}k agent steps/s", p.agent_steps_per_second() / 1e3));
+            true
+        })?;
+        bar.finish_and_clear();
+        let lines = finish.lines(&self.out);
+        match finish {
+            cqlarm::sweep::Finish::Done { summaries, .. } => {
+                lines.iter().for_each(|l| eprintln!("{l}"));
+                emit(cqlarm::sweep::summary::csv(&plan, &summaries).trim_end())
+            }
+            cqlarm::sweep::Finish::Stopped { .. } => {
+                eprintln!("{}: continue with --resume", lines.join(" "));
+                // 128 + SIGTERM: the status a scheduler expects of a job it asked to stop.
+                Err(Error::Stopped)
+            }
+        }
+    }
+}
+
+impl SlurmArgs {
+    /// Writes (and with `--submit` submits) the job array; returns the lines to print.
+    fn prepare(self, plan: &cqlarm::sweep::Plan, out: &Path, sharded_or_resumed: bool) -> Result<Vec<String>, Error> {
+        if sharded_or_resumed {
+            return Err(Error::Usage("--slurm shards the sweep itself: drop --shard and --resume".into()));
+        }
+        let job = cqlarm::sweep::slurm::Job {
+            tasks: self.array_size.unwrap_or_else(|| plan.learners.len().min(16)),
+            partition: self.partition,
+            time: self.time,
+            cpus_per_task: self.cpus_per_task,
+        };
+        let binary = std::env::current_exe().map_err(|source| Error::Process { what: "cannot find this program's path".into(), source })?;
+        let out = std::path::absolute(out).map_err(|source| Error::Process { what: format!("--out {}", out.display()), source })?;
+        Ok(cqlarm::sweep::slurm::prepare(&binary, plan, &out, &job, self.submit)?)
+    }
+}
+
+impl RenderArgs {
+    fn run(self) -> Result<(), Error> {
+        use cqlarm::replay::{film, write_gif, Request, Stage};
+        let stage = match (self.compare, self.untrained) {
+            (true, _) => Stage::Both,
+            (false, true) => Stage::Untrained,
+            (false, false) => Stage::End,
+        };
+        let style = cqlarm::render::Style { size: self.size, ..Default::default() };
+        let request = Request { run_dir: self.run_dir.clone(), task: self.task, episodes: self.episodes, start: self.start, stage, style };
+        let film = film(&request)?;
+        let out = self.out.unwrap_or_else(|| self.run_dir.join(format!("render-{}{}.gif", film.task, stage.suffix())));
+        write_gif(&film, &out)?;
+        emit(&film.lines(&out).join("\n"))
+    }
+}
+
+/// A library error in the command line's words: the field it names is the flag that sets
+/// it (`first_seed` is `--first-seed`, an override `set K=V` is `--set K=V`).
+fn in_cli_terms(e: Error) -> Error {
+    use cqlarm::experiment::ExperimentError as X;
+    use cqlarm::sweep::SweepError as S;
+    let flag = |field: &str| format!("--{}", field.replace('_', "-"));
+    let text = match &e {
+        Error::Sweep(S::Field { field, message }) => format!("{} {message}", flag(field)),
+        Error::Sweep(S::Exists(dir)) => {
+            format!("{dir} already holds a sweep (manifest.json): use --resume to continue it, or another --out")
+        }
+        Error::Experiment(x @ (X::NoSuchParameter { .. } | X::BadValue { .. } | X::NotKeyValue(_)))
+        | Error::Sweep(S::Experiment(x @ (X::NoSuchParameter { .. } | X::BadValue { .. } | X::NotKeyValue(_)))) => format!("--{x}"),
+        Error::Train(cqlarm::train::TrainError::Starts { .. })
+        | Error::Replay(cqlarm::replay::ReplayError::Episodes { .. })
+        | Error::Backend(cqlarm::engine::eval::BackendError::NotBuilt)
+        | Error::Train(cqlarm::train::TrainError::Backend(cqlarm::engine::eval::BackendError::NotBuilt))
+        | Error::Sweep(S::Backend(cqlarm::engine::eval::BackendError::NotBuilt)) => format!("--{e}"),
+        _ => return e,
+    };
+    Error::Usage(text)
 }
 
 /// A flag that SIGTERM or SIGINT sets: each learner of the sweep stops at the end of its cycle. A second

@@ -55,9 +55,21 @@ pub struct Episode {
     pub modules: Vec<usize>,
 }
 
+impl Stage {
+    /// What a GIF's default name adds for this stage: `render-C1{suffix}.gif`.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            Stage::End => "",
+            Stage::Untrained => "-untrained",
+            Stage::Both => "-compare",
+        }
+    }
+}
+
 /// An animation's frames and what they show.
 pub struct Film {
     pub task: String,
+    pub stage: Stage,
     pub frames: Vec<Frame>,
     /// Per learner shown (one, or the untrained and the trained one), its episodes.
     pub episodes: Vec<Vec<Episode>>,
@@ -73,7 +85,7 @@ pub enum ReplayError {
     Style(#[from] StyleError),
     #[error("{run}: the learner was trained on {known}; it never saw task {task}")]
     Task { run: String, task: String, known: String },
-    #[error("--episodes must be 1 to {max}, not {got}")]
+    #[error("episodes must be 1 to {max}, not {got}")]
     Episodes { got: usize, max: usize },
     #[error("{0}")]
     Engine(String),
@@ -126,7 +138,7 @@ pub fn film(req: &Request) -> Result<Film, ReplayError> {
     }
     let frames = if sides.len() == 1 { sides.remove(0) } else { beside(&sides) };
     let delay_cs = (exp.arm.control_period * 100.0).round().clamp(1.0, u16::MAX as f64) as u16;
-    Ok(Film { task: tasks[ti].name.clone(), frames, episodes, delay_cs })
+    Ok(Film { task: tasks[ti].name.clone(), stage: req.stage, frames, episodes, delay_cs })
 }
 
 /// Writes the film as an animated GIF, atomically.
@@ -137,6 +149,29 @@ pub fn write_gif(film: &Film, path: &Path) -> Result<(), OutputError> {
         crate::render::gif::write(&mut out, &film.frames, film.delay_cs).map_err(|e| e.to_string())?;
         std::io::Write::flush(&mut out).map_err(|e| e.to_string())
     })
+}
+
+impl Film {
+    /// What `cqlarm render` prints once the GIF is at `out`: its frames and size, then per
+    /// episode its learner, start, outcome and the Q-modules in control stage by stage.
+    pub fn lines(&self, out: &Path) -> Vec<String> {
+        let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+        let (w, h) = self.frames.first().map(|f| (f.width, f.height)).unwrap_or((0, 0));
+        let mut lines = vec![format!("wrote {} ({} frames of {w}×{h}, {:.0} kB)", out.display(), self.frames.len(), bytes as f64 / 1e3)];
+        let who: &[&str] = match self.stage {
+            Stage::Both => &["untrained", "trained"],
+            Stage::Untrained => &["untrained"],
+            Stage::End => &["trained"],
+        };
+        for (name, eps) in who.iter().zip(&self.episodes) {
+            for e in eps {
+                let modules = e.modules.iter().map(usize::to_string).collect::<Vec<_>>().join(" → ");
+                let verdict = if e.success { "reached" } else { "not reached" };
+                lines.push(format!("{name} {}, start {}: {verdict} in {} steps, Q-modules {modules}", self.task, e.start, e.steps));
+            }
+        }
+        lines
+    }
 }
 
 /// The frames of the recorded trials from `start` on, each trial's last state held.

@@ -9,11 +9,8 @@ use std::time::Instant;
 use crate::engine::eval::{Backend, BackendError, Evaluator};
 use crate::engine::{CycleMetrics, Engine, EngineError, MetricsTable};
 use crate::experiment::{limits, Experiment, ExperimentError};
-use crate::rundir::{Manifest, OutputError, RunDir};
+use crate::rundir::{Manifest, OutputError, RunDir, CHECKPOINT_EVERY};
 use crate::summary::{Summary, Work};
-
-/// Checkpoints are written every this many cycles, and after the last.
-pub const CHECKPOINT_EVERY: u32 = 10;
 
 /// Why a training or an evaluation failed.
 #[derive(Debug, thiserror::Error)]
@@ -26,7 +23,7 @@ pub enum TrainError {
     Backend(#[from] BackendError),
     #[error("{path}: its manifest's experiment cannot run: {source}")]
     Manifest { path: String, source: ExperimentError },
-    #[error("--starts must be between 1 and {max}, got {got}")]
+    #[error("starts must be between 1 and {max}, got {got}")]
     Starts { got: usize, max: usize },
 }
 

@@ -68,17 +68,17 @@ class Learner:
 def simulate(case_json: str, precision: str = "f64") -> list[str]: ...
 def sweep(
     out: str,
-    presets: list[str] = ...,
-    plan: str | None = None,
-    seeds: int = 4,
-    first_seed: int = 0,
-    scale: str = "quick",
-    sets: list[str] = ...,
-    resume: bool = False,
-    checkpoint_every: int = 10,
-    progress: Callable[[int, int, float, float], object] | None = None,
-    threads: int | None = None,
-    shard: str | None = None,
+    presets: list[str],
+    plan: str | None,
+    seeds: int,
+    first_seed: int,
+    scale: str,
+    sets: list[str],
+    resume: bool,
+    checkpoint_every: int,
+    progress: Callable[[int, int, float, float], object] | None,
+    threads: int | None,
+    shard: str | None,
 ) -> str: ...
 def report(dirs: list[str], out: str) -> list[str]: ...
 def task_index(name: str) -> int: ...

@@ -7,9 +7,7 @@
 //! must copy it. Every step runs with the GIL released, on the environment's own rayon pool.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Arc;
-use std::time::Duration;
+use std::sync::atomic::AtomicBool;
 
 use cqlarm::env::{self, Autoreset, EnvError, Info, Out, TaskChoice, OBS};
 use cqlarm::experiment::{Experiment, ExperimentError, Overrides, Scale};
@@ -471,17 +469,30 @@ fn simulate(case_json: &str, precision: &str) -> PyResult<Vec<String>> {
     Ok(lines)
 }
 
+/// A sweep error in Python's words: the fields are the keyword arguments of `cqlarm.sweep`.
+fn sweep_error(e: cqlarm::sweep::SweepError) -> PyErr {
+    use cqlarm::sweep::SweepError as S;
+    match e {
+        S::Experiment(e) => experiment_error(e),
+        S::Field { field, message } => value_error(format!("{field}={message}")),
+        S::Threads(e) => threads_error(e),
+        S::Exists(dir) => {
+            value_error(format!("{dir} already holds a sweep (manifest.json): continue it with resume=True, or choose another out"))
+        }
+        other => value_error(other),
+    }
+}
+
 /// sweep(out, presets, plan, seeds, first_seed, scale, sets, resume, checkpoint_every,
-/// progress): runs a sweep as `cqlarm sweep` does, with the GIL released; `progress(done,
-/// total, agent_steps_per_s, learner_cycles_per_s)` is called about five times a second and
-/// once at the end (`done` counts a resumed sweep's earlier cycles; the rates are this call's:
-/// its agent steps and its learner-cycles over its seconds, as the CLI's bar shows them). Ctrl-C stops it at the end
-/// of every learner's current cycle, checkpointed (continue with resume=True).
+/// progress, threads, shard): runs a sweep as `cqlarm sweep` does (`cqlarm::sweep::watched`),
+/// with the GIL released; its defaults are `cqlarm.sweep`'s. `progress(done, total,
+/// agent_steps_per_s, learner_cycles_per_s)` is called about five times a second and once at
+/// the end (`done` counts a resumed sweep's earlier cycles; the rates are this call's: its
+/// agent steps and its learner-cycles over its seconds, as the CLI's bar shows them). Ctrl-C
+/// stops it at the end of every learner's current cycle, checkpointed (continue with
+/// resume=True).
 #[pyfunction]
-#[pyo3(signature = (
-    out, presets=Vec::new(), plan=None, seeds=4, first_seed=0, scale="quick", sets=Vec::new(), resume=false, checkpoint_every=10,
-    progress=None, threads=None, shard=None
-))]
+#[pyo3(signature = (out, presets, plan, seeds, first_seed, scale, sets, resume, checkpoint_every, progress, threads, shard))]
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     py: Python<'_>,
@@ -498,74 +509,43 @@ fn sweep(
     threads: Option<usize>,
     shard: Option<String>,
 ) -> PyResult<String> {
-    let shard: Option<cqlarm::sweep::Shard> =
-        shard.map(|s| s.parse().map_err(|e: String| value_error(e.replace("--shard ", "shard=")))).transpose()?;
-    let pool = threads.map(cqlarm::threads::pool).transpose().map_err(threads_error)?;
-    let scale = match scale {
-        "quick" => Scale::Quick,
-        "paper" => Scale::Paper,
-        other => return Err(value_error(format!("scale {other:?}: quick or paper"))),
-    };
-    let variants = cqlarm::sweep::Request::variants(&presets, plan.as_deref()).map_err(value_error)?;
+    let shard = shard.map(|s| s.parse().map_err(|e| value_error(format!("shard={s}: {e}")))).transpose()?;
+    let scale: Scale = scale.parse().map_err(value_error)?;
+    let variants = cqlarm::sweep::Request::variants(&presets, plan.as_deref()).map_err(sweep_error)?;
     let overrides = Overrides { sets, ..Default::default() };
     let request = cqlarm::sweep::Request { seeds, first_seed, variants, scale, overrides, shard, checkpoint_every };
-    let plan = cqlarm::sweep::Plan::build(&request).map_err(|e| match e {
-        cqlarm::sweep::SweepError::Experiment(e) => experiment_error(e),
-        other => value_error(other),
-    })?;
-    let total = plan.learner_cycles();
-    let stop = Arc::new(AtomicBool::new(false));
-    let done = Arc::new(AtomicU64::new(0));
-    // The rates as f64 bits: agent steps/s and learner-cycles/s of the cycles ended in this call.
-    let rates = Arc::new([AtomicU64::new(0), AtomicU64::new(0)]);
-    let worker = {
-        let (stop, done, rates, out) = (stop.clone(), done.clone(), rates.clone(), out.clone());
-        std::thread::spawn(move || {
-            let run = || {
-                cqlarm::sweep::run(&plan, &out, resume, cqlarm::engine::eval::Backend::Cpu, &stop, |p| {
-                    done.store(p.learner_cycles_done, Ordering::Relaxed);
-                    rates[0].store(p.agent_steps_per_second().to_bits(), Ordering::Relaxed);
-                    rates[1].store(p.learner_cycles_per_second().to_bits(), Ordering::Relaxed);
-                })
-            };
-            // On a pool of its own with `threads`, else on rayon's global pool (every core).
-            match &pool {
-                Some(pool) => pool.install(run),
-                None => run(),
-            }
+    let plan = cqlarm::sweep::Plan::build(&request).map_err(sweep_error)?;
+    let stop = AtomicBool::new(false);
+    // The first error of a poll (Ctrl-C, or the callback's own): it stops the sweep.
+    let mut interrupted: Option<PyErr> = None;
+    let finish = py.detach(|| {
+        cqlarm::sweep::watched(&plan, &out, resume, cqlarm::engine::eval::Backend::Cpu, threads, &stop, |p| {
+            Python::attach(|py| {
+                let polled = py.check_signals().and_then(|()| match &progress {
+                    Some(cb) => {
+                        let rates = (p.agent_steps_per_second(), p.learner_cycles_per_second());
+                        cb.call1(py, (p.learner_cycles_done, p.learner_cycles, rates.0, rates.1)).map(drop)
+                    }
+                    None => Ok(()),
+                });
+                match polled {
+                    Ok(()) => interrupted.is_none(),
+                    Err(e) => {
+                        interrupted.get_or_insert(e);
+                        false
+                    }
+                }
+            })
         })
-    };
-    let rates_now = || (f64::from_bits(rates[0].load(Ordering::Relaxed)), f64::from_bits(rates[1].load(Ordering::Relaxed)));
-    let mut interrupted = None;
-    while !worker.is_finished() {
-        py.detach(|| std::thread::sleep(Duration::from_millis(200)));
-        if let Err(e) = py.check_signals() {
-            stop.store(true, Ordering::Relaxed);
-            interrupted.get_or_insert(e);
-        }
-        if let Some(cb) = &progress {
-            let (steps, cycles) = rates_now();
-            if let Err(e) = cb.call1(py, (done.load(Ordering::Relaxed), total, steps, cycles)) {
-                stop.store(true, Ordering::Relaxed);
-                interrupted.get_or_insert(e);
-            }
-        }
-    }
-    let finish = py.detach(|| worker.join()).map_err(|_| PyRuntimeError::new_err("the sweep panicked"))?.map_err(value_error)?;
-    match finish {
-        cqlarm::sweep::Finish::Done { summaries, floor } => {
-            if let Some(cb) = &progress {
-                let (steps, cycles) = rates_now();
-                cb.call1(py, (total, total, steps, cycles))?;
-            }
-            let floor = floor.map(|f| format!("; {}", f.line())).unwrap_or_default();
-            Ok(format!("{} learners done: {}{floor}", summaries.len(), out.join("summary.csv").display()))
-        }
-        cqlarm::sweep::Finish::Stopped { learner_cycles_done, learner_cycles } => {
-            let why = format!(
-                "stopped at the end of every learner's cycle ({learner_cycles_done} of {learner_cycles} \
-                learner-cycles done), checkpointed: continue with resume=True"
-            );
+    });
+    let finish = finish.map_err(sweep_error)?;
+    let lines = finish.lines(&out);
+    match (finish, interrupted) {
+        (cqlarm::sweep::Finish::Done { .. }, None) => Ok(lines.join("; ")),
+        // A sweep that ended before the stop came is done; the callback's error still stands.
+        (cqlarm::sweep::Finish::Done { .. }, Some(e)) => Err(e),
+        (cqlarm::sweep::Finish::Stopped { .. }, interrupted) => {
+            let why = format!("{}: continue with resume=True", lines.join(" "));
             Err(match interrupted {
                 Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => PyKeyboardInterrupt::new_err(why),
                 Some(e) => e,

@@ -156,3 +156,48 @@ def test_sweep_refuses_scalars_of_the_wrong_type_instead_of_truncating_them(tmp_
         with pytest.raises(error, match=match):
             cqlarm.sweep(out=tmp_path / "bad", presets=["baseline"], **{"progress": False, **kwargs})
         assert not (tmp_path / "bad").exists(), kwargs
+
+
+def test_an_interrupted_sweep_raises_and_resumes_to_the_uninterrupted_result(tmp_path):
+    """The progress callback's own exception stops the sweep (every learner at the end of its
+    cycle) and is raised as it is; Ctrl-C (SIGINT, in a child process) raises
+    KeyboardInterrupt saying how far it got and to go on with resume=True. resume=True then
+    finishes each to the uninterrupted sweep's summary; a new sweep into a directory that
+    holds one is refused in Python's words."""
+    import os
+    import subprocess
+    import pytest
+    from cqlarm import _cqlarm
+
+    small = {"schedule.trials_per_cycle": 200, "schedule.cycles_elemental": 30, "schedule.cycles_composite": 2, "eval_starts": 5}
+    sets = [f"{k}={v}" for k, v in small.items()]
+    whole = cqlarm.sweep(out=tmp_path / "whole", presets=["baseline"], seeds=2, set=small, progress=False)
+    expected = whole.summary.drop(columns=["seconds"])
+    with pytest.raises(ValueError, match=r"already holds a sweep \(manifest.json\): continue it with resume=True, or choose another out"):
+        cqlarm.sweep(out=tmp_path / "whole", presets=["baseline"], seeds=2, set=small, progress=False)
+
+    def enough(done, total, steps, cycles):
+        raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="^enough$"):
+        _cqlarm.sweep(str(tmp_path / "raised"), ["baseline"], None, 2, 0, "quick", sets, False, 10, enough, None, None)
+    child = (
+        "import os, signal, sys\n"
+        "from cqlarm import _cqlarm\n"
+        "def poll(done, total, steps, cycles):\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "try:\n"
+        f"    _cqlarm.sweep(sys.argv[1], ['baseline'], None, 2, 0, 'quick', {sets!r}, False, 10, poll, None, None)\n"
+        "except KeyboardInterrupt as e:\n"
+        "    print(e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", child, str(tmp_path / "interrupted")], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert re.fullmatch(
+        r"stopped: every learner at the end of a cycle \(\d+ of 64 learner-cycles done\), checkpointed there: continue with resume=True\n",
+        out.stdout,
+    ), out.stdout
+    for name in ["raised", "interrupted"]:
+        assert (tmp_path / name / "manifest.json").exists() and not (tmp_path / name / "summary.csv").exists()
+        again = cqlarm.sweep(out=tmp_path / name, presets=["baseline"], seeds=2, set=small, resume=True, progress=False)
+        pd.testing.assert_frame_equal(again.summary.drop(columns=["seconds"]), expected)

@@ -298,7 +298,7 @@ pub enum Backend {
 /// Why an evaluation on a backend failed.
 #[derive(Debug, thiserror::Error)]
 pub enum BackendError {
-    #[error("--backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)")]
+    #[error("backend gpu: this cqlarm was built without the gpu feature (cargo build --release --features gpu)")]
     NotBuilt,
     #[error(transparent)]
     NoFreeStart(#[from] NoFreeStart),

@@ -72,6 +72,14 @@ pub enum Scale {
     Quick,
 }
 
+/// `"paper"` or `"quick"`, as [`Scale::name`] writes them.
+impl std::str::FromStr for Scale {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        [Scale::Paper, Scale::Quick].into_iter().find(|k| k.name() == s).ok_or_else(|| format!("scale {s:?}: paper or quick"))
+    }
+}
+
 impl Scale {
     pub fn name(self) -> &'static str {
         match self {
@@ -89,8 +97,9 @@ impl Scale {
     ///   per-step switch. It is the one set that passes the default's rule (every claim but
     ///   the recovery's duration, 3b, reproduced on confirmation seeds 1004–1019 with every
     ///   preset: `experiments/calibration/candidates/ratio-0.4/confirmation/`); the rule, the
-    ///   search and the sets that failed it are in `experiments/calibration/`. The earlier
-    ///   default (α_g 0.03, α_b 0.005) diverges at cycle 15, where the paper says 50–75;
+    ///   search and the sets that failed it are in `experiments/calibration/`. α_g 0.03,
+    ///   α_b 0.005 diverges at cycle 15, where the paper says 50–75
+    ///   (`experiments/archive/records-0.03/`);
     /// - quick: α_Q = 0.063 (α_Q/σ² = 0.7), α_g = 0.05, α_b = 0.02 (`experiments/calibration/
     ///   rounds/`): its gating diverges at cycles 22–25 of 60 (37–42 % of phase 1; the
     ///   paper's window is 25–38 %); the paper scale's rates do not diverge within 60 cycles
@@ -187,11 +196,11 @@ pub enum ExperimentError {
     WorldProblem(#[from] crate::arm::analysis::WorldProblem),
     #[error("{field} {message}")]
     Invalid { field: String, message: String },
-    #[error("--set {key}: no such parameter (see manifest.json's \"experiment\" for the names)")]
+    #[error("set {key}: no such parameter (see manifest.json's \"experiment\" for the names)")]
     NoSuchParameter { key: String },
-    #[error("--set {key}={value}: {message}")]
+    #[error("set {key}={value}: {message}")]
     BadValue { key: String, value: String, message: String },
-    #[error("--set {0}: expected KEY=VALUE")]
+    #[error("set {0}: expected KEY=VALUE")]
     NotKeyValue(String),
     #[error("unknown preset {name:?}; the presets are {known}")]
     UnknownPreset { name: String, known: String },

@@ -18,7 +18,7 @@ pub use crate::cmac::OUT_STRIDE;
 /// Why the GPU path cannot run: one line.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
-    #[error("no GPU adapter{wanted}: tried {tried}; install a Vulkan driver (Debian: mesa-vulkan-drivers) or use --backend cpu")]
+    #[error("no GPU adapter{wanted}: tried {tried}; install a Vulkan driver (Debian: mesa-vulkan-drivers) or the cpu backend")]
     NoAdapter { wanted: String, tried: String },
     #[error("the GPU adapter {adapter} refused a device: {message}")]
     Device { adapter: String, message: String },

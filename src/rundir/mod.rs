@@ -18,6 +18,10 @@ use crate::summary::Summary;
 
 pub use atomic::write_atomic;
 
+/// Checkpoints are written every this many cycles, and after the last (`train`'s interval,
+/// a sweep's default).
+pub const CHECKPOINT_EVERY: u32 = 10;
+
 /// The build's version and git commit.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 pub const GIT_COMMIT: &str = env!("CQLARM_GIT_COMMIT");
@@ -124,7 +128,7 @@ impl RunDir {
         if dir.file("manifest.json").exists() {
             return Err(OutputError::Invalid {
                 path: shown_path(path),
-                message: "already holds a run (manifest.json); choose another --out".into(),
+                message: "already holds a run (manifest.json); choose another directory".into(),
             });
         }
         std::fs::create_dir_all(path).map_err(|e| OutputError::Write { path: shown_path(path), source: e })?;
@@ -179,9 +183,9 @@ impl RunDir {
     }
 
     /// After a cycle (what `train` and `sweep` both do): every `every` cycles, at the run's
-    /// end and where training leaves it (`last`: a stop), [`RunDir::save`]. (`metrics.csv`
-    /// was once rewritten after every cycle: O(cycles²) bytes, 0.47 GB for a 32-seed paper
-    /// sweep; now it follows the checkpoints.)
+    /// end and where training leaves it (`last`: a stop), [`RunDir::save`]. `metrics.csv`
+    /// follows the checkpoints: rewritten after every cycle it would be O(cycles²) bytes,
+    /// 0.47 GB for a 32-seed paper sweep.
     pub fn record_cycle(&self, exp: &Experiment, run: &Run, rows: &[CycleMetrics], every: u32, last: bool) -> Result<(), OutputError> {
         if last || run.cycles_done.is_multiple_of(every.max(1)) || run.finished(exp) {
             self.save(exp, run, rows)?;

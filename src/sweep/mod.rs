@@ -5,7 +5,9 @@
 //! - [`run`](mod@run): the orchestration — the engines' learners trained together without waiting for
 //!   each other, run directories, checkpoints and resume, the final evaluation;
 //! - [`summary`]: `summary.csv`, one row per learner;
-//! - [`floor`]: the bound under the wall time that the sweep states at its end.
+//! - [`floor`]: the bound under the wall time that the sweep states at its end;
+//! - [`watch`]: the run as every face runs it — on a worker thread, polled for progress,
+//!   its end described.
 //!
 //! Checkpoints are written at cycle boundaries (atomically), so a killed sweep resumes with
 //! `--resume` and ends bit-identical to an uninterrupted one. A stop request (SIGTERM, SIGINT)
@@ -21,10 +23,12 @@ pub mod run;
 pub mod slurm;
 pub mod status;
 pub mod summary;
+pub mod watch;
 
 pub use floor::Floor;
 pub use plan::{Plan, PlanLearner, Request, Shard};
 pub use run::{run, Finish, Progress, SweepManifest};
+pub use watch::watched;
 
 /// Why a sweep cannot start or continue.
 #[derive(Debug, thiserror::Error)]
@@ -37,9 +41,16 @@ pub enum SweepError {
     Engine(#[from] crate::engine::EngineError),
     #[error(transparent)]
     Backend(#[from] crate::engine::eval::BackendError),
+    /// A request the sweep cannot run (Slurm's, and limits that no one field breaks).
     #[error("{0}")]
     Request(String),
-    #[error("{0} already holds a sweep (manifest.json): use --resume to continue it, or another --out")]
+    /// A field of the request out of its range, named as [`Request`] names it: each face
+    /// words it in its own terms (`--first-seed`, `first_seed=`).
+    #[error("{field} {message}")]
+    Field { field: &'static str, message: String },
+    #[error(transparent)]
+    Threads(#[from] crate::threads::ThreadsError),
+    #[error("{0} already holds a sweep (manifest.json): resume it, or write to another directory")]
     Exists(String),
     #[error("{0} holds a sweep of a different configuration ({1}); nothing was changed")]
     Different(String, String),

@@ -17,17 +17,18 @@ pub struct Shard {
     pub count: usize,
 }
 
+/// `i/n`; an error says what is wrong with it (each face names the argument and the value).
 impl std::str::FromStr for Shard {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (i, n) = s.split_once('/').ok_or_else(|| format!("--shard {s}: expected i/n, e.g. 0/4"))?;
-        let index: usize = i.trim().parse().map_err(|_| format!("--shard {s}: {i} is not a shard index"))?;
-        let count: usize = n.trim().parse().map_err(|_| format!("--shard {s}: {n} is not a shard count"))?;
+        let (i, n) = s.split_once('/').ok_or_else(|| "expected i/n, e.g. 0/4".to_string())?;
+        let index: usize = i.trim().parse().map_err(|_| format!("{i} is not a shard index"))?;
+        let count: usize = n.trim().parse().map_err(|_| format!("{n} is not a shard count"))?;
         if count == 0 {
-            return Err(format!("--shard {s}: the count must be at least 1"));
+            return Err("the count must be at least 1".to_string());
         }
         if index >= count {
-            return Err(format!("--shard {s}: index {index} is out of range 0..{count} (shards are numbered from 0)"));
+            return Err(format!("index {index} is out of range 0..{count} (shards are numbered from 0)"));
         }
         Ok(Shard { index, count })
     }
@@ -70,7 +71,9 @@ fn paper() -> Scale {
     Scale::Paper
 }
 
-/// What a command line asks a sweep for.
+/// What a face asks a sweep for. Its default is one seed (0) of the baseline at the paper's
+/// scale, checkpointed every [`CHECKPOINT_EVERY`](crate::rundir::CHECKPOINT_EVERY) cycles:
+/// a face sets what its caller chose and takes the rest (`..Request::default()`).
 #[derive(Clone, Debug)]
 pub struct Request {
     pub seeds: u64,
@@ -81,6 +84,20 @@ pub struct Request {
     pub overrides: Overrides,
     pub shard: Option<Shard>,
     pub checkpoint_every: u32,
+}
+
+impl Default for Request {
+    fn default() -> Self {
+        Request {
+            seeds: 1,
+            first_seed: 0,
+            variants: vec![Variant::preset("baseline").expect("the baseline is a preset")],
+            scale: Scale::Paper,
+            overrides: Overrides::default(),
+            shard: None,
+            checkpoint_every: crate::rundir::CHECKPOINT_EVERY,
+        }
+    }
 }
 
 impl Request {
@@ -116,7 +133,7 @@ impl Plan {
     /// sizes checked against their limits.
     pub fn build(request: &Request) -> Result<Plan, SweepError> {
         if request.seeds == 0 {
-            return Err(SweepError::Request("--seeds must be at least 1".into()));
+            return Err(SweepError::Field { field: "seeds", message: "must be at least 1".into() });
         }
         let mut variants: Vec<&Variant> = Vec::new();
         for v in &request.variants {
@@ -136,12 +153,8 @@ impl Plan {
             )));
         }
         let last = request.first_seed.checked_add(request.seeds - 1).ok_or_else(|| {
-            SweepError::Request(format!(
-                "--first-seed {} + --seeds {} runs past the largest seed {}",
-                request.first_seed,
-                request.seeds,
-                u64::MAX
-            ))
+            let message = format!("{} + seeds {} runs past the largest seed {}", request.first_seed, request.seeds, u64::MAX);
+            SweepError::Field { field: "first_seed", message }
         })?;
         let experiments = variants
             .iter()
@@ -335,6 +348,20 @@ impl Plan {
 }
 
 /// Agent steps per second of this plan's engine on this machine now: a short probe.
+impl Plan {
+    /// What `sweep --dry-run` prints: [`Plan::describe`] at the rate measured on this
+    /// machine ([`probe_rate`]) and on rayon's pool, each variant against `request`'s
+    /// baseline (the scale's plain baseline for a plan read from a job file).
+    pub fn dry_run(&self, out: &Path, request: Option<&Request>) -> Result<String, SweepError> {
+        let rate = probe_rate(self)?;
+        let baseline = match request {
+            Some(r) => r.baseline()?,
+            None => Experiment::baseline(self.scale),
+        };
+        Ok(self.describe(out, &baseline, rate, rayon::current_num_threads()))
+    }
+}
+
 pub fn probe_rate(plan: &Plan) -> Result<f64, crate::engine::EngineError> {
     let mut exp = plan.experiments[0].clone();
     exp.schedule.trials_per_cycle = 300;

@@ -55,6 +55,7 @@ pub enum Finish {
 /// it, one report at a time, counts never going back): the learner-cycles done (a resumed
 /// sweep's earlier ones included), and the learner-cycles and agent steps ended in this
 /// process, in its `seconds`.
+#[derive(Clone, Copy, Debug)]
 pub struct Progress {
     pub learner_cycles_done: u64,
     pub learner_cycles: u64,

@@ -34,6 +34,19 @@ pub struct DirStatus {
     pub checkpoint_age: Option<f64>,
 }
 
+/// `cqlarm status`'s lines for `dir` ([`status`]): one per sweep directory, the total when
+/// there are several, and the shards that are missing.
+pub fn lines(dir: &Path) -> Result<Vec<String>, SweepError> {
+    let (dirs, missing) = status(dir)?;
+    let mut lines: Vec<String> = dirs.iter().map(DirStatus::line).collect();
+    let (done, total): (u64, u64) = dirs.iter().fold((0, 0), |(a, b), d| (a + d.learner_cycles_done, b + d.learner_cycles));
+    if dirs.len() > 1 {
+        lines.push(format!("all: learner-cycles {done}/{total} ({:.1} %)", 100.0 * done as f64 / total.max(1) as f64));
+    }
+    lines.extend(missing.iter().map(|m| format!("missing: {m} (no directory holds it yet)")));
+    Ok(lines)
+}
+
 /// The status of `dir`: a sweep directory, or a folder whose sub-directories are sweeps
 /// (shards); shards of a sharded plan that are absent are listed as missing.
 pub fn status(dir: &Path) -> Result<(Vec<DirStatus>, Vec<String>), SweepError> {
