@@ -339,9 +339,13 @@ impl VecEnv {
     }
 
     /// get_state() -> bytes: the full state of every lane (`cqlarm::env::EnvState` as JSON).
-    fn get_state<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
-        let json = serde_json::to_vec(&self.env.snapshot()).expect("serialisable");
-        pyo3::types::PyBytes::new(py, &json)
+    fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
+        let json = self.env.state_json().map_err(memory_error)?;
+        // new_with: Python's MemoryError where the bytes object cannot be had.
+        pyo3::types::PyBytes::new_with(py, json.len(), |bytes| {
+            bytes.copy_from_slice(&json);
+            Ok(())
+        })
     }
 
     /// set_state(state: bytes): every lane as `get_state` recorded it; a state of another
@@ -476,6 +480,7 @@ fn sweep_error(e: cqlarm::sweep::SweepError) -> PyErr {
         S::Experiment(e) => experiment_error(e),
         S::Field { field, message } => value_error(format!("{field}={message}")),
         S::Threads(e) => threads_error(e),
+        S::Memory(e) => memory_error(e),
         S::Exists(dir) => {
             value_error(format!("{dir} already holds a sweep (manifest.json): continue it with resume=True, or choose another out"))
         }

@@ -42,6 +42,18 @@ CHILD = textwrap.dedent(
         env.reset(seed=0)
         env.render([0, 1])
         out["limited"] = limited(512, lambda: env.render(np.zeros(800, dtype=int)))
+    elif case == "state":
+        # 2**18 envs: 5 MiB of lanes, about 100 MB of state as text.
+        env = cqlarm.ArmVectorEnv(2**18, threads=1)
+        env.reset(seed=0)
+        out["limited"] = limited(32, lambda: env.get_state())
+        out["fits"] = {"error": None} if len(env.get_state()) > 32 << 20 else {"error": "the state is smaller than the limit"}
+    elif case == "sweep":
+        # 2,000 learners of 8 MB tables: 16 GB, asked for before any file is written.
+        import os, tempfile
+        out_dir = os.path.join(tempfile.mkdtemp(), "big")
+        out["limited"] = limited(512, lambda: cqlarm.sweep(out=out_dir, seeds=2000, progress=False))
+        out["written"] = os.path.exists(out_dir)
     elif case == "act":
         learner = cqlarm.Learner.load(run)
         envs = cqlarm.ArmVectorEnv(1, task="C1", experiment=learner.experiment, threads=1)
@@ -74,6 +86,10 @@ def child(case: str, run: str = "") -> dict:
         ("envs", r"cannot allocate \d+\.\d GiB \(\d+ bytes\) for (16777216 envs|the output arrays of 16777216 envs)"),
         # 800 frames of 2048 × 2048 × 3 bytes: 9.4 GiB.
         ("render", r"cannot allocate 9\.4 GiB \(10066329600 bytes\) for 800 frames of 2048 × 2048 pixels"),
+        # get_state of 2**18 envs under 32 MiB more than the child holds: its JSON does not fit.
+        ("state", r"cannot allocate \d+\.\d MiB \(\d+ bytes\) for the state of 262144 envs"),
+        # A quick sweep of 2,000 learners: 14.8 GiB of tables.
+        ("sweep", r"cannot allocate 14\.8 GiB \(15927168000 bytes\) for the tables of 2000 learners"),
     ],
 )
 def test_a_request_beyond_the_memory_raises_memory_error(case, message):
@@ -81,6 +97,7 @@ def test_a_request_beyond_the_memory_raises_memory_error(case, message):
     assert out["limited"]["error"] == "MemoryError", out
     assert "\n" not in out["limited"]["message"]
     assert re.fullmatch(message, out["limited"]["message"]), out["limited"]["message"]
+    assert out.get("written") is not True, "the sweep wrote its directory before it asked for the memory"
     assert out["after"] == "ok"
 
 

@@ -53,33 +53,47 @@ pub struct LaneState {
 impl VecEnv {
     /// The environment's full state (see [`EnvState`]).
     pub fn snapshot(&self) -> EnvState {
-        let lanes = (0..self.len)
-            .map(|i| {
-                let lane = self.lane(i);
-                let (fixed_task, cumulative_weights) = match &lane.choice {
-                    TaskChoice::Fixed(t) => (Some(*t), Vec::new()),
-                    TaskChoice::Sampled(c) => (None, c.to_vec()),
-                };
-                LaneState {
-                    state_bits: self.state(i).map(f32::to_bits),
-                    task: lane.trial.task,
-                    augm: lane.trial.augm,
-                    steps: lane.trial.steps,
-                    fixed_task,
-                    cumulative_weights,
-                    rng: lane.rng.clone(),
-                    status: lane.status,
-                    trials: lane.trials,
-                }
-            })
-            .collect();
-        EnvState {
+        self.try_snapshot().unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The full state as the JSON bytes `set_state` reads, or [`OutOfMemory`] where the
+    /// state or its text does not fit (the Python face's `MemoryError`).
+    pub fn state_json(&self) -> Result<Vec<u8>, OutOfMemory> {
+        crate::memory::json(&format!("the state of {} envs", self.len), &self.try_snapshot()?)
+    }
+
+    /// [`VecEnv::snapshot`], its lanes reserved fallibly.
+    pub fn try_snapshot(&self) -> Result<EnvState, OutOfMemory> {
+        let mut lanes = Vec::new();
+        lanes.try_reserve_exact(self.len).map_err(|_| OutOfMemory {
+            what: format!("the state of {} envs", self.len),
+            bytes: self.len as u128 * size_of::<LaneState>() as u128,
+        })?;
+        lanes.extend((0..self.len).map(|i| {
+            let lane = self.lane(i);
+            let (fixed_task, cumulative_weights) = match &lane.choice {
+                TaskChoice::Fixed(t) => (Some(*t), Vec::new()),
+                TaskChoice::Sampled(c) => (None, c.to_vec()),
+            };
+            LaneState {
+                state_bits: self.state(i).map(f32::to_bits),
+                task: lane.trial.task,
+                augm: lane.trial.augm,
+                steps: lane.trial.steps,
+                fixed_task,
+                cumulative_weights,
+                rng: lane.rng.clone(),
+                status: lane.status,
+                trials: lane.trials,
+            }
+        }));
+        Ok(EnvState {
             format: STATE_FORMAT,
             version: env!("CARGO_PKG_VERSION").to_string(),
             rules: self.rules(),
             autoreset: self.rules.autoreset,
             lanes,
-        }
+        })
     }
 
     /// What of the experiment the lanes run, as a state records it: the arm, the world, the

@@ -50,6 +50,8 @@ pub enum SweepError {
     Field { field: &'static str, message: String },
     #[error(transparent)]
     Threads(#[from] crate::threads::ThreadsError),
+    #[error(transparent)]
+    Memory(#[from] crate::memory::OutOfMemory),
     #[error("{0} already holds a sweep (manifest.json): resume it, or write to another directory")]
     Exists(String),
     #[error("{0} holds a sweep of a different configuration ({1}); nothing was changed")]

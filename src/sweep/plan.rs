@@ -325,7 +325,7 @@ impl Plan {
         for e in &self.experiments {
             lines.push(format!("  {} (preset {}): {}", e.variant, e.preset, show(e.differences(base))));
         }
-        let bytes: usize = self.learners.iter().map(|l| Plan::learner_bytes(self.experiment(&l.variant))).sum();
+        let bytes = self.tables_bytes();
         lines.push(format!(
             "memory: {:.1} MB of learner tables ({:.1} MB per 3-module learner)",
             bytes as f64 / 1e6,
@@ -349,6 +349,11 @@ impl Plan {
 
 /// Agent steps per second of this plan's engine on this machine now: a short probe.
 impl Plan {
+    /// The bytes of this shard's learner tables, together.
+    pub fn tables_bytes(&self) -> usize {
+        self.learners.iter().map(|l| Plan::learner_bytes(self.experiment(&l.variant))).sum()
+    }
+
     /// What `sweep --dry-run` prints: [`Plan::describe`] at the rate measured on this
     /// machine ([`probe_rate`]) and on rayon's pool, each variant against `request`'s
     /// baseline (the scale's plain baseline for a plan read from a job file).

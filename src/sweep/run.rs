@@ -168,6 +168,9 @@ pub fn run(
     progress: impl FnMut(&Progress) + Send,
 ) -> Result<Finish, SweepError> {
     let mut evaluator = Evaluator::new(backend)?;
+    // The learners' tables are allocated one by one below: a limit they would meet is an
+    // error now, before any file is touched.
+    crate::memory::probe(&format!("the tables of {} learners", plan.learners.len()), plan.tables_bytes() as u128)?;
     // A resume takes the lock before it reads anything, so that a live holder is named.
     let early = if resume && out.is_dir() { Some(lock::acquire(out)?) } else { None };
     let top = open_sweep(plan, out, resume)?;

@@ -148,3 +148,28 @@ fn simulate_refuses_a_state_beyond_f32() {
         assert!(line.contains("initial[1]") && line.contains("f32"), "{line}");
     }
 }
+
+/// Property: a sweep whose learner tables cannot be had under the process's address-space
+/// limit is refused in one line naming their size, before it writes anything (it aborted,
+/// `memory allocation of … failed`, part-way through building the learners).
+#[test]
+fn a_sweep_beyond_the_memory_is_refused_before_it_writes() {
+    use std::os::unix::process::CommandExt;
+    let dir = scratch("found", "memory");
+    let out = dir.join("big");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_cqlarm"));
+    command.args(["sweep", "--seeds", "2000", "--scale", "quick", "--quiet", "--out", out.to_str().unwrap()]);
+    // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
+    unsafe {
+        command.pre_exec(|| {
+            let limit = libc::rlimit { rlim_cur: 3 << 30, rlim_max: 3 << 30 };
+            match libc::setrlimit(libc::RLIMIT_AS, &limit) {
+                0 => Ok(()),
+                _ => Err(std::io::Error::last_os_error()),
+            }
+        });
+    }
+    let e = one_line_failure(&command.output().expect("cqlarm runs"));
+    assert!(e.contains("cannot allocate 14.8 GiB (15927168000 bytes) for the tables of 2000 learners"), "{e}");
+    assert!(!out.exists(), "nothing is written");
+}
