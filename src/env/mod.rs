@@ -1,8 +1,8 @@
 //! The arm and its tasks as a batched environment for learners outside cqlarm (SPEC §10): what
 //! the Python face (`python/`, `cqlarm.vector.ArmVectorEnv`) steps. It adds no rule of its own:
 //! the commands, the kernel, the step's end, payoff and bits are [`TrialRules`]' and
-//! [`LaneKernel`]'s, the start states [`sampler::start_state`]'s and the sensing
-//! [`observe`]'s, the code that training runs.
+//! [`LaneKernel`]'s, the start states [`crate::arm::sampler::start_state`]'s and the sensing
+//! [`crate::engine::observe`]'s, the code that training runs.
 //!
 //! What it adds is what an outside learner needs: the observation as one f32 row
 //! ([`OBS`] values: the sensed state, the task one-hot over [`task_list`], the bits), an
