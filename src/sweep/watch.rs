@@ -35,13 +35,17 @@ pub fn watched(
     // Before the first cycle ends a resumed sweep's earlier cycles are not counted yet.
     let latest = Mutex::new(Progress { learner_cycles_done: 0, learner_cycles: total, cycles_ended: 0, agent_steps: 0, seconds: 0.0 });
     let now = |latest: &Mutex<Progress>| *latest.lock().expect("a report never panics holding it");
+    let caller = std::thread::current();
     let finish = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
             let go = || run(plan, out, resume, backend, stop, |p| *latest.lock().expect("a poll never panics holding it") = *p);
-            match &pool {
+            let finish = match &pool {
                 Some(pool) => pool.install(go),
                 None => go(),
-            }
+            };
+            // The caller's wait ends now, not at its next poll.
+            caller.unpark();
+            finish
         });
         while !worker.is_finished() {
             std::thread::park_timeout(POLL);
