@@ -203,13 +203,25 @@ fn last_event(t: &SeedTable, prefix: &str, keep: impl Fn(&str) -> bool, offset: 
 
 const PAPER3: [&str; 3] = ["C1", "C2", "C3"];
 
-/// The claims table over the report's per-seed tables.
+/// The claims table over the report's per-seed tables: one function per row, in the
+/// table's order.
 pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
-    let mut out = Vec::new();
     let base = find(tables, "baseline");
-    let share = |k: usize, n: usize| k as f64 / n.max(1) as f64;
+    let mut out = vec![claim_1(base), claim_2(base)];
+    out.extend(claim_3(base));
+    out.extend([claim_4(tables), claim_5(tables), claim_6(tables, base)]);
+    out.extend(claims_7_to_9(tables, base));
+    out.push(claim_10(base));
+    out
+}
 
-    // 1. Gating divergence of the elemental tasks (§7, Figure 5).
+/// The share `k` of `n` (0 of none).
+fn share(k: usize, n: usize) -> f64 {
+    k as f64 / n.max(1) as f64
+}
+
+/// 1. Gating divergence of the elemental tasks (§7, Figure 5).
+fn claim_1(base: Option<&SeedTable>) -> Claim {
     let mut c = Claim::new(
         "1",
         "elemental gating diverges at cycles 50–75",
@@ -217,7 +229,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "per seed, the last of T1–T3 to diverge (one module ahead by ≥ 1 in s to the end); reproduced if ≥ 90 % of seeds \
             diverge and the median lies in the window 50–75 (scaled to phase 1)",
     );
-    out.push(match base {
+    match base {
         None => c.not_run("baseline"),
         Some(b) => {
             let scale = b.cycles_elemental as f64 / 200.0;
@@ -233,9 +245,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             c.value(&b.variant, "diverged_share", share(k, v.len()));
             c
         }
-    });
+    }
+}
 
-    // 2. Decomposition within ~25 cycles of the composites' introduction (§7).
+/// 2. Decomposition within ~25 cycles of the composites' introduction (§7).
+fn claim_2(base: Option<&SeedTable>) -> Claim {
     let mut c = Claim::new(
         "2",
         "composites' gating diverges within cycles 200–225",
@@ -245,7 +259,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             diverged (one module ahead by ≥ 1 to the end); reproduced if ≥ 90 % of seeds decompose all and the median lies in \
             the window 0–25 cycles into phase 2, i.e. cycles 200–225 (scaled to phase 2)",
     );
-    out.push(match base {
+    match base {
         None => c.not_run("baseline"),
         Some(b) => {
             let e = b.cycles_elemental as f64;
@@ -268,9 +282,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             c.value(&b.variant, "decomposed_share", share(k, v.len()));
             c
         }
-    });
+    }
+}
 
-    // 3 and 3b. Successes halve when the composites appear, then recover (§7, Figure 4).
+/// 3 and 3b. Successes halve when the composites appear, then recover (§7, Figure 4).
+fn claim_3(base: Option<&SeedTable>) -> Vec<Claim> {
     let mut c = Claim::new(
         "3",
         "successes halve, then recover by cycle 225",
@@ -289,10 +305,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             never recovers counts as later than any); reproduced if in the band 15–35 cycles (scaled), not reproduced otherwise",
     );
     match base {
-        None => {
-            out.push(c.not_run("baseline"));
-            out.push(c3b.not_run("baseline"));
-        }
+        None => vec![c.not_run("baseline"), c3b.not_run("baseline")],
         Some(b) => {
             let e = b.cycles_elemental as f64;
             let scale = b.cycles_composite as f64 / 100.0;
@@ -315,18 +328,19 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             c.verdict = Verdict::of(halved && recovered, halved || recovered);
             c.value(&b.variant, "drop_ratio_median", ratio);
             c.value(&b.variant, "recovered_share", share(within, rec.len()));
-            out.push(c);
 
             let m = stats::median(&rec.iter().map(|&r| if r.is_finite() { r } else { f64::INFINITY }).collect::<Vec<_>>());
             c3b.measured = format!("recovery {}; {}", median_text(&rec, " cycles", &["claim3r"]), window_text(m, band));
             c3b.headline = format!("{} cycles, against the paper's ≈ 25", median_short(&rec, &["claim3r"]));
             c3b.verdict = Verdict::of((band.0..=band.1).contains(&m), false);
             c3b.value(&b.variant, "recovery_median", m);
-            out.push(c3b);
+            vec![c, c3b]
         }
     }
+}
 
-    // 4. Six modules: only three used (§7, 1).
+/// 4. Six modules: only three used (§7, 1).
+fn claim_4(tables: &[SeedTable]) -> Claim {
     let mut c = Claim::new(
         "4",
         "six modules: the gating uses three",
@@ -334,7 +348,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "per seed, the distinct modules that lead any (task, augm) row of the gating at the last cycle, with the elemental \
             tasks on distinct modules; reproduced if exactly 3 on ≥ 90 % of seeds",
     );
-    out.push(match find(tables, "six-modules") {
+    match find(tables, "six-modules") {
         None => c.not_run("six-modules"),
         Some(t) => {
             let used = t.get("modules_used");
@@ -347,9 +361,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             c.value(&t.variant, "three_share", share(three, n));
             c
         }
-    });
+    }
+}
 
-    // 5. Twelve composites within 100 cycles (§7, 2).
+/// 5. Twelve composites within 100 cycles (§7, 2).
+fn claim_5(tables: &[SeedTable]) -> Claim {
     let mut c = Claim::new(
         "5",
         "all twelve composites decomposed within 100 cycles",
@@ -357,7 +373,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "per seed, whether all twelve are decomposed by the end of phase 2 (100 cycles at the paper's scale); reproduced on ≥ \
             90 % of seeds",
     );
-    out.push(match find(tables, "twelve-composites") {
+    match find(tables, "twelve-composites") {
         None => c.not_run("twelve-composites"),
         Some(t) => {
             let e = t.cycles_elemental as f64;
@@ -374,9 +390,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             c.value(&t.variant, "all_decomposed_share", share(k, v.len()));
             c
         }
-    });
+    }
+}
 
-    // 6. Sensor noise: fewer successes, decomposition intact (§7, 3).
+/// 6. Sensor noise: fewer successes, decomposition intact (§7, 3).
+fn claim_6(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
     let mut c = Claim::new(
         "6",
         "sensor noise: fewer successes, decomposition kept",
@@ -384,7 +402,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "the success rate at the end of phase 1 and at the last cycle against the baseline (Mann–Whitney, two-sided, p < 0.05, \
             lower), and C1–C3 decomposed on ≥ 90 % of seeds; reproduced if both parts hold, partly if one",
     );
-    out.push(match (base, find(tables, "noise")) {
+    match (base, find(tables, "noise")) {
         (Some(b), Some(t)) => {
             let (e, end) = (b.cycles_elemental, b.cycles_elemental + b.cycles_composite);
             let at = |t: &SeedTable, k: u32| finite(&t.get(&format!("success_at_{k}")));
@@ -428,9 +446,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         }
         (None, _) => c.not_run("baseline"),
         _ => c.not_run("noise"),
-    });
+    }
+}
 
-    // 7–9. The paper's own comparisons: all tasks from the start, Singh's rules (in the
+/// 7–9. The paper's own comparisons: all tasks from the start, Singh's rules (in the
+fn claims_7_to_9(tables: &[SeedTable], base: Option<&SeedTable>) -> Vec<Claim> {
     // paper's schedule and in Singh's setting), monolithic.
     let greedy_rule = "greedy success on C1–C3 (mean per seed) against the baseline: reproduced if lower with Mann–Whitney p < \
         0.05 and a median gap ≥ 0.2, partly if lower with p < 0.05 only";
@@ -485,6 +505,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         .collect();
     let holm = stats::holm(&fisher.iter().map(|f| f.4).collect::<Vec<_>>());
     let mut fisher_at = 0;
+    let mut out = Vec::new();
     for (id, preset, short, paper, rule) in comparisons {
         let mut c = Claim::new(id, short, paper, rule);
         let by_share = rule == solve_rule;
@@ -556,8 +577,11 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             _ => c.not_run(preset),
         });
     }
+    out
+}
 
-    // 10. Figure 4's phase 1: successes rise through it (§7, Fig. 4).
+/// 10. Figure 4's phase 1: successes rise through it (§7, Fig. 4).
+fn claim_10(base: Option<&SeedTable>) -> Claim {
     let mut c = Claim::new(
         "10",
         "Fig. 4: successes rise through phase 1",
@@ -565,7 +589,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
         "the median across seeds of the success rate of every phase-1 cycle, and its deepest fall below its running peak; \
             reproduced if that fall is ≤ 10 % of the curve's maximum, partly if ≤ 20 %",
     );
-    out.push(match base {
+    match base {
         None => c.not_run("baseline"),
         Some(b) => {
             let (dip, at) = deepest_dip(&b.median_phase1());
@@ -580,8 +604,7 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
             c.value(&b.variant, "phase1_dip", dip);
             c
         }
-    });
-    out
+    }
 }
 
 /// `claims.csv`'s text: `claim,verdict,variant,measure,value`, every row's numbers (empty
