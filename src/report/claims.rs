@@ -24,11 +24,24 @@
 //!   "facilitate more robust learning") as a claim about how reliably the composites are
 //!   learnt: a seed *solves* C1–C3 when it decomposes them and their mean greedy success is
 //!   at least [`SOLVED`]; Singh's rules solve them on a share of seeds at least [`SHARE_GAP`]
-//!   below the baseline's, by Fisher's exact test (Holm across claims 8 and 8b). This counts
-//!   both ways of failing (no decomposition, or one that performs badly); greedy success is
-//!   bimodal across seeds, so its Mann–Whitney test stays in the row as a second statistic
-//!   only. Claim 8b is the same rule in Singh's own setting (`singh-all-tasks`: every task
-//!   from the start).
+//!   below the baseline's, by Fisher's exact test. This counts both ways of failing (no
+//!   decomposition, or one that performs badly); greedy success is bimodal across seeds, so
+//!   its Mann–Whitney test stays in the row as a second statistic only;
+//! - claim 9 (a monolithic architecture "is not feasible") per composite: for each of C1,
+//!   C2, C3 the share of seeds with greedy success ≥ [`SOLVED`] on it against the
+//!   baseline's; reproduced if lower (by [`SHARE_GAP`], Fisher) on all three, partly on one
+//!   or two, and the cell names where it holds;
+//! - row 8b is a *finding*, not a claim: Singh's rules in his own setting
+//!   (`singh-all-tasks`: every task from the start), which §6.3 implies but does not state,
+//!   beside the baseline and beside the paper's rules in that setting (`all-tasks`). Its
+//!   verdict cell says in words what the two Fisher tests show; it is never counted among
+//!   the reproduced claims.
+//!
+//! The six Fisher tests (claim 8's, claim 9's three, 8b's two) are Holm-adjusted together.
+//! Every row shows its margin: how many seeds could change, each to the outcome that moves
+//! the row's measure most (an extreme, or into the rule's window), before its verdict
+//! changes. These rules are pre-registered (`experiments/records/PREREGISTRATION.md`
+//! quotes each row's rule text, and a test holds the two equal).
 //!
 //! Each row also gives its numbers as data (`claims.csv`: claim, verdict, variant, measure,
 //! value).
@@ -79,6 +92,9 @@ pub enum Verdict {
     /// Too few seeds for the test to reach p < 0.05 at all.
     Inconclusive,
     NotRun,
+    /// A row that states a finding, not a claim of the paper: never counted among them; its
+    /// cell is the row's words ([`Claim::verdict_cell`]).
+    Finding,
 }
 
 impl Verdict {
@@ -89,6 +105,7 @@ impl Verdict {
             Verdict::Not => "not reproduced",
             Verdict::Inconclusive => "inconclusive (too few seeds)",
             Verdict::NotRun => "not run",
+            Verdict::Finding => "finding",
         }
     }
 
@@ -106,7 +123,7 @@ impl Verdict {
 /// One row of the claims table.
 #[derive(Clone, Debug)]
 pub struct Claim {
-    /// The row's number in the table (`3b` and `8b` are rows the paper's text adds).
+    /// The row's number in the table (`3b` is a row the paper's text adds, `8b` a finding beside the claims).
     pub id: &'static str,
     /// The claim in a few words (the short table).
     pub short: &'static str,
@@ -120,6 +137,8 @@ pub struct Claim {
     pub rule: String,
     /// The row's numbers: (variant, measure, value).
     pub values: Vec<(String, String, f64)>,
+    /// A finding's verdict in words (empty for a claim).
+    pub finding: String,
 }
 
 impl Claim {
@@ -133,6 +152,15 @@ impl Claim {
             verdict: Verdict::NotRun,
             rule: rule.into(),
             values: Vec::new(),
+            finding: String::new(),
+        }
+    }
+
+    /// The verdict as the tables print it: a claim's verdict, or a finding's words.
+    pub fn verdict_cell(&self) -> String {
+        match self.verdict {
+            Verdict::Finding => format!("finding: {}", self.finding),
+            v => v.text().to_string(),
         }
     }
 
@@ -215,6 +243,82 @@ pub fn claims(tables: &[SeedTable]) -> Vec<Claim> {
     out
 }
 
+/// A per-seed measure a row's verdict reads, the most extreme outcomes a seed could have
+/// either way (NaN, where it is one of them, is "never": later than any cycle), and for a
+/// rule with a window, a value inside it (a seed moved into a window can change a verdict
+/// that no extreme changes).
+struct Measure {
+    values: Vec<f64>,
+    low: f64,
+    high: f64,
+    inside: Option<f64>,
+}
+
+impl Measure {
+    fn new(values: Vec<f64>, low: f64, high: f64) -> Measure {
+        Measure { values, low, high, inside: None }
+    }
+
+    /// The measure of a rule with the window `window`.
+    fn window(self, window: (f64, f64)) -> Measure {
+        Measure { inside: Some(0.5 * (window.0 + window.1)), ..self }
+    }
+
+    /// Per-seed booleans as a measure of 0s and 1s.
+    fn flags(flags: &[bool]) -> Measure {
+        Measure::new(flags.iter().map(|&f| f as u8 as f64).collect(), 0.0, 1.0)
+    }
+
+    /// The values with `j` seeds moved to `to`: `up`, the lowest `j`; down, the highest `j`
+    /// (a NaN counting highest).
+    fn moved(&self, j: usize, up: bool, to: f64) -> Vec<f64> {
+        let key = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+        let mut order: Vec<usize> = (0..self.values.len()).collect();
+        order.sort_by(|&a, &b| key(self.values[a]).total_cmp(&key(self.values[b])));
+        if !up {
+            order.reverse();
+        }
+        let mut v = self.values.clone();
+        for &i in order.iter().take(j) {
+            v[i] = to;
+        }
+        v
+    }
+}
+
+/// The row's margin: how many seeds could change (one measure at a time, each seed to the
+/// extreme that moves the measure most, or into its window) before `judge` says other than it says of the
+/// measures as they are. `None` when no change of every seed of a measure would.
+fn seeds_to_spare<T: PartialEq>(measures: &[Measure], judge: impl Fn(&[Vec<f64>]) -> T) -> Option<usize> {
+    let now: Vec<Vec<f64>> = measures.iter().map(|m| m.values.clone()).collect();
+    let verdict = judge(&now);
+    let most = measures.iter().map(|m| m.values.len()).max().unwrap_or(0);
+    (1..=most)
+        .find(|&j| {
+            measures.iter().enumerate().any(|(k, m)| {
+                j <= m.values.len()
+                    && [(true, m.high), (false, m.low)].into_iter().chain(m.inside.into_iter().flat_map(|v| [(true, v), (false, v)])).any(
+                        |(up, to)| {
+                            let mut changed = now.clone();
+                            changed[k] = m.moved(j, up, to);
+                            judge(&changed) != verdict
+                        },
+                    )
+            })
+        })
+        .map(|j| j - 1)
+}
+
+/// The margin as a table cell says it, and records it in the row's numbers.
+fn margin_text(c: &mut Claim, variant: &str, spare: Option<usize>) -> String {
+    c.value(variant, "seeds_to_spare", spare.map_or(f64::NAN, |s| s as f64));
+    match spare {
+        Some(1) => "1 seed to spare".to_string(),
+        Some(s) => format!("{s} seeds to spare"),
+        None => "no change of seeds changes it".to_string(),
+    }
+}
+
 /// The share `k` of `n` (0 of none).
 fn share(k: usize, n: usize) -> f64 {
     k as f64 / n.max(1) as f64
@@ -235,12 +339,17 @@ fn claim_1(base: Option<&SeedTable>) -> Claim {
             let scale = b.cycles_elemental as f64 / 200.0;
             let window = (50.0 * scale, 75.0 * scale);
             let v = last_event(b, "divergence_", |rest| !rest.contains('/'), 0.0);
+            let judge = |m: &[Vec<f64>]| {
+                let (k, median) = (finite(&m[0]).len(), stats::median(&finite(&m[0])));
+                Verdict::of(k as f64 >= 0.9 * m[0].len() as f64 && (window.0..=window.1).contains(&median), k * 2 >= m[0].len())
+            };
             let k = finite(&v).len();
             let m = stats::median(&finite(&v));
-            c.measured = format!("{}; diverged on {}; {}", median_text(&v, "", &["claim1"]), fraction(k, v.len()), window_text(m, window));
-            c.headline = format!("cycle {} on {k}/{} seeds", median_short(&v, &["claim1"]), v.len());
-            let most = k as f64 >= 0.9 * v.len() as f64;
-            c.verdict = Verdict::of(most && (window.0..=window.1).contains(&m), k * 2 >= v.len());
+            c.verdict = judge(std::slice::from_ref(&v));
+            let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&[Measure::new(v.clone(), 0.0, f64::NAN).window(window)], judge));
+            c.measured =
+                format!("{}; diverged on {}; {}; {spare}", median_text(&v, "", &["claim1"]), fraction(k, v.len()), window_text(m, window));
+            c.headline = format!("cycle {} on {k}/{} seeds; {spare}", median_short(&v, &["claim1"]), v.len());
             c.value(&b.variant, "divergence_median", m);
             c.value(&b.variant, "diverged_share", share(k, v.len()));
             c
@@ -270,14 +379,22 @@ fn claim_2(base: Option<&SeedTable>) -> Claim {
             let v: Vec<f64> = stages.iter().zip(&decomposed).map(|(&s, &d)| if d { s } else { f64::NAN }).collect();
             let k = decomposed.iter().filter(|&&d| d).count();
             let m = stats::median(&finite(&v));
+            // A seed that decomposes has every stage's divergence (the measure is NaN exactly
+            // where it does not).
+            let judge = |m: &[Vec<f64>]| {
+                let (k, median) = (finite(&m[0]).len(), stats::median(&finite(&m[0])));
+                Verdict::of(k as f64 >= 0.9 * m[0].len() as f64 && median <= limit, k * 2 >= m[0].len())
+            };
+            c.verdict = Verdict::of(k as f64 >= 0.9 * v.len() as f64 && m <= limit, k * 2 >= v.len());
+            let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&[Measure::new(v.clone(), 0.0, f64::NAN)], judge));
             c.measured = format!(
-                "every stage's gating diverged {} after the start of phase 2; C1–C3 decomposed on {}; {}",
+                "every stage's gating diverged {} after the start of phase 2; C1–C3 decomposed on {}; {}; {spare}",
                 median_text(&v, " cycles", &["claim2"]),
                 fraction(k, v.len()),
                 window_text(m, (0.0, limit))
             );
-            c.headline = format!("every stage {} cycles into phase 2; C1–C3 decomposed on {k}/{}", median_short(&v, &["claim2"]), v.len());
-            c.verdict = Verdict::of(k as f64 >= 0.9 * v.len() as f64 && m <= limit, k * 2 >= v.len());
+            c.headline =
+                format!("every stage {} cycles into phase 2; C1–C3 decomposed on {k}/{}; {spare}", median_short(&v, &["claim2"]), v.len());
             c.value(&b.variant, "stage_divergence_median", m);
             c.value(&b.variant, "decomposed_share", share(k, v.len()));
             c
@@ -315,24 +432,33 @@ fn claim_3(base: Option<&SeedTable>) -> Vec<Claim> {
             let rec: Vec<f64> = b.get("recovery").iter().map(|&r| r - e).collect();
             let within = rec.iter().filter(|&&r| r <= limit).count();
             let r = estimate(&drop, cell_seed(&["claim3"]));
+            let judge = |m: &[Vec<f64>]| {
+                let halved = (0.4..=0.6).contains(&stats::median(&finite(&m[0])));
+                let recovered = m[1].iter().filter(|&&r| r <= limit).count() as f64 >= 0.9 * m[1].len() as f64;
+                Verdict::of(halved && recovered, halved || recovered)
+            };
+            let measures = [Measure::new(drop.clone(), 0.0, 1.0).window((0.4, 0.6)), Measure::new(rec.clone(), 0.0, f64::NAN)];
+            c.verdict = judge(&[drop.clone(), rec.clone()]);
+            let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&measures, judge));
             c.measured = format!(
-                "ratio median {:.2} [{:.2}, {:.2}]; recovered within {limit:.0} cycles of phase 2 on {}",
+                "ratio median {:.2} [{:.2}, {:.2}]; recovered within {limit:.0} cycles of phase 2 on {}; {spare}",
                 r.median,
                 r.ci_median.lo,
                 r.ci_median.hi,
                 fraction(within, rec.len())
             );
-            c.headline = format!("ratio {:.2}; recovered by cycle {:.0} on {within}/{}", r.median, e + limit, rec.len());
-            let halved = (0.4..=0.6).contains(&ratio);
-            let recovered = within as f64 >= 0.9 * rec.len() as f64;
-            c.verdict = Verdict::of(halved && recovered, halved || recovered);
+            c.headline = format!("ratio {:.2}; recovered by cycle {:.0} on {within}/{}; {spare}", r.median, e + limit, rec.len());
             c.value(&b.variant, "drop_ratio_median", ratio);
             c.value(&b.variant, "recovered_share", share(within, rec.len()));
 
-            let m = stats::median(&rec.iter().map(|&r| if r.is_finite() { r } else { f64::INFINITY }).collect::<Vec<_>>());
-            c3b.measured = format!("recovery {}; {}", median_text(&rec, " cycles", &["claim3r"]), window_text(m, band));
-            c3b.headline = format!("{} cycles, against the paper's ≈ 25", median_short(&rec, &["claim3r"]));
+            let never_last =
+                |v: &[f64]| stats::median(&v.iter().map(|&r| if r.is_finite() { r } else { f64::INFINITY }).collect::<Vec<_>>());
+            let m = never_last(&rec);
+            let judge = |m: &[Vec<f64>]| Verdict::of((band.0..=band.1).contains(&never_last(&m[0])), false);
             c3b.verdict = Verdict::of((band.0..=band.1).contains(&m), false);
+            let spare = margin_text(&mut c3b, &b.variant, seeds_to_spare(&[Measure::new(rec.clone(), 0.0, f64::NAN).window(band)], judge));
+            c3b.measured = format!("recovery {}; {}; {spare}", median_text(&rec, " cycles", &["claim3r"]), window_text(m, band));
+            c3b.headline = format!("{} cycles, against the paper's ≈ 25; {spare}", median_short(&rec, &["claim3r"]));
             c3b.value(&b.variant, "recovery_median", m);
             vec![c, c3b]
         }
@@ -355,9 +481,15 @@ fn claim_4(tables: &[SeedTable]) -> Claim {
             let n = t.seeds.len();
             let three = used.iter().filter(|&&m| m == 3.0).count();
             let dist: Vec<String> = (1..=6).map(|m| format!("{m}: {}", used.iter().filter(|&&u| u == m as f64).count())).collect();
-            c.measured = format!("exactly three used on {}; seeds by modules used {}", fraction(three, n), dist.join(", "));
-            c.headline = format!("{three}/{n}");
-            c.verdict = Verdict::of(three as f64 >= 0.9 * n as f64, three * 2 >= n);
+            let judge = |m: &[Vec<f64>]| {
+                let k = m[0].iter().filter(|&&x| x == 1.0).count();
+                Verdict::of(k as f64 >= 0.9 * m[0].len() as f64, k * 2 >= m[0].len())
+            };
+            let flags = Measure::flags(&used.iter().map(|&m| m == 3.0).collect::<Vec<_>>());
+            c.verdict = judge(std::slice::from_ref(&flags.values));
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&[flags], judge));
+            c.measured = format!("exactly three used on {}; seeds by modules used {}; {spare}", fraction(three, n), dist.join(", "));
+            c.headline = format!("{three}/{n}; {spare}");
             c.value(&t.variant, "three_share", share(three, n));
             c
         }
@@ -380,13 +512,19 @@ fn claim_5(tables: &[SeedTable]) -> Claim {
             let limit = 100.0 * t.cycles_composite as f64 / 100.0;
             let v = last_event(t, "decomposed_at_", |_| true, e);
             let k = v.iter().filter(|&&x| x <= limit).count();
+            let judge = |m: &[Vec<f64>]| {
+                let k = m[0].iter().filter(|&&x| x == 1.0).count();
+                Verdict::of(k as f64 >= 0.9 * m[0].len() as f64, k * 2 >= m[0].len())
+            };
+            let flags = Measure::flags(&v.iter().map(|&x| x <= limit).collect::<Vec<_>>());
+            c.verdict = judge(std::slice::from_ref(&flags.values));
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&[flags], judge));
             c.measured = format!(
-                "all twelve on {}; the last of them {}",
+                "all twelve on {}; the last of them {}; {spare}",
                 fraction(k, v.len()),
                 median_text(&v, " cycles after phase 2 began", &["claim5"])
             );
-            c.headline = format!("{k}/{}", v.len());
-            c.verdict = Verdict::of(k as f64 >= 0.9 * v.len() as f64, k * 2 >= v.len());
+            c.headline = format!("{k}/{}; {spare}", v.len());
             c.value(&t.variant, "all_decomposed_share", share(k, v.len()));
             c
         }
@@ -413,9 +551,26 @@ fn claim_6(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
             let fell = t1.p < 0.05 && stats::median(&n1) < stats::median(&b1) && t2.p < 0.05 && stats::median(&n2) < stats::median(&b2);
             let d = t.all_decomposed();
             let k = d.iter().filter(|&&x| x == 1.0).count();
+            let judge = |m: &[Vec<f64>]| {
+                let lower = |a: &[f64], b: &[f64]| stats::mann_whitney(a, b).p < 0.05 && stats::median(a) < stats::median(b);
+                let fell = lower(&m[0], &m[1]) && lower(&m[2], &m[3]);
+                let intact = m[4].iter().filter(|&&x| x == 1.0).count() as f64 >= 0.9 * m[4].len() as f64;
+                if smallest_p(m[0].len(), m[1].len()) >= 0.05 && !fell {
+                    Verdict::Inconclusive
+                } else {
+                    Verdict::of(fell && intact, fell || intact)
+                }
+            };
+            let rates = |v: &[f64]| Measure::new(v.to_vec(), 0.0, 1.0);
+            let measures = [rates(&n1), rates(&b1), rates(&n2), rates(&b2), Measure::new(d.clone(), 0.0, 1.0)];
+            debug_assert!(
+                fell == (t1.p < 0.05 && t2.p < 0.05 && stats::median(&n1) < stats::median(&b1) && stats::median(&n2) < stats::median(&b2))
+            );
+            c.verdict = judge(&measures.iter().map(|m| m.values.clone()).collect::<Vec<_>>());
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&measures, judge));
             c.measured = format!(
                 "success rate at cycle {e}: {:.3} vs {:.3} (medians, noise vs baseline; MWU p = {:.2e}, rank-biserial {:.2}); \
-                    at cycle {end}: {:.3} vs {:.3} (p = {:.2e}); all decomposed on {}",
+                    at cycle {end}: {:.3} vs {:.3} (p = {:.2e}); all decomposed on {}; {spare}",
                 stats::median(&n1),
                 stats::median(&b1),
                 t1.p,
@@ -426,18 +581,12 @@ fn claim_6(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
                 fraction(k, d.len())
             );
             c.headline = format!(
-                "{:.2} vs {:.2} at cycle {end} (MWU p = {}); {k}/{} decomposed",
+                "{:.2} vs {:.2} at cycle {end} (MWU p = {}); {k}/{} decomposed; {spare}",
                 stats::median(&n2),
                 stats::median(&b2),
                 p_short(t2.p),
                 d.len()
             );
-            let intact = k as f64 >= 0.9 * d.len() as f64;
-            c.verdict = if smallest_p(n1.len(), b1.len()) >= 0.05 && !fell {
-                Verdict::Inconclusive
-            } else {
-                Verdict::of(fell && intact, fell || intact)
-            };
             c.value(&t.variant, &format!("success_at_{end}_median"), stats::median(&n2));
             c.value(&b.variant, &format!("success_at_{end}_median"), stats::median(&b2));
             c.value(&t.variant, "mwu_p", t2.p);
@@ -449,135 +598,388 @@ fn claim_6(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
     }
 }
 
-/// 7–9. The paper's own comparisons: all tasks from the start, Singh's rules (in the
-fn claims_7_to_9(tables: &[SeedTable], base: Option<&SeedTable>) -> Vec<Claim> {
-    // paper's schedule and in Singh's setting), monolithic.
-    let greedy_rule = "greedy success on C1–C3 (mean per seed) against the baseline: reproduced if lower with Mann–Whitney p < \
-        0.05 and a median gap ≥ 0.2, partly if lower with p < 0.05 only";
-    let solve_rule = "per seed, C1–C3 solved: decomposed at the end with mean greedy success ≥ 0.8; reproduced if the share of \
-        seeds that solve them is ≥ 0.3 below the baseline's with Fisher's exact test p < 0.05 (two-sided, Holm-adjusted across \
-        rows 8 and 8b), partly if lower with p < 0.05 only; the greedy success and its Mann–Whitney test are a second statistic";
-    let comparisons: [(&'static str, &'static str, &'static str, &str, &str); 4] = [
-        (
-            "7",
-            "all-tasks",
-            "all six tasks from the start fail",
-            "§6.3: with all six tasks presented from the start, 'we could not achieve reliable learning and task decomposition'",
-            greedy_rule,
-        ),
-        (
-            "8",
-            "singh-rules",
-            "Singh's rules fail on composites",
-            "§3.2: Singh's rules (Eqs. 8–10 at every step for every part) were 'unsatisfactory in the case of composite tasks'; \
-             the paper's changes 'facilitate more robust learning'",
-            solve_rule,
-        ),
-        (
-            "8b",
-            "singh-all-tasks",
-            "Singh's rules in Singh's setting fail",
-            "§6.3: in Singh's setting, all six tasks from the start, 'even with the modifications described in Section 3.2, we \
-             could not achieve reliable learning' (here without them)",
-            solve_rule,
-        ),
-        (
-            "9",
-            "monolithic",
-            "a monolithic architecture is not feasible",
-            "§9: a monolithic (one-for-one) architecture 'is not feasible for tasks with a large state space and long action \
-             sequences'",
-            greedy_rule,
-        ),
+/// Per seed, whether it solves C1–C3: decomposed at the end with mean greedy success ≥
+/// [`SOLVED`] (false for a seed without a greedy figure).
+fn solved(t: &SeedTable) -> Vec<bool> {
+    let g = t.mean_greedy(&PAPER3);
+    t.decomposed(&PAPER3).iter().zip(g.iter().chain(std::iter::repeat(&f64::NAN))).map(|(&d, &g)| d && g >= SOLVED).collect()
+}
+
+/// Per seed, whether its greedy success on composite `c` is ≥ [`SOLVED`].
+fn solves(t: &SeedTable, c: &str) -> Vec<bool> {
+    t.get(&format!("greedy_{c}")).iter().map(|&g| g >= SOLVED).collect()
+}
+
+/// A Fisher test of the table: `k`/`n` seeds of a variant against `k_ref`/`n_ref` of the
+/// one it is compared with; `p` raw, `holm` adjusted across every test of the table.
+#[derive(Clone, Copy, Debug)]
+struct Shares {
+    k: usize,
+    n: usize,
+    k_ref: usize,
+    n_ref: usize,
+    p: f64,
+    holm: f64,
+}
+
+impl Shares {
+    fn of(other: &[bool], reference: &[bool]) -> Shares {
+        let count = |v: &[bool]| v.iter().filter(|&&s| s).count();
+        let (k, n, k_ref, n_ref) = (count(other), other.len(), count(reference), reference.len());
+        Shares { k, n, k_ref, n_ref, p: stats::fisher_exact(k, n, k_ref, n_ref), holm: f64::NAN }
+    }
+
+    /// Lower by the rule of claims 8 and 9: at least [`SHARE_GAP`] below, adjusted p < 0.05.
+    fn lower(&self) -> bool {
+        self.holm < 0.05 && share(self.k_ref, self.n_ref) - share(self.k, self.n) >= SHARE_GAP
+    }
+
+    /// Whether any difference could reach p < 0.05 at these counts of seeds.
+    fn decidable(&self) -> bool {
+        smallest_p(self.n, self.n_ref) < 0.05
+    }
+
+    fn text(&self) -> String {
+        format!("{}/{} against {}/{} (Fisher p = {:.2e}, Holm {:.2e})", self.k, self.n, self.k_ref, self.n_ref, self.p, self.holm)
+    }
+}
+
+/// The Fisher tests the table reports, in this order, Holm-adjusted together: claim 8's,
+/// claim 9's on C1, C2 and C3, and 8b's against the baseline and against `all-tasks`.
+fn fisher_family(tables: &[SeedTable], base: Option<&SeedTable>) -> [Option<Shares>; 6] {
+    let (singh, mono, all, original) =
+        (find(tables, "singh-rules"), find(tables, "monolithic"), find(tables, "all-tasks"), find(tables, "singh-all-tasks"));
+    let pair = |a: Option<&SeedTable>, b: Option<&SeedTable>, f: &dyn Fn(&SeedTable) -> Vec<bool>| Some(Shares::of(&f(a?), &f(b?)));
+    let mut family = [
+        pair(singh, base, &solved),
+        pair(mono, base, &|t| solves(t, "C1")),
+        pair(mono, base, &|t| solves(t, "C2")),
+        pair(mono, base, &|t| solves(t, "C3")),
+        pair(original, base, &solved),
+        pair(original, all, &solved),
     ];
-    let solved = |t: &SeedTable| -> Vec<bool> {
-        let g = t.mean_greedy(&PAPER3);
-        t.decomposed(&PAPER3).iter().zip(g.iter().chain(std::iter::repeat(&f64::NAN))).map(|(&d, &g)| d && g >= SOLVED).collect()
-    };
-    // Fisher's p of rows 8 and 8b, Holm-adjusted together.
-    let fisher: Vec<(usize, usize, usize, usize, f64)> = comparisons[1..3]
-        .iter()
-        .filter_map(|(_, preset, ..)| {
-            let (b, t) = (base?, find(tables, preset)?);
-            let (kb, ko) = (solved(b).iter().filter(|&&s| s).count(), solved(t).iter().filter(|&&s| s).count());
-            Some((ko, t.seeds.len(), kb, b.seeds.len(), stats::fisher_exact(ko, t.seeds.len(), kb, b.seeds.len())))
-        })
-        .collect();
-    let holm = stats::holm(&fisher.iter().map(|f| f.4).collect::<Vec<_>>());
-    let mut fisher_at = 0;
-    let mut out = Vec::new();
-    for (id, preset, short, paper, rule) in comparisons {
-        let mut c = Claim::new(id, short, paper, rule);
-        let by_share = rule == solve_rule;
-        out.push(match (base, find(tables, preset)) {
-            (Some(b), Some(t)) => {
-                let (bg, og) = (finite(&b.mean_greedy(&PAPER3)), finite(&t.mean_greedy(&PAPER3)));
-                let mwu = stats::mann_whitney(&og, &bg);
-                let gap = stats::median(&bg) - stats::median(&og);
-                let dec = t.all_decomposed();
-                let decomposed = if dec.is_empty() {
-                    "no gating to decompose with".to_string()
-                } else {
-                    format!("all decomposed on {}", fraction(dec.iter().filter(|&&x| x == 1.0).count(), dec.len()))
-                };
-                let steps = stats::median(&finite(&t.get("agent_steps"))) / stats::median(&finite(&b.get("agent_steps")));
-                let greedy = format!(
-                    "C1–C3 greedy success median {:.3} vs the baseline's {:.3} (MWU p = {:.2e}, rank-biserial {:.2}, {} vs {} seeds)",
-                    stats::median(&og),
-                    stats::median(&bg),
-                    mwu.p,
-                    stats::rank_biserial(&og, &bg),
-                    og.len(),
-                    bg.len()
-                );
-                c.value(&t.variant, "greedy_C1-C3_median", stats::median(&og));
-                c.value(&b.variant, "greedy_C1-C3_median", stats::median(&bg));
-                c.value(&t.variant, "mwu_p", mwu.p);
-                if by_share {
-                    let (ko, no, kb, nb, p) = fisher[fisher_at];
-                    let adjusted = holm[fisher_at];
-                    fisher_at += 1;
-                    let (so, sb) = (share(ko, no), share(kb, nb));
-                    c.measured = format!(
-                        "C1–C3 solved (decomposed, greedy ≥ {SOLVED}) on {ko}/{no} seeds against the baseline's {kb}/{nb} \
-                            (Fisher p = {p:.2e}, Holm {adjusted:.2e}); {greedy}; {decomposed}; agent steps {steps:.2}× the \
-                            baseline's"
-                    );
-                    c.headline = format!(
-                        "C1–C3 solved on {ko}/{no} vs {kb}/{nb} (Fisher p = {}); greedy {:.2} vs {:.2}",
-                        p_short(p),
-                        stats::median(&og),
-                        stats::median(&bg)
-                    );
-                    let lower = adjusted < 0.05 && so < sb;
-                    c.verdict =
-                        if smallest_p(no, nb) >= 0.05 { Verdict::Inconclusive } else { Verdict::of(lower && sb - so >= SHARE_GAP, lower) };
-                    c.value(&t.variant, "solved_share", so);
-                    c.value(&b.variant, "solved_share", sb);
-                    c.value(&t.variant, "fisher_p", p);
-                    c.value(&t.variant, "fisher_p_holm", adjusted);
-                } else {
-                    let dec_short = if dec.is_empty() {
-                        String::new()
-                    } else {
-                        format!("; {}/{} decomposed", dec.iter().filter(|&&x| x == 1.0).count(), dec.len())
-                    };
-                    c.measured = format!("{greedy}; {decomposed}; agent steps {steps:.2}× the baseline's");
-                    c.headline = format!("C1–C3 greedy {:.2} vs {:.2}{dec_short}", stats::median(&og), stats::median(&bg));
-                    let lower = mwu.p < 0.05 && gap > 0.0;
-                    c.verdict = if smallest_p(og.len(), bg.len()) >= 0.05 {
-                        Verdict::Inconclusive
-                    } else {
-                        Verdict::of(lower && gap >= 0.2, lower)
-                    };
-                }
-                c
-            }
-            (None, _) => c.not_run("baseline"),
-            _ => c.not_run(preset),
-        });
+    let present: Vec<usize> = (0..family.len()).filter(|&i| family[i].is_some()).collect();
+    let holm = stats::holm(&present.iter().map(|&i| family[i].expect("present").p).collect::<Vec<_>>());
+    for (&i, h) in present.iter().zip(holm) {
+        if let Some(f) = &mut family[i] {
+            f.holm = h;
+        }
+    }
+    family
+}
+
+/// The Holm-adjusted p of every test of `family` with the raw p of test `i` replaced by `p`
+/// for each `(i, p)` of `raw` (how a row's margin re-judges a changed count).
+fn adjusted(family: &[Option<Shares>; 6], raw: &[(usize, f64)]) -> [f64; 6] {
+    let ps: Vec<(usize, f64)> =
+        (0..6).filter_map(|i| family[i].map(|f| (i, raw.iter().find(|(j, _)| *j == i).map_or(f.p, |&(_, p)| p)))).collect();
+    let holm = stats::holm(&ps.iter().map(|&(_, p)| p).collect::<Vec<_>>());
+    let mut out = [f64::NAN; 6];
+    for (&(i, _), h) in ps.iter().zip(holm) {
+        out[i] = h;
     }
     out
+}
+
+/// Counts of 1s in a flags measure, and its length.
+fn count(flags: &[f64]) -> (usize, usize) {
+    (flags.iter().filter(|&&x| x == 1.0).count(), flags.len())
+}
+
+/// The comparison's greedy statistics on C1–C3 against the baseline's: the text, the
+/// Mann–Whitney test and the gap of the medians (baseline − other).
+fn greedy_against(t: &SeedTable, b: &SeedTable, c: &mut Claim) -> (String, stats::MannWhitney, f64, usize, usize) {
+    let (bg, og) = (finite(&b.mean_greedy(&PAPER3)), finite(&t.mean_greedy(&PAPER3)));
+    let mwu = stats::mann_whitney(&og, &bg);
+    let gap = stats::median(&bg) - stats::median(&og);
+    let text = format!(
+        "C1–C3 greedy success median {:.3} vs the baseline's {:.3} (MWU p = {:.2e}, rank-biserial {:.2}, {} vs {} seeds)",
+        stats::median(&og),
+        stats::median(&bg),
+        mwu.p,
+        stats::rank_biserial(&og, &bg),
+        og.len(),
+        bg.len()
+    );
+    c.value(&t.variant, "greedy_C1-C3_median", stats::median(&og));
+    c.value(&b.variant, "greedy_C1-C3_median", stats::median(&bg));
+    c.value(&t.variant, "mwu_p", mwu.p);
+    (text, mwu, gap, og.len(), bg.len())
+}
+
+/// "all decomposed on k/n seeds (…)", or that the variant has no gating.
+fn decomposed_text(t: &SeedTable) -> String {
+    let dec = t.all_decomposed();
+    if dec.is_empty() {
+        "no gating to decompose with".to_string()
+    } else {
+        format!("all decomposed on {}", fraction(dec.iter().filter(|&&x| x == 1.0).count(), dec.len()))
+    }
+}
+
+/// The comparison's agent steps against the baseline's (medians).
+fn steps_ratio(t: &SeedTable, b: &SeedTable) -> f64 {
+    stats::median(&finite(&t.get("agent_steps"))) / stats::median(&finite(&b.get("agent_steps")))
+}
+
+/// Rows 7–9 and 8b: the paper's own comparisons — all tasks from the start (7), Singh's rules
+/// (8), the monolithic architecture (9) — and a finding beside them: Singh's rules in his
+/// own setting (8b).
+fn claims_7_to_9(tables: &[SeedTable], base: Option<&SeedTable>) -> Vec<Claim> {
+    let family = fisher_family(tables, base);
+    vec![claim_7(tables, base), claim_8(tables, base, &family), finding_8b(tables, base, &family), claim_9(tables, base, &family)]
+}
+
+/// 7. All six tasks from the start fail (§6.3).
+fn claim_7(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
+    let mut c = Claim::new(
+        "7",
+        "all six tasks from the start fail",
+        "§6.3: with all six tasks presented from the start, 'we could not achieve reliable learning and task decomposition'",
+        "greedy success on C1–C3 (mean per seed) against the baseline: reproduced if lower with Mann–Whitney p < 0.05 and a \
+            median gap ≥ 0.2, partly if lower with p < 0.05 only",
+    );
+    match (base, find(tables, "all-tasks")) {
+        (Some(b), Some(t)) => {
+            let (greedy, mwu, gap, n, n_ref) = greedy_against(t, b, &mut c);
+            let dec = t.all_decomposed();
+            let dec_short = format!("; {}/{} decomposed", dec.iter().filter(|&&x| x == 1.0).count(), dec.len());
+            c.measured = format!("{greedy}; {}; agent steps {:.2}× the baseline's", decomposed_text(t), steps_ratio(t, b));
+            let (og, bg) = (stats::median(&finite(&t.mean_greedy(&PAPER3))), stats::median(&finite(&b.mean_greedy(&PAPER3))));
+            c.headline = format!("C1–C3 greedy {og:.2} vs {bg:.2}{dec_short}");
+            let judge = |m: &[Vec<f64>]| {
+                let gap = stats::median(&m[1]) - stats::median(&m[0]);
+                let lower = stats::mann_whitney(&m[0], &m[1]).p < 0.05 && gap > 0.0;
+                if smallest_p(m[0].len(), m[1].len()) >= 0.05 {
+                    Verdict::Inconclusive
+                } else {
+                    Verdict::of(lower && gap >= 0.2, lower)
+                }
+            };
+            let lower = mwu.p < 0.05 && gap > 0.0;
+            c.verdict = if smallest_p(n, n_ref) >= 0.05 { Verdict::Inconclusive } else { Verdict::of(lower && gap >= 0.2, lower) };
+            let greedy = |t: &SeedTable| Measure::new(finite(&t.mean_greedy(&PAPER3)), 0.0, 1.0);
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&[greedy(t), greedy(b)], judge));
+            c.measured += &format!("; {spare}");
+            c.headline += &format!("; {spare}");
+            c
+        }
+        (None, _) => c.not_run("baseline"),
+        _ => c.not_run("all-tasks"),
+    }
+}
+
+/// Claim 8: Singh's rules fail on composites (§3.2), as a claim about reliability, the
+/// share of seeds that solve C1–C3.
+fn claim_8(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shares>; 6]) -> Claim {
+    let fisher = family[0];
+    let mut c = Claim::new(
+        "8",
+        "Singh's rules fail on composites",
+        "§3.2: Singh's rules (Eqs. 8–10 at every step for every part) were 'unsatisfactory in the case of composite tasks'; \
+            the paper's changes 'facilitate more robust learning'",
+        "per seed, C1–C3 solved: decomposed at the end with mean greedy success ≥ 0.8; reproduced if the share of seeds that \
+            solve them is ≥ 0.3 below the baseline's with Fisher's exact test p < 0.05 (two-sided, Holm-adjusted across every \
+            Fisher test of the table: claim 8's, claim 9's three and 8b's two), partly if lower with p < 0.05 only; the greedy \
+            success and its Mann–Whitney test are a second statistic",
+    );
+    match (base, find(tables, "singh-rules"), fisher) {
+        (Some(b), Some(t), Some(f)) => {
+            let (greedy, ..) = greedy_against(t, b, &mut c);
+            let (so, sb) = (share(f.k, f.n), share(f.k_ref, f.n_ref));
+            c.measured = format!(
+                "C1–C3 solved (decomposed, greedy ≥ {SOLVED}) on {}/{} seeds against the baseline's {}/{} (Fisher p = {:.2e}, \
+                    Holm {:.2e}); {greedy}; {}; agent steps {:.2}× the baseline's",
+                f.k,
+                f.n,
+                f.k_ref,
+                f.n_ref,
+                f.p,
+                f.holm,
+                decomposed_text(t),
+                steps_ratio(t, b)
+            );
+            let (og, bg) = (stats::median(&finite(&t.mean_greedy(&PAPER3))), stats::median(&finite(&b.mean_greedy(&PAPER3))));
+            c.headline = format!(
+                "C1–C3 solved on {}/{} vs {}/{} (Fisher p = {}); greedy {og:.2} vs {bg:.2}",
+                f.k,
+                f.n,
+                f.k_ref,
+                f.n_ref,
+                p_short(f.p)
+            );
+            let lower = f.holm < 0.05 && so < sb;
+            c.verdict = if !f.decidable() { Verdict::Inconclusive } else { Verdict::of(f.lower(), lower) };
+            let judge = |m: &[Vec<f64>]| {
+                let ((k, n), (k_ref, n_ref)) = (count(&m[0]), count(&m[1]));
+                let p = stats::fisher_exact(k, n, k_ref, n_ref);
+                let g = Shares { k, n, k_ref, n_ref, p, holm: adjusted(family, &[(0, p)])[0] };
+                if !g.decidable() {
+                    Verdict::Inconclusive
+                } else {
+                    Verdict::of(g.lower(), g.holm < 0.05 && share(k, n) < share(k_ref, n_ref))
+                }
+            };
+            let measures = [Measure::flags(&solved(t)), Measure::flags(&solved(b))];
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&measures, judge));
+            c.measured += &format!("; {spare}");
+            c.headline += &format!("; {spare}");
+            c.value(&t.variant, "solved_share", so);
+            c.value(&b.variant, "solved_share", sb);
+            c.value(&t.variant, "fisher_p", f.p);
+            c.value(&t.variant, "fisher_p_holm", f.holm);
+            c
+        }
+        (None, ..) => c.not_run("baseline"),
+        _ => c.not_run("singh-rules"),
+    }
+}
+
+/// Row 8b, a finding, not a claim: Singh's rules in his own setting (all six tasks from the
+/// start), which §6.3 implies but does not state, beside the baseline and beside the paper's
+/// rules in the same setting (`all-tasks`).
+fn finding_8b(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shares>; 6]) -> Claim {
+    let fisher = [family[4], family[5]];
+    let mut c = Claim::new(
+        "8b",
+        "Singh's original (his rules, all tasks from the start)",
+        "implied by §6.3, not stated: in Singh's setting, all six tasks from the start, 'even with the modifications described \
+            in Section 3.2, we could not achieve reliable learning'; how Singh's own rules fare there the paper does not say",
+        "a finding, never counted among the claims: per seed, C1–C3 solved (decomposed, mean greedy success ≥ 0.8); the share \
+            of solving seeds against the baseline's and against `all-tasks`' (the paper's rules in the same setting), each by \
+            Fisher's exact test (two-sided, Holm-adjusted with claims 8 and 9); the cell says in words what the two tests show",
+    );
+    match (base, find(tables, "singh-all-tasks"), fisher) {
+        (Some(b), Some(t), [Some(vs_base), vs_all]) => {
+            let against_base = if vs_base.holm < 0.05 && vs_base.k * vs_base.n_ref < vs_base.k_ref * vs_base.n {
+                format!("unreliable, {}/{}", vs_base.k, vs_base.n)
+            } else {
+                format!("not shown less reliable than the baseline, {}/{}", vs_base.k, vs_base.n)
+            };
+            let against_all = match vs_all {
+                None => "no `all-tasks` runs to compare with".to_string(),
+                Some(a) if a.holm < 0.05 && a.k * a.n_ref > a.k_ref * a.n => {
+                    format!("better than the paper's rules in this setting, {}/{}", a.k_ref, a.n_ref)
+                }
+                Some(a) if a.holm < 0.05 => format!("worse than the paper's rules in this setting, {}/{}", a.k_ref, a.n_ref),
+                Some(a) => format!("no different from the paper's rules in this setting, {}/{}", a.k_ref, a.n_ref),
+            };
+            c.headline = format!(
+                "C1–C3 solved on {}/{} vs the baseline's {}/{} (Holm p = {}) and `all-tasks`' {}",
+                vs_base.k,
+                vs_base.n,
+                vs_base.k_ref,
+                vs_base.n_ref,
+                p_short(vs_base.holm),
+                vs_all.map_or("(not run)".to_string(), |a| format!("{}/{} (Holm p = {})", a.k_ref, a.n_ref, p_short(a.holm)))
+            );
+            c.measured = format!(
+                "C1–C3 solved (decomposed, greedy ≥ {SOLVED}): against the baseline {}; against `all-tasks` {}; {}",
+                vs_base.text(),
+                vs_all.map_or("not run".to_string(), |a| a.text()),
+                decomposed_text(t)
+            );
+            c.verdict = Verdict::Finding;
+            c.finding = format!("{against_base}; {against_all}");
+            // The finding's margin: seeds to spare before either of its two statements changes.
+            let judge = |m: &[Vec<f64>]| {
+                let (o, b0, a0) = (count(&m[0]), count(&m[1]), count(&m[2]));
+                let (p_base, p_all) = (stats::fisher_exact(o.0, o.1, b0.0, b0.1), stats::fisher_exact(o.0, o.1, a0.0, a0.1));
+                let h = adjusted(family, &[(4, p_base), (5, p_all)]);
+                let unreliable = h[4] < 0.05 && o.0 * b0.1 < b0.0 * o.1;
+                let versus_all = if vs_all.is_none() || h[5] >= 0.05 {
+                    0
+                } else if o.0 * a0.1 > a0.0 * o.1 {
+                    1
+                } else {
+                    -1
+                };
+                (unreliable, versus_all)
+            };
+            let all_flags = find(tables, "all-tasks").map_or_else(Vec::new, solved);
+            let measures = [Measure::flags(&solved(t)), Measure::flags(&solved(b)), Measure::flags(&all_flags)];
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&measures, judge));
+            c.headline += &format!("; {spare}");
+            c.measured += &format!("; {spare}");
+            c.value(&t.variant, "solved_share", share(vs_base.k, vs_base.n));
+            c.value(&b.variant, "solved_share", share(vs_base.k_ref, vs_base.n_ref));
+            c.value(&t.variant, "fisher_p_vs_baseline", vs_base.p);
+            c.value(&t.variant, "fisher_p_holm_vs_baseline", vs_base.holm);
+            if let (Some(a), Some(all)) = (vs_all, find(tables, "all-tasks")) {
+                c.value(&all.variant, "solved_share", share(a.k_ref, a.n_ref));
+                c.value(&t.variant, "fisher_p_vs_all_tasks", a.p);
+                c.value(&t.variant, "fisher_p_holm_vs_all_tasks", a.holm);
+            }
+            c
+        }
+        (None, ..) => c.not_run("baseline"),
+        _ => c.not_run("singh-all-tasks"),
+    }
+}
+
+/// Claim 9: a monolithic architecture is not feasible (§9), judged per composite, the
+/// share of seeds that reach greedy success ≥ 0.8 on it against the baseline's.
+fn claim_9(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shares>; 6]) -> Claim {
+    let fisher = [family[1], family[2], family[3]];
+    let mut c = Claim::new(
+        "9",
+        "a monolithic architecture is not feasible",
+        "§9: a monolithic (one-for-one) architecture 'is not feasible for tasks with a large state space and long action \
+            sequences'",
+        "per composite C1, C2, C3, the share of seeds whose greedy success on it is ≥ 0.8 against the baseline's share on that \
+            composite (Fisher's exact test, two-sided, Holm-adjusted with claims 8 and 8b): it holds on a composite if the share \
+            is ≥ 0.3 lower with adjusted p < 0.05; reproduced if it holds on all three, partly if on one or two, not reproduced \
+            if on none; the cell names the composites on which it holds",
+    );
+    match (base, find(tables, "monolithic"), fisher) {
+        (Some(b), Some(t), [Some(f1), Some(f2), Some(f3)]) => {
+            let (greedy, ..) = greedy_against(t, b, &mut c);
+            let per = [("C1", f1), ("C2", f2), ("C3", f3)];
+            let holds: Vec<&str> = per.iter().filter(|(_, f)| f.lower()).map(|(name, _)| *name).collect();
+            let each: Vec<String> = per.iter().map(|(name, f)| format!("{name} {}", f.text())).collect();
+            c.measured = format!(
+                "seeds with greedy success ≥ {SOLVED}: {}; it holds on {}; {greedy}; agent steps {:.2}× the baseline's",
+                each.join("; "),
+                if holds.is_empty() { "none".to_string() } else { holds.join(", ") },
+                steps_ratio(t, b)
+            );
+            let counts: Vec<String> = per.iter().map(|(name, f)| format!("{name} {}/{} vs {}/{}", f.k, f.n, f.k_ref, f.n_ref)).collect();
+            c.headline =
+                format!("{}; holds on {}", counts.join(", "), if holds.is_empty() { "none".to_string() } else { holds.join(", ") });
+            c.verdict = if !f1.decidable() { Verdict::Inconclusive } else { Verdict::of(holds.len() == 3, !holds.is_empty()) };
+            let judge = |m: &[Vec<f64>]| {
+                let counts: Vec<((usize, usize), (usize, usize))> = (0..3).map(|i| (count(&m[2 * i]), count(&m[2 * i + 1]))).collect();
+                let raw: Vec<(usize, f64)> =
+                    counts.iter().enumerate().map(|(i, &((k, n), (kr, nr)))| (1 + i, stats::fisher_exact(k, n, kr, nr))).collect();
+                let h = adjusted(family, &raw);
+                let holds = (0..3)
+                    .filter(|&i| {
+                        let ((k, n), (k_ref, n_ref)) = counts[i];
+                        Shares { k, n, k_ref, n_ref, p: raw[i].1, holm: h[1 + i] }.lower()
+                    })
+                    .count();
+                if smallest_p(counts[0].0 .1, counts[0].1 .1) >= 0.05 {
+                    Verdict::Inconclusive
+                } else {
+                    Verdict::of(holds == 3, holds > 0)
+                }
+            };
+            let measures: Vec<Measure> =
+                PAPER3.iter().flat_map(|name| [Measure::flags(&solves(t, name)), Measure::flags(&solves(b, name))]).collect();
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&measures, judge));
+            c.headline += &format!("; {spare}");
+            c.measured += &format!("; {spare}");
+            for (name, f) in per {
+                c.value(&t.variant, &format!("solved_share_{name}"), share(f.k, f.n));
+                c.value(&b.variant, &format!("solved_share_{name}"), share(f.k_ref, f.n_ref));
+                c.value(&t.variant, &format!("fisher_p_{name}"), f.p);
+                c.value(&t.variant, &format!("fisher_p_holm_{name}"), f.holm);
+            }
+            c
+        }
+        (None, ..) => c.not_run("baseline"),
+        _ => c.not_run("monolithic"),
+    }
 }
 
 /// 10. Figure 4's phase 1: successes rise through it (§7, Fig. 4).
@@ -594,13 +996,24 @@ fn claim_10(base: Option<&SeedTable>) -> Claim {
         Some(b) => {
             let (dip, at) = deepest_dip(&b.median_phase1());
             let per_seed: Vec<f64> = b.phase1_rates.iter().map(|r| deepest_dip(r).0).collect();
+            // A measure per cycle: the seeds' success rates in it (a seed's change is one bad
+            // or one perfect cycle).
+            let cycles = b.phase1_rates.iter().map(Vec::len).min().unwrap_or(0);
+            let measures: Vec<Measure> =
+                (0..cycles).map(|k| Measure::new(b.phase1_rates.iter().map(|r| r[k]).collect(), 0.0, 1.0)).collect();
+            let judge = |m: &[Vec<f64>]| {
+                let dip = deepest_dip(&m.iter().map(|v| stats::median(&finite(v))).collect::<Vec<_>>()).0;
+                Verdict::of(dip <= DIP, dip <= 2.0 * DIP)
+            };
+            c.verdict = Verdict::of(dip <= DIP, dip <= 2.0 * DIP);
+            let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&measures, judge));
             c.measured = format!(
-                "the median curve's deepest fall {:.0} % of its maximum (at cycle {at}); each seed's own curve: {}",
+                "the median curve's deepest fall {:.0} % of its maximum (at cycle {at}); each seed's own curve: {}; {spare} (one \
+                    cycle at a time)",
                 100.0 * dip,
                 median_text(&per_seed.iter().map(|d| 100.0 * d).collect::<Vec<_>>(), " %", &["claim10"])
             );
-            c.headline = format!("the median curve falls {:.0} % of its maximum", 100.0 * dip);
-            c.verdict = Verdict::of(dip <= DIP, dip <= 2.0 * DIP);
+            c.headline = format!("the median curve falls {:.0} % of its maximum; {spare}", 100.0 * dip);
             c.value(&b.variant, "phase1_dip", dip);
             c
         }
@@ -641,7 +1054,78 @@ fn last_of(events: impl Iterator<Item = Option<f64>>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::super::evidence::deepest_dip;
-    use super::last_of;
+    use super::super::table::SeedTable;
+    use super::{claims, last_of, seeds_to_spare, Measure, Verdict};
+
+    /// A table of `preset` with, per seed, greedy success on C1, C2, C3 and whether C1–C3 are
+    /// decomposed (a monolithic table has no `decomposed_*`).
+    fn table(preset: &str, seeds: &[([f64; 3], bool)]) -> SeedTable {
+        let mut measures: Vec<(String, Vec<f64>)> =
+            ["C1", "C2", "C3"].iter().enumerate().map(|(k, c)| (format!("greedy_{c}"), seeds.iter().map(|s| s.0[k]).collect())).collect();
+        if preset != "monolithic" {
+            for c in ["C1", "C2", "C3"] {
+                measures.push((format!("decomposed_{c}"), seeds.iter().map(|s| s.1 as u8 as f64).collect()));
+            }
+        }
+        SeedTable {
+            variant: preset.to_string(),
+            preset: preset.to_string(),
+            cycles_elemental: 200,
+            cycles_composite: 100,
+            seeds: (0..seeds.len() as u64).collect(),
+            measures,
+            phase1_rates: vec![vec![0.5; 4]; seeds.len()],
+        }
+    }
+
+    fn row<'a>(rows: &'a [super::Claim], id: &str) -> &'a super::Claim {
+        rows.iter().find(|c| c.id == id).expect("row")
+    }
+
+    #[test]
+    fn a_share_rule_has_as_many_seeds_to_spare_as_can_fail_before_it_drops_below_its_threshold() {
+        // ≥ 90 % of 32: 30 hold, 29 are needed, one to spare.
+        let flags: Vec<bool> = (0..32).map(|i| i >= 2).collect();
+        let judge = |m: &[Vec<f64>]| m[0].iter().filter(|&&x| x == 1.0).count() * 10 >= 9 * m[0].len();
+        assert_eq!(seeds_to_spare(&[Measure::flags(&flags)], judge), Some(1));
+        // A rule no change of seeds moves has no margin to count.
+        assert_eq!(seeds_to_spare(&[Measure::flags(&flags)], |_: &[Vec<f64>]| true), None);
+    }
+
+    #[test]
+    fn a_window_rules_margin_counts_seeds_moved_into_the_window_not_only_to_the_extremes() {
+        // 16 recoveries of 5 cycles, a band of 15–35: moving seeds to "never" jumps the median
+        // past the band, but 8 seeds at 25 put it at (5 + 25) / 2 = 15, inside.
+        let rec = vec![5.0; 16];
+        let inside = |m: &[Vec<f64>]| {
+            let mut v: Vec<f64> = m[0].iter().map(|&r| if r.is_finite() { r } else { f64::INFINITY }).collect();
+            v.sort_by(f64::total_cmp);
+            (15.0..=35.0).contains(&(0.5 * (v[7] + v[8])))
+        };
+        assert_eq!(seeds_to_spare(&[Measure::new(rec.clone(), 0.0, f64::NAN)], inside), None);
+        assert_eq!(seeds_to_spare(&[Measure::new(rec, 0.0, f64::NAN).window((15.0, 35.0))], inside), Some(7));
+    }
+
+    #[test]
+    fn claim_9_is_judged_per_composite_and_8b_is_a_finding_never_a_claim() {
+        let solved = ([1.0, 1.0, 1.0], true);
+        let base = table("baseline", &[solved; 16]);
+        // The monolithic learner fails C1 and C2 on every seed and solves C3 on every seed.
+        let mono = table("monolithic", &[([0.0, 0.1, 0.95], false); 16]);
+        let mut singh_all = vec![solved; 10];
+        singh_all.extend([([0.0, 0.0, 0.0], false); 6]);
+        let tables = [base, mono, table("singh-all-tasks", &singh_all), table("all-tasks", &[([0.0, 0.0, 0.0], false); 16])];
+        let rows = claims(&tables);
+        let nine = row(&rows, "9");
+        assert_eq!(nine.verdict, Verdict::Partly, "{}", nine.measured);
+        assert!(nine.headline.contains("holds on C1, C2;"), "{}", nine.headline);
+        let b = row(&rows, "8b");
+        assert_eq!(b.verdict, Verdict::Finding);
+        assert!(b.finding.starts_with("unreliable, 10/16; better than the paper's rules in this setting, 0/16"), "{}", b.finding);
+        assert!(b.verdict_cell().starts_with("finding: "), "{}", b.verdict_cell());
+        // The margin is in the row's numbers as well as its words.
+        assert!(nine.values.iter().any(|(_, m, _)| m == "seeds_to_spare"), "{:?}", nine.values);
+    }
 
     #[test]
     fn the_deepest_dip_is_the_largest_fall_below_the_running_peak_on_the_curves_scale() {

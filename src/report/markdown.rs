@@ -440,7 +440,7 @@ pub fn claims_md(claims: &[Claim]) -> String {
     let _ = writeln!(w, "| # | the paper says | measured | verdict | rule |");
     let _ = writeln!(w, "|---:|---|---|---|---|");
     for c in claims {
-        let _ = writeln!(w, "| {} | {} | {} | **{}** | {} |", c.id, c.paper, c.measured, c.verdict.text(), c.rule);
+        let _ = writeln!(w, "| {} | {} | {} | **{}** | {} |", c.id, c.paper, c.measured, c.verdict_cell(), c.rule);
     }
     w
 }
@@ -451,7 +451,7 @@ pub fn claims_short(claims: &[Claim]) -> String {
     let _ = writeln!(w, "| # | the paper | measured | verdict |");
     let _ = writeln!(w, "|---:|---|---|---|");
     for c in claims {
-        let _ = writeln!(w, "| {} | {} | {} | {} |", c.id, c.short, c.headline, c.verdict.text());
+        let _ = writeln!(w, "| {} | {} | {} | {} |", c.id, c.short, c.headline, c.verdict_cell());
     }
     w
 }
