@@ -10,6 +10,8 @@ use crate::experiment::Experiment;
 use crate::learner::Learner;
 use crate::measures::{self, Timing};
 
+pub mod column;
+
 /// `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {

@@ -49,6 +49,7 @@
 use super::evidence::{cell_seed, deepest_dip, estimate, finite, LEVEL};
 use super::table::SeedTable;
 use crate::stats;
+use crate::summary::column;
 
 /// The smallest two-sided p an exact Mann–Whitney or Fisher test of n1 against n2 values can
 /// give (2 / C(n1 + n2, n1)): with fewer seeds than about 4 per side no difference can reach
@@ -338,7 +339,7 @@ fn claim_1(base: Option<&SeedTable>) -> Claim {
         Some(b) => {
             let scale = b.cycles_elemental as f64 / 200.0;
             let window = (50.0 * scale, 75.0 * scale);
-            let v = last_event(b, "divergence_", |rest| !rest.contains('/'), 0.0);
+            let v = last_event(b, column::DIVERGENCE, |rest| !rest.contains('/'), 0.0);
             let judge = |m: &[Vec<f64>]| {
                 let (k, median) = (finite(&m[0]).len(), stats::median(&finite(&m[0])));
                 Verdict::of(k as f64 >= 0.9 * m[0].len() as f64 && (window.0..=window.1).contains(&median), k * 2 >= m[0].len())
@@ -374,8 +375,8 @@ fn claim_2(base: Option<&SeedTable>) -> Claim {
             let e = b.cycles_elemental as f64;
             let limit = PHASE2_WINDOW * b.cycles_composite as f64 / 100.0;
             let decomposed: Vec<bool> =
-                (0..b.seeds.len()).map(|i| PAPER3.iter().all(|c| b.get(&format!("decomposed_at_{c}"))[i].is_finite())).collect();
-            let stages = last_event(b, "divergence_", |rest| PAPER3.iter().any(|c| rest.starts_with(&format!("{c}/"))), e);
+                (0..b.seeds.len()).map(|i| PAPER3.iter().all(|c| b.get(&column::of(column::DECOMPOSED_AT, c))[i].is_finite())).collect();
+            let stages = last_event(b, column::DIVERGENCE, |rest| PAPER3.iter().any(|c| rest.starts_with(&format!("{c}/"))), e);
             let v: Vec<f64> = stages.iter().zip(&decomposed).map(|(&s, &d)| if d { s } else { f64::NAN }).collect();
             let k = decomposed.iter().filter(|&&d| d).count();
             let m = stats::median(&finite(&v));
@@ -427,9 +428,9 @@ fn claim_3(base: Option<&SeedTable>) -> Vec<Claim> {
             let e = b.cycles_elemental as f64;
             let scale = b.cycles_composite as f64 / 100.0;
             let (limit, band) = (PHASE2_WINDOW * scale, (RECOVERY_BAND.0 * scale, RECOVERY_BAND.1 * scale));
-            let drop = b.get("drop_ratio");
+            let drop = b.get(column::DROP_RATIO);
             let ratio = stats::median(&finite(&drop));
-            let rec: Vec<f64> = b.get("recovery").iter().map(|&r| r - e).collect();
+            let rec: Vec<f64> = b.get(column::RECOVERY).iter().map(|&r| r - e).collect();
             let within = rec.iter().filter(|&&r| r <= limit).count();
             let r = estimate(&drop, cell_seed(&["claim3"]));
             let judge = |m: &[Vec<f64>]| {
@@ -477,7 +478,7 @@ fn claim_4(tables: &[SeedTable]) -> Claim {
     match find(tables, "six-modules") {
         None => c.not_run("six-modules"),
         Some(t) => {
-            let used = t.get("modules_used");
+            let used = t.get(column::MODULES_USED);
             let n = t.seeds.len();
             let three = used.iter().filter(|&&m| m == 3.0).count();
             let dist: Vec<String> = (1..=6).map(|m| format!("{m}: {}", used.iter().filter(|&&u| u == m as f64).count())).collect();
@@ -510,7 +511,7 @@ fn claim_5(tables: &[SeedTable]) -> Claim {
         Some(t) => {
             let e = t.cycles_elemental as f64;
             let limit = 100.0 * t.cycles_composite as f64 / 100.0;
-            let v = last_event(t, "decomposed_at_", |_| true, e);
+            let v = last_event(t, column::DECOMPOSED_AT, |_| true, e);
             let k = v.iter().filter(|&&x| x <= limit).count();
             let judge = |m: &[Vec<f64>]| {
                 let k = m[0].iter().filter(|&&x| x == 1.0).count();
@@ -543,7 +544,7 @@ fn claim_6(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
     match (base, find(tables, "noise")) {
         (Some(b), Some(t)) => {
             let (e, end) = (b.cycles_elemental, b.cycles_elemental + b.cycles_composite);
-            let at = |t: &SeedTable, k: u32| finite(&t.get(&format!("success_at_{k}")));
+            let at = |t: &SeedTable, k: u32| finite(&t.get(&column::of(column::SUCCESS_AT, k)));
             let (b1, n1) = (at(b, e), at(t, e));
             let (b2, n2) = (at(b, end), at(t, end));
             let t1 = stats::mann_whitney(&n1, &b1);
@@ -607,7 +608,7 @@ fn solved(t: &SeedTable) -> Vec<bool> {
 
 /// Per seed, whether its greedy success on composite `c` is ≥ [`SOLVED`].
 fn solves(t: &SeedTable, c: &str) -> Vec<bool> {
-    t.get(&format!("greedy_{c}")).iter().map(|&g| g >= SOLVED).collect()
+    t.get(&column::of(column::GREEDY, c)).iter().map(|&g| g >= SOLVED).collect()
 }
 
 /// A Fisher test of the table: `k`/`n` seeds of a variant against `k_ref`/`n_ref` of the
@@ -719,7 +720,7 @@ fn decomposed_text(t: &SeedTable) -> String {
 
 /// The comparison's agent steps against the baseline's (medians).
 fn steps_ratio(t: &SeedTable, b: &SeedTable) -> f64 {
-    stats::median(&finite(&t.get("agent_steps"))) / stats::median(&finite(&b.get("agent_steps")))
+    stats::median(&finite(&t.get(column::AGENT_STEPS))) / stats::median(&finite(&b.get(column::AGENT_STEPS)))
 }
 
 /// Rows 7–9 and 8b: the paper's own comparisons — all tasks from the start (7), Singh's rules
@@ -1060,11 +1061,14 @@ mod tests {
     /// A table of `preset` with, per seed, greedy success on C1, C2, C3 and whether C1–C3 are
     /// decomposed (a monolithic table has no `decomposed_*`).
     fn table(preset: &str, seeds: &[([f64; 3], bool)]) -> SeedTable {
-        let mut measures: Vec<(String, Vec<f64>)> =
-            ["C1", "C2", "C3"].iter().enumerate().map(|(k, c)| (format!("greedy_{c}"), seeds.iter().map(|s| s.0[k]).collect())).collect();
+        let mut measures: Vec<(String, Vec<f64>)> = ["C1", "C2", "C3"]
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (super::column::of(super::column::GREEDY, c), seeds.iter().map(|s| s.0[k]).collect()))
+            .collect();
         if preset != "monolithic" {
             for c in ["C1", "C2", "C3"] {
-                measures.push((format!("decomposed_{c}"), seeds.iter().map(|s| s.1 as u8 as f64).collect()));
+                measures.push((super::column::of(super::column::DECOMPOSED, c), seeds.iter().map(|s| s.1 as u8 as f64).collect()));
             }
         }
         SeedTable {

@@ -8,13 +8,14 @@
 //! `monolithic`), `divergence_<elemental task>` and `divergence_<composite>/<augm>` (cycles),
 //! `decomposed_at_<composite>`, `recovery`, `success_at_<cycle>`, `diverged_at`,
 //! `modules_used`, `drop_ratio`, `phase1_dip`, `agent_steps`; an empty cell is NaN (never, or
-//! not applicable).
+//! not applicable). Their names are [`crate::summary::column`]'s.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use super::evidence::{deepest_dip, Group, PerSeed};
 use crate::rundir::{shown_path, write_atomic, OutputError};
+use crate::summary::column;
 
 /// One variant's per-seed table.
 #[derive(Clone, Debug, PartialEq)]
@@ -58,30 +59,30 @@ impl SeedTable {
         for (i, _) in p.seeds.iter().enumerate() {
             let mut row: Vec<(String, f64)> = Vec::new();
             for (k, task) in p.tasks.iter().enumerate() {
-                row.push((format!("greedy_{task}"), p.greedy[[i, k]]));
+                row.push((column::of(column::GREEDY, task), p.greedy[[i, k]]));
             }
             for (k, c) in p.composites.iter().enumerate() {
-                row.push((format!("decomposed_{c}"), p.decomposed[[i, k]]));
+                row.push((column::of(column::DECOMPOSED, c), p.decomposed[[i, k]]));
             }
             let timing = &p.timing[i];
             for (task, c) in &timing.divergence {
-                row.push((format!("divergence_{task}"), cycle(*c)));
+                row.push((column::of(column::DIVERGENCE, task), cycle(*c)));
             }
             for (r, c) in &timing.stage_divergence {
-                row.push((format!("divergence_{r}"), cycle(*c)));
+                row.push((column::of(column::DIVERGENCE, r), cycle(*c)));
             }
             for (task, c) in &timing.decomposed_at {
-                row.push((format!("decomposed_at_{task}"), cycle(*c)));
+                row.push((column::of(column::DECOMPOSED_AT, task), cycle(*c)));
             }
-            row.push(("recovery".into(), cycle(timing.recovery)));
+            row.push((column::RECOVERY.into(), cycle(timing.recovery)));
             for (k, v) in &timing.success_at {
-                row.push((format!("success_at_{k}"), *v));
+                row.push((column::of(column::SUCCESS_AT, k), *v));
             }
-            row.push(("diverged_at".into(), cycle(timing.diverged_at)));
-            row.push(("modules_used".into(), p.modules_used[i]));
-            row.push(("drop_ratio".into(), p.drop_ratio[i]));
-            row.push(("phase1_dip".into(), deepest_dip(&p.phase1_rates[i]).0));
-            row.push(("agent_steps".into(), p.agent_steps[i]));
+            row.push((column::DIVERGED_AT.into(), cycle(timing.diverged_at)));
+            row.push((column::MODULES_USED.into(), p.modules_used[i]));
+            row.push((column::DROP_RATIO.into(), p.drop_ratio[i]));
+            row.push((column::PHASE1_DIP.into(), deepest_dip(&p.phase1_rates[i]).0));
+            row.push((column::AGENT_STEPS.into(), p.agent_steps[i]));
             for (name, v) in row {
                 t.push(i, &name, v);
             }
@@ -121,7 +122,7 @@ impl SeedTable {
     /// none of them).
     pub fn mean_greedy(&self, names: &[&str]) -> Vec<f64> {
         let cols: Vec<Vec<f64>> =
-            names.iter().filter(|n| self.has(&format!("greedy_{n}"))).map(|n| self.get(&format!("greedy_{n}"))).collect();
+            names.iter().filter(|n| self.has(&column::of(column::GREEDY, n))).map(|n| self.get(&column::of(column::GREEDY, n))).collect();
         if cols.is_empty() {
             return Vec::new();
         }
@@ -131,7 +132,8 @@ impl SeedTable {
     /// Per seed, whether every one of the variant's composites is decomposed at the end (0/1;
     /// empty for a variant with no gating to decompose with).
     pub fn all_decomposed(&self) -> Vec<f64> {
-        let cols: Vec<&[f64]> = self.with_prefix("decomposed_").filter(|(rest, _)| !rest.starts_with("at_")).map(|(_, v)| v).collect();
+        let cols: Vec<&[f64]> =
+            self.measures.iter().filter(|(m, _)| column::decomposed_composite(m).is_some()).map(|(_, v)| v.as_slice()).collect();
         if cols.is_empty() {
             return Vec::new();
         }
@@ -140,7 +142,7 @@ impl SeedTable {
 
     /// Per seed, whether the composites `names` are all decomposed at the end.
     pub fn decomposed(&self, names: &[&str]) -> Vec<bool> {
-        let cols: Vec<Vec<f64>> = names.iter().map(|n| self.get(&format!("decomposed_{n}"))).collect();
+        let cols: Vec<Vec<f64>> = names.iter().map(|n| self.get(&column::of(column::DECOMPOSED, n))).collect();
         (0..self.seeds.len()).map(|i| cols.iter().all(|c| c[i] == 1.0)).collect()
     }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use super::plan::Plan;
 use crate::rundir::{write_atomic, OutputError};
-use crate::summary::Summary;
+use crate::summary::{column, Summary};
 
 /// Writes `summary.csv` for `summaries` (in plan order) at `path`.
 pub fn write_csv(path: &Path, plan: &Plan, summaries: &[Summary]) -> Result<(), OutputError> {
@@ -30,18 +30,18 @@ pub fn csv(plan: &Plan, summaries: &[Summary]) -> String {
     }
     let elemental: Vec<String> = plan.experiments[0].elemental.iter().map(|t| t.name.clone()).collect();
     let mut header = vec!["variant".to_string(), "seed".to_string()];
-    header.extend(tasks.iter().map(|t| format!("greedy_{t}")));
-    header.extend(elemental.iter().map(|t| format!("module_of_{t}")));
-    header.extend(composites.iter().map(|t| format!("decomposed_{t}")));
-    header.extend(["all_decomposed", "diverged"].map(String::from));
+    header.extend(tasks.iter().map(|t| column::of(column::GREEDY, t)));
+    header.extend(elemental.iter().map(|t| column::of(column::MODULE_OF, t)));
+    header.extend(composites.iter().map(|t| column::of(column::DECOMPOSED, t)));
+    header.extend([column::ALL_DECOMPOSED, column::DIVERGED].map(String::from));
     let mut checkpoints: Vec<u32> = summaries.iter().flat_map(|s| s.timing.success_at.keys().copied()).collect();
     checkpoints.sort_unstable();
     checkpoints.dedup();
-    header.extend(elemental.iter().map(|t| format!("divergence_{t}")));
-    header.extend(composites.iter().map(|t| format!("decomposed_at_{t}")));
-    header.push("recovery".into());
-    header.extend(checkpoints.iter().map(|k| format!("success_at_{k}")));
-    header.extend(["diverged_at", "agent_steps", "seconds"].map(String::from));
+    header.extend(elemental.iter().map(|t| column::of(column::DIVERGENCE, t)));
+    header.extend(composites.iter().map(|t| column::of(column::DECOMPOSED_AT, t)));
+    header.push(column::RECOVERY.into());
+    header.extend(checkpoints.iter().map(|k| column::of(column::SUCCESS_AT, k)));
+    header.extend([column::DIVERGED_AT, column::AGENT_STEPS, column::SECONDS].map(String::from));
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(&header).expect("in memory");
     for s in summaries {
