@@ -94,10 +94,11 @@ impl Scale {
     /// quick schedule has 17× fewer in phase 1:
     ///
     /// - paper: α_Q = 0.027 (α_Q/σ² = 0.3), α_g = 0.0035, α_b = 0.0014 (α_b/α_g = 0.4), the
-    ///   per-step switch. It is the one set that passes the default's rule (every claim but
-    ///   the recovery's duration, 3b, reproduced on confirmation seeds 1004–1019 with every
-    ///   preset: `experiments/calibration/candidates/ratio-0.4/confirmation/`); the rule, the
-    ///   search and the sets that failed it are in `experiments/calibration/`. α_g 0.03,
+    ///   per-step switch, picked on selection seeds 1004–1019 with claim 8 among the
+    ///   constraints (`experiments/calibration/candidates/ratio-0.4/confirmation/` is those
+    ///   seeds' table, not an independent check) and pre-registered for the fresh report
+    ///   (`experiments/records/PREREGISTRATION.md`); the search and the sets that failed are
+    ///   in `experiments/calibration/`. α_g 0.03,
     ///   α_b 0.005 diverges at cycle 15, where the paper says 50–75
     ///   (`experiments/archive/records-0.03/`);
     /// - quick: α_Q = 0.063 (α_Q/σ² = 0.7), α_g = 0.05, α_b = 0.02 (`experiments/calibration/

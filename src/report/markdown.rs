@@ -423,6 +423,16 @@ fn seed_ranges(seeds: &[u64]) -> String {
     out.join(", ")
 }
 
+/// The rule every row's verdict follows, as `claims.md` states it above the table (the
+/// pre-registration quotes it).
+pub const VERDICT_RULE: &str = "Verdict rule: **reproduced** when the criterion holds on ≥ 90 % of seeds and the value lies in \
+    the paper's range; **partly** when the effect is there on at least half of the seeds (or one of two parts holds); **not \
+    reproduced** otherwise; **not run** without runs of the variant; **inconclusive** when a row rests on a test and too few \
+    seeds could reach p < 0.05 at all. Windows in the paper's cycles are scaled to the runs' schedule. Each row's margin, *N \
+    seeds to spare*, is how many seeds could change (each to the outcome that moves the row's measure most: an extreme, or \
+    into the rule's window) with the verdict unchanged. Row 8b is a finding beside the claims, never counted among them: its \
+    cell says in words what its tests show.";
+
 /// The claims, as `claims.md` and `report.md` give them: the short table (the README quotes
 /// it between its `claims` markers), then every row in full with its rule.
 pub fn claims_md(claims: &[Claim]) -> String {
@@ -430,10 +440,7 @@ pub fn claims_md(claims: &[Claim]) -> String {
     let _ = writeln!(w, "## The paper's claims\n");
     let _ = writeln!(
         w,
-        "Verdict rule: **reproduced** when the criterion holds on ≥ 90 % of seeds and the value lies in the paper's range; \
-            **partly** when the effect is there on at least half of the seeds (or one of two parts holds); **not reproduced** \
-            otherwise; **not run** without runs of the variant. Windows in the paper's cycles are scaled to the runs' schedule. \
-            Judged from the per-seed table in `data/` alone (`cqlarm report --judge DIR` regenerates this file).\n"
+        "{VERDICT_RULE} Judged from the per-seed table in `data/` alone (`cqlarm report --judge DIR` regenerates this file).\n"
     );
     w.push_str(&claims_short(claims));
     let _ = writeln!(w, "\n### In full\n");

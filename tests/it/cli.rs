@@ -391,6 +391,22 @@ fn the_committed_claims_tables_are_what_their_data_judges() {
     assert_eq!(quoted, cqlarm::report::markdown::claims_short(&records), "the README's claims table is not the records' (claims.md)");
 }
 
+/// The pre-registration quotes, verbatim, the verdict rule and every row's rule as the code
+/// prints them: a rule changed in the code fails here until `PREREGISTRATION.md` changes too.
+#[test]
+fn the_preregistration_quotes_every_rule_the_report_prints() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let prereg = std::fs::read_to_string(root.join("experiments/records/PREREGISTRATION.md")).unwrap();
+    let prereg = prereg.replace("\n> ", " ");
+    assert!(prereg.contains(cqlarm::report::markdown::VERDICT_RULE), "PREREGISTRATION.md lacks the verdict rule as claims.md prints it");
+    let rows = cqlarm::report::claims::claims(&[]);
+    assert_eq!(rows.len(), 12, "rows 1–10, 3b and 8b");
+    for c in rows {
+        let quoted = format!("- **{}** — {}: {}", c.id, c.short, c.rule);
+        assert!(prereg.contains(&quoted), "PREREGISTRATION.md does not quote row {}'s rule as the code prints it:\n{quoted}", c.id);
+    }
+}
+
 /// Figure 7 shows the action of the run's set nearest the paper's −0.025 rad, and its caption
 /// says which.
 #[test]
