@@ -8,7 +8,8 @@
 //! - [`load`] reads run directories and groups them by experiment;
 //! - [`evidence`] computes the per-seed values, estimates and tests; [`table`] keeps the
 //!   per-seed table in `data/`, and [`claims`] judges the claims from it alone (`claims.md`,
-//!   `data/claims.csv`; [`judge`] does it again from a report's `data/`);
+//!   `data/claims.csv`; [`judge`] does it again from a report's `data/`); [`robustness`]
+//!   judges them at every point of a grid of parameter sets (`robustness.md`, its figure);
 //! - [`figures`], [`world`] and [`surfaces`] draw (plotters), every file written atomically;
 //! - [`export`] writes the arrays; [`markdown`] writes `report.md`.
 
@@ -18,6 +19,7 @@ pub mod export;
 pub mod figures;
 pub mod load;
 pub mod markdown;
+pub mod robustness;
 pub mod surfaces;
 pub mod table;
 pub mod world;
@@ -122,8 +124,8 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
     let data = out.join("data");
     let mut arrays = export::export(&data, &groups, &evidence)?;
     // The claims from the per-seed table as written, as `judge` reads it back.
-    let claims = claims::claims(&table::read(&data)?);
-    arrays.extend(write_claims(out, &claims)?);
+    let (claims, files) = write_claims(out, &table::read(&data)?)?;
+    arrays.extend(files);
     let mut evaluator = Evaluator::new(options.backend)?;
     for (g, _) in &evidence {
         let chosen =
@@ -171,7 +173,14 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         figs.fig8.push((g.name.clone(), Ok((f8, seed))));
     }
 
-    let md = markdown::report_md(dirs, &runs, &groups, &evidence, &comparisons, &claims, &figs);
+    let mut md = markdown::report_md(dirs, &runs, &groups, &evidence, &comparisons, &claims, &figs);
+    if arrays.iter().any(|p| p.ends_with("robustness.md")) {
+        md.push_str(
+            "\n## Where each claim holds\n\nThe runs are a grid of parameter points (variants `<preset>_<point>`): each \
+             point's claims, judged by the same rules, are in [`robustness.md`](robustness.md), drawn in \
+             [`robustness.png`](robustness.png).\n",
+        );
+    }
     let path = out.join("report.md");
     crate::rundir::write_atomic(&path, md.as_bytes())?;
     written.push(out.join("fig2_world.png"));
@@ -180,22 +189,41 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
     Ok(written)
 }
 
-/// Writes `claims.md` (the claims tables) into `out` and `data/claims.csv` (each row's
-/// numbers); returns the files written.
-fn write_claims(out: &Path, claims: &[claims::Claim]) -> Result<Vec<PathBuf>, ReportError> {
+/// Judges the claims of `tables` and writes `claims.md` (the claims tables) into `out` and
+/// `data/claims.csv` (each row's numbers); a grid's variants (`<preset>_<point>`) are judged
+/// per point instead, into `robustness.md`, `robustness.png` and `data/robustness.csv`.
+/// Returns the main table's claims and the files written.
+fn write_claims(out: &Path, tables: &[table::SeedTable]) -> Result<(Vec<claims::Claim>, Vec<PathBuf>), ReportError> {
+    let main: Vec<table::SeedTable> = tables.iter().filter(|t| robustness::point_of(t).is_none()).cloned().collect();
+    let claims = claims::claims(&main);
     let md = out.join("claims.md");
-    crate::rundir::write_atomic(&md, markdown::claims_md(claims).as_bytes())?;
+    crate::rundir::write_atomic(&md, markdown::claims_md(&claims).as_bytes())?;
     let csv = out.join("data").join("claims.csv");
-    crate::rundir::write_atomic(&csv, claims::claims_csv(claims).as_bytes())?;
-    Ok(vec![md, csv])
+    crate::rundir::write_atomic(&csv, claims::claims_csv(&claims).as_bytes())?;
+    let mut written = vec![md, csv];
+    if let Some(g) = robustness::grid(tables) {
+        let md = out.join("robustness.md");
+        let text = format!(
+            "{}
+![Where each claim holds](robustness.png)
+",
+            robustness::grid_md(&g)
+        );
+        crate::rundir::write_atomic(&md, text.as_bytes())?;
+        let csv = out.join("data").join("robustness.csv");
+        crate::rundir::write_atomic(&csv, robustness::grid_csv(&g).as_bytes())?;
+        let png = out.join("robustness.png");
+        figures::save(&png, robustness::size(&g), |root| robustness::figure(root, &g))?;
+        written.extend([md, csv, png]);
+    }
+    Ok((claims, written))
 }
 
 /// The claims judged again from the per-seed table of the report in `dir` (its `data/`),
 /// with no run directory: rewrites `dir/claims.md`, `dir/data/claims.csv` and the claims
 /// section of `dir/report.md`; returns the claims and the files written.
 pub fn judge(dir: &Path) -> Result<(Vec<claims::Claim>, Vec<PathBuf>), ReportError> {
-    let claims = judged(dir)?;
-    let mut written = write_claims(dir, &claims)?;
+    let (claims, mut written) = write_claims(dir, &table::read(&dir.join("data"))?)?;
     // report.md's claims section too, where the report has one.
     let path = dir.join("report.md");
     if let Ok(md) = std::fs::read_to_string(&path) {
@@ -210,5 +238,6 @@ pub fn judge(dir: &Path) -> Result<(Vec<claims::Claim>, Vec<PathBuf>), ReportErr
 /// The claims judged from the per-seed table of the report in `dir` (its `data/`), writing
 /// nothing.
 pub fn judged(dir: &Path) -> Result<Vec<claims::Claim>, ReportError> {
-    Ok(claims::claims(&table::read(&dir.join("data"))?))
+    let tables = table::read(&dir.join("data"))?;
+    Ok(claims::claims(&tables.into_iter().filter(|t| robustness::point_of(t).is_none()).collect::<Vec<_>>()))
 }

@@ -365,7 +365,7 @@ fn report_draws_figures_for_a_folder_of_runs() {
 #[test]
 fn the_committed_claims_tables_are_what_their_data_judges() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut reports = vec![root.join("experiments/records/report")];
+    let mut reports = vec![root.join("experiments/records/development/report")];
     for d in std::fs::read_dir(root.join("experiments/calibration/candidates")).unwrap() {
         let d = d.unwrap().path();
         reports.push(d.join("report"));
@@ -384,7 +384,7 @@ fn the_committed_claims_tables_are_what_their_data_judges() {
             dir.display()
         );
     }
-    let records = cqlarm::report::judged(&root.join("experiments/records/report")).unwrap();
+    let records = cqlarm::report::judged(&root.join("experiments/records/development/report")).unwrap();
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
     let quoted =
         readme.split("<!-- claims -->\n").nth(1).and_then(|r| r.split("<!-- /claims -->").next()).expect("README has a claims block");
@@ -571,7 +571,7 @@ fn the_records_ran_the_default_parameter_set() {
     use cqlarm::experiment::{Experiment, Scale};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     for sweep in ["paper", "comparisons"] {
-        let path = root.join("experiments/records").join(sweep).join("manifest.json");
+        let path = root.join("experiments/records/development").join(sweep).join("manifest.json");
         let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
         let experiments = manifest["plan"]["experiments"].as_array().expect("a sweep manifest's plan");
         assert!(!experiments.is_empty());

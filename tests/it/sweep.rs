@@ -503,3 +503,39 @@ fn a_slurm_task_runs_from_another_directory_with_relative_paths() {
     assert!(dir.join("out/shard-1/b/seed-1/summary.json").is_file(), "shard 1 holds seed 1");
     assert!(!dir.join("out/shard-1/b/seed-0").exists(), "seed 0 is shard 0's");
 }
+
+/// A sweep of grid variants (`<preset>_<point>`) reports where each claim holds: one column
+/// per point, each point judged from its own variants, and `report --judge` writes the same
+/// grid again from `data/` alone; the main claims table leaves the grid's variants out.
+#[test]
+fn a_grid_sweep_reports_each_points_claims_and_judge_writes_them_again() {
+    let dir = scratch("grid");
+    let plan = dir.join("grid.toml");
+    let mut text = String::new();
+    for (point, rate) in [("g0.05-step", 0.05), ("g0.02-stage", 0.02)] {
+        let selection = point.rsplit('-').next().unwrap();
+        for preset in ["baseline", "singh-rules"] {
+            text += &format!(
+                "[[variant]]\nname = \"{preset}_{point}\"\npreset = \"{preset}\"\nset = {{ \"learner.gating_rate\" = {rate}, \"learner.selection\" = \"{selection}\" }}\n\n"
+            );
+        }
+    }
+    std::fs::write(&plan, text).unwrap();
+    let runs = dir.join("runs");
+    ok(&sweep(&runs, &["--plan", plan.to_str().unwrap(), "--seeds", "2"]));
+    let out = dir.join("report");
+    ok(&cqlarm(&["report", runs.to_str().unwrap(), "--out", out.to_str().unwrap()]));
+    let grid = String::from_utf8(read(&out.join("robustness.md"))).unwrap();
+    let header = grid.lines().find(|l| l.starts_with("| # | claim |")).unwrap_or_else(|| panic!("{grid}"));
+    assert_eq!(header, "| # | claim | g0.02-stage | g0.05-step |", "the points in the per-seed table's order (by name)");
+    for row in ["| 1 |", "| 3 |", "| 8 |", "| 10 |"] {
+        assert!(grid.lines().any(|l| l.starts_with(row)), "no row {row}:\n{grid}");
+    }
+    assert!(!grid.lines().any(|l| l.starts_with("| 9 |")), "row 9 has no monolithic variant at any point:\n{grid}");
+    assert!(out.join("robustness.png").is_file() && out.join("data/robustness.csv").is_file());
+    let claims = String::from_utf8(read(&out.join("claims.md"))).unwrap();
+    assert!(claims.contains("no `baseline` runs"), "the main table judged grid variants:\n{claims}");
+    std::fs::remove_file(out.join("robustness.md")).unwrap();
+    ok(&cqlarm(&["report", "--judge", out.to_str().unwrap()]));
+    assert_eq!(String::from_utf8(read(&out.join("robustness.md"))).unwrap(), grid);
+}
