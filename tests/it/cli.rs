@@ -365,7 +365,7 @@ fn report_draws_figures_for_a_folder_of_runs() {
 #[test]
 fn the_committed_claims_tables_are_what_their_data_judges() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut reports = vec![root.join("experiments/records/development/report")];
+    let mut reports = vec![root.join("experiments/records/fresh/report"), root.join("experiments/records/development/report")];
     for d in std::fs::read_dir(root.join("experiments/calibration/candidates")).unwrap() {
         let d = d.unwrap().path();
         reports.push(d.join("report"));
@@ -384,11 +384,12 @@ fn the_committed_claims_tables_are_what_their_data_judges() {
             dir.display()
         );
     }
-    let records = cqlarm::report::judged(&root.join("experiments/records/development/report")).unwrap();
+    // The README quotes the fresh, pre-registered report.
+    let records = cqlarm::report::judged(&root.join("experiments/records/fresh/report")).unwrap();
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
     let quoted =
         readme.split("<!-- claims -->\n").nth(1).and_then(|r| r.split("<!-- /claims -->").next()).expect("README has a claims block");
-    assert_eq!(quoted, cqlarm::report::markdown::claims_short(&records), "the README's claims table is not the records' (claims.md)");
+    assert_eq!(quoted, cqlarm::report::markdown::claims_short(&records), "the README's claims table is not the fresh records' (claims.md)");
 }
 
 /// The pre-registration quotes, verbatim, the verdict rule and every row's rule as the code
@@ -562,16 +563,16 @@ fn cqlarm_simd_sets_the_choice_and_a_bad_value_is_refused_in_one_line() {
     }
 }
 
-/// Property: the records are the default's. Every learner of the two committed records'
-/// sweeps ran its preset at the paper scale exactly as the current binary builds it
+/// Property: the records are the default's. Every learner of the committed records' sweeps
+/// (development and fresh) ran its preset at the paper scale exactly as the current binary builds it
 /// (`Experiment::preset(preset, Scale::Paper)`: the parameter set of `Scale::learner` plus
 /// the preset's overrides), so the README's verdict is the default set's.
 #[test]
 fn the_records_ran_the_default_parameter_set() {
     use cqlarm::experiment::{Experiment, Scale};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    for sweep in ["paper", "comparisons"] {
-        let path = root.join("experiments/records/development").join(sweep).join("manifest.json");
+    for sweep in ["development/paper", "development/comparisons", "fresh/paper", "fresh/comparisons"] {
+        let path = root.join("experiments/records").join(sweep).join("manifest.json");
         let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
         let experiments = manifest["plan"]["experiments"].as_array().expect("a sweep manifest's plan");
         assert!(!experiments.is_empty());
