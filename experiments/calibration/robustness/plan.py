@@ -10,6 +10,8 @@ parameter is the pre-registered set's (`Scale::learner`). Run on calibration see
     cqlarm sweep --plan experiments/calibration/robustness/grid.toml --seeds 4 --first-seed 1000 \
         --out runs/robustness
     cqlarm report runs/robustness --out experiments/calibration/robustness/report
+
+or in two halves (`grid-step.toml`, `grid-stage.toml`), each its own sweep, reported together.
 """
 
 from pathlib import Path
@@ -24,16 +26,16 @@ def point(g: float, r: float, s: str) -> str:
     return f"g{g}-r{r}-{s}"
 
 
-def main() -> None:
+def plan(name: str, selections: list[str]) -> None:
     lines = [
         "# The robustness grid around the pre-registered set (written by plan.py; do not edit).",
-        "# cqlarm sweep --plan experiments/calibration/robustness/grid.toml --seeds 4 --first-seed 1000 --out runs/robustness",
+        f"# cqlarm sweep --plan experiments/calibration/robustness/{name} --seeds 4 --first-seed 1000 --out runs/robustness",
         "# Not an ablation: each point sets the gating rate, the bias rate and the switch's reading.",
         "",
     ]
     for g in GATING:
         for r in RATIO:
-            for s in SELECTION:
+            for s in selections:
                 for preset in PRESETS:
                     bias = round(g * r, 10)
                     lines += [
@@ -43,7 +45,15 @@ def main() -> None:
                         f'set = {{ "learner.gating_rate" = {g}, "learner.bias_rate" = {bias}, "learner.selection" = "{s}" }}',
                         "",
                     ]
-    Path(__file__).with_name("grid.toml").write_text("\n".join(lines))
+    Path(__file__).with_name(name).write_text("\n".join(lines))
+
+
+def main() -> None:
+    # The whole grid, and its two halves by the switch's reading (one sweep each, for a
+    # machine that cannot run the whole in one sitting).
+    plan("grid.toml", SELECTION)
+    for s in SELECTION:
+        plan(f"grid-{s}.toml", [s])
 
 
 if __name__ == "__main__":
