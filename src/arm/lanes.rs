@@ -22,7 +22,7 @@ use crate::simd::multiversion;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::zmm::{Avx512, Zmm};
 use crate::simd::{sincos, Choice, F32s, Isa, LaneMask, Lanes, W, W16};
-use std::ops::BitOr;
+use std::ops::{BitAnd, BitOr};
 
 use super::world::Circle;
 use super::{code, ArmParams, World};
@@ -44,10 +44,17 @@ pub struct ArmBatch {
     pub cmd2: Vec<f32>,
     /// Destinations whose arrival ends the period, bit k for destination k, in.
     pub arrival_mask: Vec<u8>,
+    /// Destinations whose entry is only recorded (in `labels`), bit k for destination k, in.
+    pub label_mask: Vec<u8>,
     /// Event code of the period ([`super::code`]; [`super::Event::from_code`]), out.
     pub event: Vec<u8>,
     /// Substep at which the event happened (1 ..= T_c/h), or 0 without an event, out.
     pub substep: Vec<u8>,
+    /// The destinations of `arrival_mask | label_mask` that the hand was within the
+    /// tolerance of at some substep of the period (the one that ended it included), out.
+    pub labels: Vec<u8>,
+    /// |θ̇1| + |θ̇2| at the first substep that set a label (0 without one), out.
+    pub label_speed: Vec<f32>,
 }
 
 impl ArmBatch {
@@ -56,8 +63,8 @@ impl ArmBatch {
         Self::try_new(len).unwrap_or_else(|e| panic!("{e}"))
     }
 
-    /// The bytes a lane takes: six f32 and three u8 columns.
-    pub const BYTES_PER_LANE: usize = 6 * 4 + 3;
+    /// The bytes a lane takes: seven f32 and five u8 columns.
+    pub const BYTES_PER_LANE: usize = 7 * 4 + 5;
 
     /// [`ArmBatch::new`], or the error naming the memory it could not have.
     pub fn try_new(len: usize) -> Result<Self, OutOfMemory> {
@@ -72,8 +79,11 @@ impl ArmBatch {
             cmd1: zeros()?,
             cmd2: zeros()?,
             arrival_mask: codes()?,
+            label_mask: codes()?,
             event: codes()?,
             substep: codes()?,
+            labels: codes()?,
+            label_speed: zeros()?,
         })
     }
 
@@ -98,7 +108,14 @@ impl ArmBatch {
         assert!(
             [self.thd1.len(), self.th2.len(), self.thd2.len(), self.cmd1.len(), self.cmd2.len()]
                 .iter()
-                .chain(&[self.arrival_mask.len(), self.event.len(), self.substep.len()])
+                .chain(&[
+                    self.arrival_mask.len(),
+                    self.label_mask.len(),
+                    self.event.len(),
+                    self.substep.len(),
+                    self.labels.len(),
+                    self.label_speed.len(),
+                ])
                 .all(|&n| n == self.th1.len()),
             "ArmBatch arrays must all have the same length"
         );
@@ -110,8 +127,11 @@ impl ArmBatch {
             cmd1: &self.cmd1,
             cmd2: &self.cmd2,
             arrival_mask: &self.arrival_mask,
+            label_mask: &self.label_mask,
             event: &mut self.event,
             substep: &mut self.substep,
+            labels: &mut self.labels,
+            label_speed: &mut self.label_speed,
         }
     }
 }
@@ -125,8 +145,11 @@ struct View<'a> {
     cmd1: &'a [f32],
     cmd2: &'a [f32],
     arrival_mask: &'a [u8],
+    label_mask: &'a [u8],
     event: &'a mut [u8],
     substep: &'a mut [u8],
+    labels: &'a mut [u8],
+    label_speed: &'a mut [f32],
 }
 
 impl<'a> View<'a> {
@@ -145,8 +168,11 @@ impl<'a> View<'a> {
             cmd1: &self.cmd1[r.clone()],
             cmd2: &self.cmd2[r.clone()],
             arrival_mask: &self.arrival_mask[r.clone()],
+            label_mask: &self.label_mask[r.clone()],
             event: &mut self.event[r.clone()],
-            substep: &mut self.substep[r],
+            substep: &mut self.substep[r.clone()],
+            labels: &mut self.labels[r.clone()],
+            label_speed: &mut self.label_speed[r],
         }
     }
 
@@ -158,8 +184,11 @@ impl<'a> View<'a> {
         let (cmd1a, cmd1b) = self.cmd1.split_at(mid);
         let (cmd2a, cmd2b) = self.cmd2.split_at(mid);
         let (maska, maskb) = self.arrival_mask.split_at(mid);
+        let (laba, labb) = self.label_mask.split_at(mid);
         let (eva, evb) = self.event.split_at_mut(mid);
         let (suba, subb) = self.substep.split_at_mut(mid);
+        let (labelsa, labelsb) = self.labels.split_at_mut(mid);
+        let (speeda, speedb) = self.label_speed.split_at_mut(mid);
         (
             View {
                 th1: th1a,
@@ -169,8 +198,11 @@ impl<'a> View<'a> {
                 cmd1: cmd1a,
                 cmd2: cmd2a,
                 arrival_mask: maska,
+                label_mask: laba,
                 event: eva,
                 substep: suba,
+                labels: labelsa,
+                label_speed: speeda,
             },
             View {
                 th1: th1b,
@@ -180,8 +212,11 @@ impl<'a> View<'a> {
                 cmd1: cmd1b,
                 cmd2: cmd2b,
                 arrival_mask: maskb,
+                label_mask: labb,
                 event: evb,
                 substep: subb,
+                labels: labelsb,
+                label_speed: speedb,
             },
         )
     }
@@ -517,22 +552,30 @@ fn derivative<const N: usize, V: Lanes<N>>(k: &LaneKernel, z: &Point<V>, ref1: V
 }
 
 /// The lanes of a point in contact with something: per link (the joint limits, circles and
-/// half-planes), and at each destination that the lane's mask checks.
+/// half-planes), and at each destination that the lane's masks check.
 struct Hits<M> {
     link1: M,
     link2: M,
+    /// Within the tolerance of destination k (only lanes whose masks check it).
     arrived: [M; 3],
 }
 
-impl<M: Copy + BitOr<Output = M>> Hits<M> {
-    /// Lanes with any hit.
+impl<M: Copy + BitOr<Output = M> + BitAnd<Output = M>> Hits<M> {
+    /// The arrivals that end the period: those at the destinations of `dest`.
     #[inline(always)]
-    fn any(&self) -> M {
-        self.link1 | self.link2 | self.arrived[0] | self.arrived[1] | self.arrived[2]
+    fn ending(&self, dest: &[M; 3]) -> [M; 3] {
+        [self.arrived[0] & dest[0], self.arrived[1] & dest[1], self.arrived[2] & dest[2]]
+    }
+
+    /// Any destination checked.
+    #[inline(always)]
+    fn within(&self) -> M {
+        self.arrived[0] | self.arrived[1] | self.arrived[2]
     }
 }
 
-/// The hits of a point: collisions of either link, arrivals at the destinations in `dest`.
+/// The hits of a point: collisions of either link, arrivals at the destinations in `dest`
+/// (a lane's arrival and label masks together).
 #[inline(always)]
 fn events<const N: usize, V: Lanes<N>>(k: &LaneKernel, g: &Geometry, z: &Point<V>, dest: &[V::Mask; 3]) -> Hits<V::Mask> {
     let sp = V::splat;
@@ -578,13 +621,21 @@ fn events<const N: usize, V: Lanes<N>>(k: &LaneKernel, g: &Geometry, z: &Point<V
 }
 
 /// The event codes of the lanes in `newly`: non-finite before collisions (bits per link)
-/// before arrivals (the first destination hit). Out of line: a lane's period ends at most
-/// once, and kept in the loop it costs the loop registers.
+/// before arrivals (the first destination of `ending` hit). Out of line: a lane's period
+/// ends at most once, and kept in the loop it costs the loop registers.
 #[cold]
 #[inline(never)]
-fn record<const N: usize, M: LaneMask<N>>(event: &mut [u8; N], substep: &mut [u8; N], s: u32, newly: M, finite: M, hits: &Hits<M>) {
+fn record<const N: usize, M: LaneMask<N>>(
+    event: &mut [u8; N],
+    substep: &mut [u8; N],
+    s: u32,
+    newly: M,
+    finite: M,
+    hits: &Hits<M>,
+    ending: &[M; 3],
+) {
     let (newly, finite, link1, link2) = (newly.to_array(), finite.to_array(), hits.link1.to_array(), hits.link2.to_array());
-    let arrived = [hits.arrived[0].to_array(), hits.arrived[1].to_array(), hits.arrived[2].to_array()];
+    let arrived = [ending[0].to_array(), ending[1].to_array(), ending[2].to_array()];
     for i in 0..N {
         if newly[i] {
             let collision = if link1[i] { code::LINK1 } else { 0 } | if link2[i] { code::LINK2 } else { 0 };
@@ -604,6 +655,33 @@ fn record<const N: usize, M: LaneMask<N>>(event: &mut [u8; N], substep: &mut [u8
     }
 }
 
+/// The labels of the lanes in `touched` (within a checked destination at substep state
+/// `thd1`, `thd2`): each destination's bit set, and the joint speed kept at a lane's first.
+/// Out of line: it runs only at the substeps a hand is inside a destination.
+#[cold]
+#[inline(never)]
+fn record_labels<const N: usize, M: LaneMask<N>>(
+    labels: &mut [u8; N],
+    speed: &mut [f32; N],
+    touched: M,
+    hits: &Hits<M>,
+    v1: [f32; N],
+    v2: [f32; N],
+) {
+    let touched = touched.to_array();
+    let arrived = [hits.arrived[0].to_array(), hits.arrived[1].to_array(), hits.arrived[2].to_array()];
+    for i in 0..N {
+        if touched[i] {
+            if labels[i] == 0 {
+                speed[i] = v1[i].abs() + v2[i].abs();
+            }
+            for (k, arrived) in arrived.iter().enumerate() {
+                labels[i] |= u8::from(arrived[i]) << k;
+            }
+        }
+    }
+}
+
 /// One control period of lanes `start .. start + lanes` (lanes ≤ N) of the view.
 #[inline(always)]
 fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, start: usize, lanes: usize) {
@@ -619,6 +697,14 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
     }
     let mut done = V::Mask::from_array(padding);
     let dest = [V::Mask::from_array(bits[0]), V::Mask::from_array(bits[1]), V::Mask::from_array(bits[2])];
+    // The destinations checked: those that end the period and those only labelled.
+    let mut checked = bits;
+    for i in 0..lanes {
+        for (b, checked) in checked.iter_mut().enumerate() {
+            checked[i] |= v.label_mask[start + i] >> b & 1 != 0;
+        }
+    }
+    let check = [V::Mask::from_array(checked[0]), V::Mask::from_array(checked[1]), V::Mask::from_array(checked[2])];
     // A function, not a closure: a closure is compiled apart from the instruction-set
     // dispatch, and its AVX-512 load then is a call.
     #[inline(always)]
@@ -631,6 +717,8 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
     let ref2 = z.th2 + load(&v.cmd2[r]);
     let mut event = [0u8; N];
     let mut substep = [0u8; N];
+    let mut labels = [0u8; N];
+    let mut label_speed = [0.0f32; N];
     let (hh, h, h6) = (V::splat(0.5 * k.h), V::splat(k.h), V::splat(k.h / 6.0));
     let two = V::splat(2.0);
     for s in 1..=k.substeps {
@@ -651,7 +739,7 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
         let next = Point::new(z.th1 + h6 * sum.0, z.thd1 + h6 * sum.1, z.th2 + h6 * sum.2, z.thd2 + h6 * sum.3);
         let finite = next.th1.is_finite() & next.thd1.is_finite() & next.th2.is_finite() & next.thd2.is_finite();
         let hits = match &k.geometry {
-            Some(g) => events(k, g, &next, &dest),
+            Some(g) => events(k, g, &next, &check),
             None => {
                 let none = V::Mask::from_array([false; N]);
                 Hits { link1: none, link2: none, arrived: [none; 3] }
@@ -659,10 +747,15 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
         };
         // The lanes whose period ends here: a state not finite, or an event. A non-finite
         // lane keeps its last finite state; a lane with an event keeps this one.
-        let newly = !done & (!finite | hits.any());
+        let ending = hits.ending(&dest);
+        let newly = !done & (!finite | hits.link1 | hits.link2 | ending[0] | ending[1] | ending[2]);
+        let touched = !done & finite & hits.within();
+        if touched.any() {
+            record_labels(&mut labels, &mut label_speed, touched, &hits, next.thd1.to_array(), next.thd2.to_array());
+        }
         z = Point::select(!done & finite, &next, &z);
         if newly.any() {
-            record(&mut event, &mut substep, s, newly, finite, &hits);
+            record(&mut event, &mut substep, s, newly, finite, &hits, &ending);
             done = done | newly;
         }
     }
@@ -671,6 +764,8 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
     }
     v.event[start..end].copy_from_slice(&event[..lanes]);
     v.substep[start..end].copy_from_slice(&substep[..lanes]);
+    v.labels[start..end].copy_from_slice(&labels[..lanes]);
+    v.label_speed[start..end].copy_from_slice(&label_speed[..lanes]);
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! one control period with the PD servo inside the ODE, and event detection at every
 //! substep. Written for clarity; the batched f32 kernel (`lanes.rs`) is tested against it.
 
-use super::world::forward_kinematics;
+use super::world::{forward_kinematics, DESTINATIONS};
 use super::{ArmParams, Event, World};
 
 /// State z = [θ1, θ̇1, θ2, θ̇2] (rad, rad/s), the paper's order.
@@ -48,6 +48,11 @@ pub struct Period {
     pub event: Option<Event>,
     /// Substeps taken (1 ..= T_c/h); the event, if any, happened at the last of them.
     pub substeps: u32,
+    /// The destinations of the arrival and label masks that the hand was within the
+    /// tolerance of at some substep taken (bit k for destination k).
+    pub labels: u8,
+    /// |θ̇1| + |θ̇2| at the first substep that set a label (0 without one).
+    pub label_speed: f64,
 }
 
 /// One control period: the command Δθ sets θ_ref = θ(now) + Δθ, held for T_c / h substeps.
@@ -57,20 +62,37 @@ pub struct Period {
 /// substep. A collision found at the same substep as an arrival wins. A state that stops
 /// being finite ends the period with [`Event::NonFinite`] and the last finite state.
 pub fn control_period(p: &ArmParams, world: Option<&World>, z: &State, command: [f64; 2], arrival_mask: u8) -> Period {
+    labelled_period(p, world, z, command, arrival_mask, 0)
+}
+
+/// [`control_period`] that also records the destinations of `arrival_mask | label_mask`
+/// the hand enters (within the tolerance at a substep, the last one included), without
+/// ending the period at those of `label_mask` alone: the events of a reward machine.
+pub fn labelled_period(p: &ArmParams, world: Option<&World>, z: &State, command: [f64; 2], arrival_mask: u8, label_mask: u8) -> Period {
     let th_ref = [z[0] + command[0], z[2] + command[1]];
     let n = p.substeps();
     let mut state = *z;
+    let (mut labels, mut label_speed) = (0u8, 0.0);
     for s in 1..=n {
         let next = rk4_substep(p, &state, th_ref, p.substep);
         if next.iter().any(|v| !v.is_finite()) {
-            return Period { state, event: Some(Event::NonFinite), substeps: s };
+            return Period { state, event: Some(Event::NonFinite), substeps: s, labels, label_speed };
         }
         state = next;
+        if let Some(w) = world {
+            let (_, p2) = forward_kinematics(p, state[0], state[2]);
+            let within =
+                (0..DESTINATIONS as u8).fold(0u8, |m, k| m | w.arrival(&p2, (arrival_mask | label_mask) & (1 << k)).map_or(0, |k| 1 << k));
+            if within != 0 && labels == 0 {
+                label_speed = state[1].abs() + state[3].abs();
+            }
+            labels |= within;
+        }
         if let Some(event) = world.and_then(|w| check_events(p, w, &state, arrival_mask)) {
-            return Period { state, event: Some(event), substeps: s };
+            return Period { state, event: Some(event), substeps: s, labels, label_speed };
         }
     }
-    Period { state, event: None, substeps: n }
+    Period { state, event: None, substeps: n, labels, label_speed }
 }
 
 /// The event of state z in the world, collisions before arrivals.

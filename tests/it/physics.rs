@@ -335,12 +335,20 @@ fn every_lane_of_a_batch_is_bitwise_identical_across_isas_and_lane_widths() {
                     let z = sampler::start_state(&mut rng, &arm, &world, 0).unwrap();
                     batch.set_state(i, z.map(|v| v as f32));
                     batch.arrival_mask[i] = (i % 8) as u8;
+                    batch.label_mask[i] = if i % 3 == 0 { 0 } else { 0b111 };
                 }
                 batch.cmd1[i] = random_action(&mut rng) as f32;
                 batch.cmd2[i] = random_action(&mut rng) as f32;
             }
             kernel.step(&mut batch);
-            out.push((0..batch.len()).map(|i| (batch.state(i).map(f32::to_bits), batch.event[i], batch.substep[i])).collect::<Vec<_>>());
+            out.push(
+                (0..batch.len())
+                    .map(|i| {
+                        let labels = (batch.labels[i], batch.label_speed[i].to_bits());
+                        (batch.state(i).map(f32::to_bits), batch.event[i], batch.substep[i], labels)
+                    })
+                    .collect::<Vec<_>>(),
+            );
         }
         out
     };
@@ -348,6 +356,8 @@ fn every_lane_of_a_batch_is_bitwise_identical_across_isas_and_lane_widths() {
     let want = run(Choice { isa: Isa::Generic, lanes: 8 });
     let events: usize = want.iter().flatten().filter(|l| l.1 != 0).count();
     assert!(events > 100, "the periods should include many events ({events})");
+    let labelled: usize = want.iter().flatten().filter(|l| l.3 .0 != 0).count();
+    assert!(labelled > 10, "the periods should include many labels ({labelled})");
     for choice in Choice::available() {
         assert!(run(choice) == want, "{choice} differs from genericx8");
     }
@@ -420,4 +430,51 @@ fn lane_kernel_and_reference_report_the_same_events_in_the_default_world() {
     // Only borderline contacts (f32 vs f64 rounding at the boundary) may differ.
     assert!(collisions > 100 && arrivals > 0, "events seen: {collisions} collisions, {arrivals} arrivals");
     assert!(same as f64 >= 0.999 * periods as f64, "{same} of {periods} periods agree");
+}
+
+/// The labels of a reward machine's events (the destinations a hand enters, SPEC §1.4): the
+/// lane kernel's against the f64 reference's over random periods of the default world, with
+/// every destination labelled and the arrival mask varied. A labelled destination does not
+/// end the period; the first label's joint speed agrees to f32 precision. Only borderline
+/// entries (f32 vs f64 rounding at a tolerance circle) may differ: at most 1 %.
+#[test]
+fn lane_kernel_and_reference_record_the_same_labels() {
+    let arm = ArmParams::default();
+    let world = World::default();
+    let kernel = LaneKernel::new(&arm, Some(&world));
+    let mut rng = stream(5, &[]);
+    let (mut periods, mut same, mut labelled, mut passed) = (0, 0, 0, 0);
+    for start in 0..1200 {
+        let arrival_mask = [0b000, 0b001, 0b010, 0b100][start % 4];
+        let mut z = sampler::start_state(&mut rng, &arm, &world, 0).unwrap();
+        for _ in 0..60 {
+            let cmd = [random_action(&mut rng), random_action(&mut rng)];
+            let exact = reference::labelled_period(&arm, Some(&world), &z, cmd, arrival_mask, 0b111);
+            let mut b = ArmBatch::new(1);
+            b.set_state(0, z.map(|v| v as f32));
+            (b.cmd1[0], b.cmd2[0], b.arrival_mask[0], b.label_mask[0]) = (cmd[0] as f32, cmd[1] as f32, arrival_mask, 0b111);
+            kernel.step(&mut b);
+            periods += 1;
+            if b.labels[0] == exact.labels && Event::from_code(b.event[0]) == exact.event {
+                same += 1;
+                if exact.labels != 0 {
+                    labelled += 1;
+                    let speed = b.label_speed[0] as f64;
+                    assert!(
+                        (speed - exact.label_speed).abs() <= 1e-3 * (1.0 + exact.label_speed),
+                        "label speed {speed} vs {}",
+                        exact.label_speed
+                    );
+                }
+                // A label outside the arrival mask that did not end the period.
+                passed += usize::from(exact.labels & !arrival_mask != 0 && exact.event.is_none());
+            }
+            if exact.event.is_some() {
+                break;
+            }
+            z = exact.state;
+        }
+    }
+    assert!(same as f64 >= 0.99 * periods as f64, "labels agree on {same} of {periods} periods");
+    assert!(labelled > 100 && passed > 20, "the periods should include many labels ({labelled}) and passes ({passed})");
 }
