@@ -19,7 +19,7 @@ pub struct Interval {
 }
 
 impl Interval {
-    fn undefined(level: f64) -> Interval {
+    pub(super) fn undefined(level: f64) -> Interval {
         Interval { lo: f64::NAN, hi: f64::NAN, level }
     }
 
@@ -79,7 +79,7 @@ pub fn bootstrap_ci(sample: &[f64], statistic: impl Fn(&[f64]) -> f64, resamples
 /// A uniform integer in `0..n` (n ≥ 1) by Lemire's method: the high word of `x·n` for a
 /// uniform 64-bit `x` is uniform on `0..n` once the `2⁶⁴ mod n` low words that would
 /// over-represent some outputs are rejected.
-fn uniform_index(rng: &mut Xoshiro256PlusPlus, n: usize) -> usize {
+pub(super) fn uniform_index(rng: &mut Xoshiro256PlusPlus, n: usize) -> usize {
     let n = n as u64;
     let mut m = u128::from(rng.next_u64()) * u128::from(n);
     if (m as u64) < n {

@@ -1,5 +1,6 @@
 //! Statistics across seeds, SPEC §7: mean, median, IQM, bootstrap CIs, Wilson, Welch,
-//! Mann–Whitney, effect sizes, Holm.
+//! Mann–Whitney, effect sizes, Holm, and the aggregates over a suite of tasks (IQM,
+//! probability of improvement, stratified bootstrap CIs: [`aggregate`]).
 //!
 //! The seed is the unit of analysis: every function takes one value per seed (a seed's final
 //! greedy success rate, its return, its episodes to criterion, …) and never pools episodes
@@ -23,12 +24,14 @@
 //! The t and normal distributions come from `statrs`; the exact Mann–Whitney null
 //! distribution is counted here (see [`mann_whitney`]).
 
+pub mod aggregate;
 mod descriptive;
 mod effect_size;
 mod hypothesis;
 mod intervals;
 mod multiplicity;
 
+pub use aggregate::{aggregate_iqm, probability_of_improvement, stratified_bootstrap_ci, stratified_ci_of_draws};
 pub use descriptive::{iqm, mean, median, quantile, std_dev};
 pub use effect_size::{hedges_g, rank_biserial};
 pub use hypothesis::{fisher_exact, mann_whitney, welch, MannWhitney, MwuMethod, TTest};

@@ -555,3 +555,55 @@ fn fishers_exact_test_matches_the_hypergeometric_sum() {
     assert_eq!(fisher_exact(5, 5, 7, 7), 1.0);
     assert!(fisher_exact(4, 3, 1, 2).is_nan() && fisher_exact(0, 0, 1, 2).is_nan());
 }
+
+/// The suite aggregates against rliable 1.2.0 (`experiments/stats_reference/aggregate.py`,
+/// its output committed as `aggregate.json`): on a 16-run and a 12-run learner over 12 tasks
+/// (success rates k/500, with ties, one task equal across learners and one at 1.0 on every
+/// run), the IQM of each, the probability of improvement both ways (summing to 1), and the
+/// 95 % stratified bootstrap intervals of the IQM and of the probability of improvement,
+/// computed from the same 100 resamples that rliable drew (its draws written out by the
+/// script, which checks that they give rliable's intervals): |Δ| ≤ 1e-12 everywhere. Our own
+/// draws (Xoshiro, seeded) give a different, reproducible interval that contains the point.
+#[test]
+fn suite_aggregates_equal_rliables_on_its_own_draws() {
+    use cqlarm::stats::aggregate::{aggregate_iqm, probability_of_improvement, stratified_bootstrap_ci, stratified_ci_of_draws};
+    use ndarray::Array2;
+    let r: serde_json::Value = serde_json::from_str(include_str!("../../experiments/stats_reference/aggregate.json")).unwrap();
+    let matrix = |v: &serde_json::Value| {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
+        Array2::from_shape_fn((rows.len(), rows[0].len()), |(i, j)| rows[i][j])
+    };
+    let draws = |v: &serde_json::Value| {
+        let rows: Vec<Vec<usize>> = serde_json::from_value(v.clone()).unwrap();
+        Array2::from_shape_fn((rows.len(), rows[0].len()), |(i, j)| rows[i][j])
+    };
+    let num = |k: &str| r[k].as_f64().unwrap();
+    let near = |a: f64, b: f64, what: &str| assert!((a - b).abs() <= 1e-12, "{what}: {a} vs rliable's {b}");
+    let (x, y) = (matrix(&r["x"]), matrix(&r["y"]));
+    assert_eq!((x.dim(), y.dim()), ((16, 12), (12, 12)));
+    near(aggregate_iqm(x.view()), num("iqm_x"), "IQM of x");
+    near(aggregate_iqm(y.view()), num("iqm_y"), "IQM of y");
+    near(probability_of_improvement(x.view(), y.view()), num("poi_xy"), "P(x > y)");
+    near(probability_of_improvement(y.view(), x.view()), num("poi_yx"), "P(y > x)");
+    near(probability_of_improvement(x.view(), y.view()) + probability_of_improvement(y.view(), x.view()), 1.0, "P(x > y) + P(y > x)");
+
+    let level = num("level");
+    let iqm_draws = r["iqm_draws"].as_array().unwrap().iter().map(|d| vec![draws(d)]);
+    let ci = stratified_ci_of_draws(&[x.view()], |m| aggregate_iqm(m[0].view()), iqm_draws, level);
+    near(ci.lo, r["iqm_x_ci"][0].as_f64().unwrap(), "IQM interval, low");
+    near(ci.hi, r["iqm_x_ci"][1].as_f64().unwrap(), "IQM interval, high");
+    let poi_draws = r["poi_draws"].as_array().unwrap().iter().map(|d| vec![draws(&d[0]), draws(&d[1])]);
+    let poi = |m: &[Array2<f64>]| probability_of_improvement(m[0].view(), m[1].view());
+    let ci = stratified_ci_of_draws(&[x.view(), y.view()], poi, poi_draws, level);
+    near(ci.lo, r["poi_xy_ci"][0].as_f64().unwrap(), "improvement interval, low");
+    near(ci.hi, r["poi_xy_ci"][1].as_f64().unwrap(), "improvement interval, high");
+
+    let ours = stratified_bootstrap_ci(&[x.view()], |m| aggregate_iqm(m[0].view()), 2000, 0.95, 3);
+    assert_eq!(ours, stratified_bootstrap_ci(&[x.view()], |m| aggregate_iqm(m[0].view()), 2000, 0.95, 3), "reproducible");
+    assert!(ours.contains(num("iqm_x")) && ours.lo < ours.hi, "{ours:?}");
+    assert_ne!(ours, stratified_bootstrap_ci(&[x.view()], |m| aggregate_iqm(m[0].view()), 2000, 0.95, 4), "seed-sensitive");
+    // A column resampled within itself: a task whose every run scores 1.0 stays at 1.0.
+    let only = x.column(1).to_owned().insert_axis(ndarray::Axis(1));
+    let one = stratified_bootstrap_ci(&[only.view()], |m| aggregate_iqm(m[0].view()), 100, 0.95, 1);
+    assert_eq!((one.lo, one.hi), (1.0, 1.0));
+}
