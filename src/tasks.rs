@@ -255,10 +255,24 @@ impl Rewards {
     pub fn payoff(&self, end: StepEnd, speeds: [f32; 2]) -> f32 {
         let [v1, v2] = speeds.map(f32::abs);
         let goal = match end {
-            StepEnd::Arrived => self.arrival_base + self.arrival_bonus * crate::simd::exp(-(v1 + v2)),
+            StepEnd::Arrived => self.arrival(v1 + v2),
             _ => 0.0,
         };
-        let penalty = match end {
+        goal + self.penalty(end, [v1, v2]) - self.step_cost
+    }
+
+    /// The payoff of a step that would have ended on entering a destination at joint speed
+    /// |θ̇1| + |θ̇2| = `entry_speed`, its penalties at the period's end speeds `speeds`: a
+    /// reward machine's arrival of another module than the one in control. For the
+    /// destination the step did arrive at, [`Rewards::payoff`]'s value bit for bit.
+    pub fn entry(&self, entry_speed: f32, speeds: [f32; 2]) -> f32 {
+        self.arrival(entry_speed) + self.penalty(StepEnd::Moving, speeds.map(f32::abs)) - self.step_cost
+    }
+
+    /// r_a: the collision penalty, or the over-speed penalty, at absolute joint speeds.
+    #[inline(always)]
+    fn penalty(&self, end: StepEnd, [v1, v2]: [f32; 2]) -> f32 {
+        match end {
             StepEnd::Collided { link1, link2 } => {
                 // Both links involved: the larger speed (the larger penalty magnitude).
                 let v = match (link1, link2) {
@@ -270,8 +284,16 @@ impl Rewards {
             }
             _ if v1 > self.speed_limit || v2 > self.speed_limit => self.overspeed_penalty,
             _ => 0.0,
-        };
-        goal + penalty - self.step_cost
+        }
+    }
+}
+
+impl Rewards {
+    /// r_g, the arrival's payoff at joint speed |θ̇1| + |θ̇2| = `speed` (without the step's
+    /// cost and penalties).
+    #[inline(always)]
+    pub fn arrival(&self, speed: f32) -> f32 {
+        self.arrival_base + self.arrival_bonus * crate::simd::exp(-speed)
     }
 }
 

@@ -19,7 +19,7 @@ from .reports import report
 from .results import ReportResults, Results, RunResults, SweepResults, load
 from .simulation import simulate
 from .sweeps import sweep
-from .vector import ArmVectorEnv, TASKS, EVENTS
+from .vector import ArmVectorEnv, TASKS, EVENTS, LABELS
 from .env import ArmEnv
 from .learner import Learner
 
@@ -30,6 +30,7 @@ __all__ = [
     "Learner",
     "TASKS",
     "EVENTS",
+    "LABELS",
     "load",
     "sweep",
     "report",

@@ -11,7 +11,10 @@ Rewards are the paper's (arrival 0.5 + 0.5·exp(-(|θ̇1|+|θ̇2|)), collision p
 penalty, minus 0.025 a step). `terminations`: a collision or the final arrival; `truncations`:
 the step limit (100, 250, 400 steps by the number of subtasks); an arrival at the current
 subtask's destination sets its bit and the next subtask begins. `infos` hold per env the
-event code (`EVENTS`), the stage (subtasks done), the task index and success, each with its
+event code (`EVENTS`), the stage (subtasks done), the task index, success, and the labels: the
+destinations the hand entered in the step (within the tolerance at some substep), bit k for
+`LABELS[k]` = D(k+1) — a reward machine's events, the current subtask's arrival among them and
+a pass through any other destination too (which does not end the period) — each with its
 gymnasium `_key` mask.
 
 `step` and `reset` return fresh arrays that the next call does not overwrite, as gymnasium's
@@ -51,7 +54,11 @@ EVENTS: dict[int, str] = {
 }
 """The event codes of `infos["event"]`."""
 
-INFO_KEYS = ("event", "stage", "task", "success")
+INFO_KEYS = ("event", "stage", "task", "success", "labels")
+
+LABELS: tuple[str, ...] = ("D1", "D2", "D3")
+"""The propositions of `infos["labels"]`, bit k for `LABELS[k]`: the destinations the hand
+entered in the step (a reward machine's events)."""
 
 
 def _observation_space() -> spaces.Box:

@@ -93,6 +93,7 @@ struct InfoArrays {
     stage: Py<PyArray1<u8>>,
     task: Py<PyArray1<u8>>,
     success: Py<PyArray1<bool>>,
+    labels: Py<PyArray1<u8>>,
 }
 
 impl InfoArrays {
@@ -102,6 +103,7 @@ impl InfoArrays {
             stage: zeros(py, what, n)?.unbind(),
             task: zeros(py, what, n)?.unbind(),
             success: zeros(py, what, n)?.unbind(),
+            labels: zeros(py, what, n)?.unbind(),
         })
     }
 }
@@ -157,10 +159,12 @@ impl VecEnv {
             (borrow!(py, self.obs), borrow!(py, self.reward), borrow!(py, self.terminated), borrow!(py, self.truncated));
         let (mut event, mut stage, mut task, mut success) =
             (borrow!(py, self.info.event), borrow!(py, self.info.stage), borrow!(py, self.info.task), borrow!(py, self.info.success));
+        let mut labels = borrow!(py, self.info.labels);
         let (mut final_obs, mut final_mask) = (borrow!(py, self.final_obs), borrow!(py, self.final_mask));
         let fi = &self.final_info;
         let (mut f_event, mut f_stage, mut f_task, mut f_success) =
             (borrow!(py, fi.event), borrow!(py, fi.stage), borrow!(py, fi.task), borrow!(py, fi.success));
+        let mut f_labels = borrow!(py, fi.labels);
         let out = Out {
             obs: obs.as_slice_mut().map_err(value_error)?,
             reward: reward.as_slice_mut().map_err(value_error)?,
@@ -171,6 +175,7 @@ impl VecEnv {
                 stage: stage.as_slice_mut().map_err(value_error)?,
                 task: task.as_slice_mut().map_err(value_error)?,
                 success: success.as_slice_mut().map_err(value_error)?,
+                labels: labels.as_slice_mut().map_err(value_error)?,
             },
             final_obs: final_obs.as_slice_mut().map_err(value_error)?,
             final_mask: final_mask.as_slice_mut().map_err(value_error)?,
@@ -179,6 +184,7 @@ impl VecEnv {
                 stage: f_stage.as_slice_mut().map_err(value_error)?,
                 task: f_task.as_slice_mut().map_err(value_error)?,
                 success: f_success.as_slice_mut().map_err(value_error)?,
+                labels: f_labels.as_slice_mut().map_err(value_error)?,
             },
         };
         let (env, pool) = (&mut self.env, &self.pool);
@@ -386,6 +392,7 @@ impl VecEnv {
             d.set_item(format!("{prefix}stage"), info.stage.bind(py))?;
             d.set_item(format!("{prefix}task"), info.task.bind(py))?;
             d.set_item(format!("{prefix}success"), info.success.bind(py))?;
+            d.set_item(format!("{prefix}labels"), info.labels.bind(py))?;
         }
         d.set_item("final_obs", self.final_obs.bind(py))?;
         d.set_item("final_mask", self.final_mask.bind(py))?;

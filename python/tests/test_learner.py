@@ -83,3 +83,33 @@ def test_bad_learner_input_is_refused_in_one_line(run, tmp_path):
         envs.reset(seed=1, options={"held_out_start": 0})
     with pytest.raises(ValueError, match="held_out_start"):
         envs.reset(options={"held_out_start": -1})
+
+
+def test_a_reward_machine_is_a_policy_like_any_other(cli, tmp_path):
+    """Property: a `reward-machine` learner (a Q-module per destination, told the
+    decomposition) is loaded, acted and greedy-evaluated from Python like any other: its
+    module in control is the current subtask's destination (C1 = T1 then T3: module 0 at
+    bits 000, module 2 at 001), the Python loop over eval's held-out starts counts exactly
+    eval's successes on T1 and C1, and `cqlarm render` draws its episodes."""
+    out = tmp_path / "rm"
+    args = [cli, "train", "--seed", "3", "--preset", "reward-machine", "--scale", "quick"]
+    args += ["--cycles-elemental", "20", "--cycles-composite", "2", "--eval-starts", "40", "--quiet", "--out", str(out)]
+    subprocess.run(args, check=True, capture_output=True)
+    summary = json.loads(subprocess.run([cli, "eval", str(out)], check=True, capture_output=True, text=True).stdout)
+    learner = cqlarm.Learner.load(out)
+    assert learner.experiment["learner"]["architecture"] == "reward-machine"
+    envs = cqlarm.ArmVectorEnv(4, task="C1", experiment=learner.experiment)
+    obs, _ = envs.reset(seed=0)
+    _, modules = learner.act(obs)
+    assert (modules == 0).all(), modules
+    obs[:, -3:] = [1.0, 0.0, 0.0]
+    _, modules = learner.act(obs)
+    assert (modules == 2).all(), modules
+    for task in ["T1", "C1"]:
+        rate = summary["greedy_success"][task]
+        ours = outside_loop(learner, task, 40)
+        assert ours.sum() == round(rate * 40), f"{task}: the loop succeeded {ours.sum()}/40, eval {rate}"
+    assert 0 < summary["greedy_success"]["C1"], summary
+    gif = tmp_path / "rm.gif"
+    subprocess.run([cli, "render", str(out), "--task", "C1", "--episodes", "1", "--out", str(gif)], check=True, capture_output=True)
+    assert gif.read_bytes()[:6] == b"GIF89a"

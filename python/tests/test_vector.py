@@ -594,3 +594,29 @@ def test_the_vector_api_matches_sync_vector_env():
     # call("set_task") set each env's task on its own.
     assert repr(native) == "ArmVectorEnv(num_envs=3, task=<per env>, autoreset_mode='NextStep', action_mode='per_joint', render_mode=None)"
     assert repr(sync.envs[0].unwrapped) == "ArmEnv(task='T2', action_mode='per_joint', render_mode=None)"
+
+
+def test_info_labels_are_the_destinations_entered():
+    """Property: `infos["labels"]` (uint8, bit k for `LABELS[k]`) holds the current subtask's
+    arrival — every arrival_D1 event of T1 has bit 0 — and passes through the other
+    destinations, which end neither the period nor the trial: random actions on T1 over 256
+    envs × 300 steps show at least one such pass, and a reset's labels are 0."""
+    envs = cqlarm.ArmVectorEnv(256, task="T1")
+    _, info = envs.reset(seed=11)
+    assert info["labels"].dtype == np.uint8 and (info["labels"] == 0).all()
+    assert cqlarm.LABELS == ("D1", "D2", "D3")
+    rng = np.random.default_rng(0)
+    arrivals = passes = 0
+    for _ in range(300):
+        _, _, terminated, _, info = envs.step(rng.integers(0, 11, size=(256, 2)))
+        arrived = info["event"] == 0x10
+        assert (info["labels"][arrived] & 1 == 1).all()
+        arrivals += int(arrived.sum())
+        passed = (info["labels"] & 0b110 != 0) & (info["event"] == 0)
+        assert not terminated[passed].any()
+        passes += int(passed.sum())
+    assert arrivals > 0 and passes > 0, (arrivals, passes)
+    envs.close()
+    single = cqlarm.ArmEnv(task="C1")
+    _, info = single.reset(seed=1)
+    assert info["labels"] == 0

@@ -167,7 +167,8 @@ pub fn evaluate_task<S: QSource>(
     ti: usize,
     record: usize,
 ) -> Result<TaskEval, EvalError<S::Error>> {
-    let rules = TrialRules::new(exp);
+    // Evaluation needs no events but the arrivals (a reward machine's are for learning).
+    let rules = TrialRules::new(exp).labelled(false);
     let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
     let n = exp.eval_starts;
     let task = &rules.tasks[ti];
@@ -240,7 +241,8 @@ impl Policy for Random {
 /// The success rate of the uniformly random policy on each task from the held-out starts
 /// (the floor a learnt policy is measured against), with actions from stream `seed`.
 pub fn random_success(exp: &Experiment, seed: u64) -> Result<Vec<f64>, NoFreeStart> {
-    let rules = TrialRules::new(exp);
+    // Evaluation needs no events but the arrivals (a reward machine's are for learning).
+    let rules = TrialRules::new(exp).labelled(false);
     let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
     let n = exp.eval_starts;
     (0..rules.tasks.len())
@@ -406,15 +408,15 @@ pub struct Decomposition {
     pub decomposed: Vec<bool>,
 }
 
-/// The decomposition of SPEC §4.3; for the `monolithic` architecture, which has no gating to
-/// decompose with, `decomposed` is empty.
+/// The decomposition of SPEC §4.3; for an architecture without a gating to decompose with
+/// (`monolithic`, or `reward-machine`, which is told it), `decomposed` is empty.
 pub fn decomposition(exp: &Experiment, learner: &Learner) -> Decomposition {
     let module_of: Vec<usize> = (0..exp.elemental.len()).map(|i| learner.greedy_module(i, 0)).collect();
     let mut sorted = module_of.clone();
     sorted.sort_unstable();
     sorted.dedup();
     let distinct = sorted.len() == module_of.len();
-    let decomposed = if learner.monolithic() { &[][..] } else { &exp.composite[..] }
+    let decomposed = if !learner.gated() { &[][..] } else { &exp.composite[..] }
         .iter()
         .enumerate()
         .map(|(ci, task)| {

@@ -64,11 +64,11 @@ pub fn arrival_columns(exp: &Experiment) -> Vec<String> {
     exp.gating_rows().iter().map(|(_, t, u)| arrival_column(t, *u)).collect()
 }
 
-/// Column names of [`CycleMetrics::gating`]: `s_<task>_<augm>_m<i>` (none for the
-/// `monolithic` architecture, which has no gating).
+/// Column names of [`CycleMetrics::gating`]: `s_<task>_<augm>_m<i>` (none for an
+/// architecture without a gating).
 pub fn gating_columns(exp: &Experiment) -> Vec<String> {
     let mut out = Vec::new();
-    if exp.learner.architecture == crate::learner::Architecture::Monolithic {
+    if !exp.learner.architecture.gated() {
         return out;
     }
     for (_, t, u) in exp.gating_rows() {
@@ -79,11 +79,11 @@ pub fn gating_columns(exp: &Experiment) -> Vec<String> {
     out
 }
 
-/// Column names of [`CycleMetrics::bias`]: `b_<task>_<augm>_j<joint>` (none for the
-/// `monolithic` architecture).
+/// Column names of [`CycleMetrics::bias`]: `b_<task>_<augm>_j<joint>` (none for an
+/// architecture without a gating).
 pub fn bias_columns(exp: &Experiment) -> Vec<String> {
     let mut out = Vec::new();
-    if exp.learner.architecture == crate::learner::Architecture::Monolithic {
+    if !exp.learner.architecture.gated() {
         return out;
     }
     let tasks = exp.tasks();
@@ -184,10 +184,10 @@ mod tests {
     /// the baseline, twelve composites, six modules and the monolithic learner (no gating).
     #[test]
     fn the_header_round_trips_through_the_column_names() {
-        for preset in ["baseline", "twelve-composites", "six-modules", "monolithic"] {
+        for preset in ["baseline", "twelve-composites", "six-modules", "monolithic", "reward-machine"] {
             let exp = Experiment::preset(preset, Scale::Quick).unwrap();
             let rows = exp.gating_rows();
-            let gated = exp.learner.architecture != crate::learner::Architecture::Monolithic;
+            let gated = exp.learner.architecture.gated();
             let modules = if gated { exp.learner.modules } else { 0 };
             let composite_rows: Vec<(String, u8)> = exp
                 .tasks()

@@ -10,10 +10,15 @@
 
 use crate::arm::lanes::{ArmBatch, LaneKernel};
 use crate::arm::sampler::NoFreeStart;
+use crate::arm::world::DESTINATIONS;
 use crate::arm::Event;
 use crate::cmac::ACTIONS;
 use crate::experiment::Experiment;
+use crate::learner::{Architecture, Counterfactual};
 use crate::tasks::{self, Outcome, Rewards, StepEnd, StepLimits, Task};
+
+/// The label mask of every destination.
+const ALL_DESTINATIONS: u8 = (1 << DESTINATIONS) - 1;
 
 /// A trial in progress on one lane.
 #[derive(Clone, Debug, PartialEq)]
@@ -44,6 +49,11 @@ pub struct Step {
     pub outcome: Outcome,
     /// The payoff R.
     pub reward: f32,
+    /// The destinations the hand entered (bit k for D_k; [`TrialRules::labelled`] only,
+    /// else just the arrival's).
+    pub labels: u8,
+    /// The step as each module of a reward machine sees it ([`TrialRules::labelled`] only).
+    pub counterfactual: Option<Counterfactual>,
 }
 
 /// The rules of an experiment's trials: its tasks, step limits, rewards and action set.
@@ -52,11 +62,28 @@ pub struct TrialRules {
     limits: StepLimits,
     rewards: Rewards,
     actions: [f32; ACTIONS],
+    /// Whether every destination's entry is recorded (the events of a reward machine).
+    labelled: bool,
 }
 
 impl TrialRules {
+    /// The rules of `exp`'s trials, the entries of every destination recorded where its
+    /// learner is a reward machine.
     pub fn new(exp: &Experiment) -> Self {
-        TrialRules { tasks: exp.tasks(), limits: exp.step_limits.clone(), rewards: exp.rewards.clone(), actions: exp.actions }
+        TrialRules {
+            tasks: exp.tasks(),
+            limits: exp.step_limits.clone(),
+            rewards: exp.rewards.clone(),
+            actions: exp.actions,
+            labelled: exp.learner.architecture == Architecture::RewardMachine,
+        }
+    }
+
+    /// The same rules with every destination's entry recorded (or not): the physics and
+    /// payoffs are unchanged, a labelled destination never ends a period.
+    pub fn labelled(mut self, labelled: bool) -> Self {
+        self.labelled = labelled;
+        self
     }
 
     /// The action set of each joint (rad).
@@ -72,6 +99,7 @@ impl TrialRules {
         batch.cmd1[lane] = self.actions[trial.actions[0]];
         batch.cmd2[lane] = self.actions[trial.actions[1]];
         batch.arrival_mask[lane] = 1 << self.tasks[trial.task].current(trial.augm).expect("a trial in progress has a subtask");
+        batch.label_mask[lane] = if self.labelled { ALL_DESTINATIONS } else { 0 };
     }
 
     /// After the physics: the step's end (from the lane's event), the trial's outcome under
@@ -83,8 +111,16 @@ impl TrialRules {
         trial.steps += 1;
         let task = &self.tasks[trial.task];
         let outcome = tasks::advance(task, trial.augm, end, trial.steps, self.limits.of(task));
-        let reward = self.rewards.payoff(end, [batch.thd1[lane], batch.thd2[lane]]);
-        Step { end, outcome, reward }
+        let speeds = [batch.thd1[lane], batch.thd2[lane]];
+        let reward = self.rewards.payoff(end, speeds);
+        let labels = batch.labels[lane];
+        let counterfactual = self.labelled.then(|| Counterfactual {
+            collided: matches!(end, StepEnd::Collided { .. }),
+            labels,
+            entry: self.rewards.entry(batch.label_speed[lane], speeds),
+            moving: self.rewards.payoff(StepEnd::Moving, speeds),
+        });
+        Step { end, outcome, reward, labels, counterfactual }
     }
 }
 
@@ -107,6 +143,7 @@ pub fn park(batch: &mut ArmBatch, lane: usize) {
     batch.cmd1[lane] = 0.0;
     batch.cmd2[lane] = 0.0;
     batch.arrival_mask[lane] = 0;
+    batch.label_mask[lane] = 0;
 }
 
 /// What differs between training and greedy evaluation.

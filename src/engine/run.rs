@@ -116,7 +116,7 @@ impl Run {
             let arrivals = &mut self.arrivals[ti * AUGM_STATES + u as usize];
             m.arrivals.push(std::mem::take(arrivals));
             m.gating.extend_from_slice(self.learner.gating_outputs(ti, u));
-            if tasks[ti].is_composite() && !self.learner.monolithic() {
+            if tasks[ti].is_composite() && self.learner.gated() {
                 m.bias.extend_from_slice(&self.learner.bias(ti, u));
             }
         }

@@ -5,7 +5,7 @@ use crate::arm::lanes::ArmBatch;
 use crate::arm::sampler;
 use crate::cmac::index::LaneEncoder;
 use crate::experiment::Experiment;
-use crate::learner::{draw_lanes, softmax_lanes, ActionDraws, Architecture, Cells, Transition, MAX_MODULES};
+use crate::learner::{draw_lanes, softmax_lanes, ActionDraws, Cells, Transition, MAX_MODULES};
 use crate::rng::uniform;
 use crate::simd::{F32s, W};
 use crate::tasks::{Task, AUGM_STATES};
@@ -94,7 +94,7 @@ impl Policy for Training<'_> {
                 self.prefetch_y(lane, t, step);
             }
         }
-        if exp.learner.architecture == Architecture::Monolithic {
+        if !exp.learner.architecture.gated() {
             // Learn, one arm after another.
             for (lane, (trial, step)) in trials.iter_mut().zip(steps).enumerate() {
                 if let (Some(t), Some(step)) = (trial.as_mut(), step) {
@@ -183,12 +183,13 @@ fn set_actions<const N: usize>(trials: &mut [Option<Trial>], lanes: &[usize; N],
 
 impl Training<'_> {
     /// Hints the CPU to fetch the weight lines lane `lane`'s update will read at x: every
-    /// module's (the posterior weighs them all), or the row's own for `monolithic`.
+    /// module's (the posterior, or a reward machine's counterfactual update, reads them
+    /// all), or the row's own for `monolithic`.
     #[inline(always)]
     fn prefetch_x(&self, lane: usize, t: &Trial) {
         let run = &self.runs[lane / self.exp.schedule.arms];
         let q = &run.learner.q;
-        let modules = if run.learner.monolithic() { t.module..t.module + 1 } else { 0..self.exp.learner.modules };
+        let modules = if run.learner.monolithic() { t.module..t.module + 1 } else { 0..q.modules() };
         for i in modules {
             for j in 0..2 {
                 q.prefetch(i, j, &self.cells[lane]);
@@ -361,5 +362,6 @@ fn transition<'a>(t: &Trial, step: &Step, composite: bool, x: &'a Cells, y: &'a 
         terminated: step.outcome.terminated,
         y,
         next_module,
+        counterfactual: step.counterfactual,
     }
 }

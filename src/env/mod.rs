@@ -153,12 +153,15 @@ pub enum EnvError {
 }
 
 /// The per-lane info of a step: the event code (`arm::code`), the stage (subtasks done), the
-/// task (index into [`task_list`]) and whether the trial succeeded.
+/// task (index into [`task_list`]), whether the trial succeeded, and the labels: the
+/// destinations the hand entered in the step, bit k for D_{k+1} (a reward machine's events;
+/// the current subtask's arrival among them, passing through another's too).
 pub struct Info<'a> {
     pub event: &'a mut [u8],
     pub stage: &'a mut [u8],
     pub task: &'a mut [u8],
     pub success: &'a mut [bool],
+    pub labels: &'a mut [u8],
 }
 
 impl<'a> Info<'a> {
@@ -167,14 +170,16 @@ impl<'a> Info<'a> {
         let (sa, sb) = self.stage.split_at_mut(mid);
         let (ta, tb) = self.task.split_at_mut(mid);
         let (ua, ub) = self.success.split_at_mut(mid);
-        (Info { event: ea, stage: sa, task: ta, success: ua }, Info { event: eb, stage: sb, task: tb, success: ub })
+        let (la, lb) = self.labels.split_at_mut(mid);
+        (Info { event: ea, stage: sa, task: ta, success: ua, labels: la }, Info { event: eb, stage: sb, task: tb, success: ub, labels: lb })
     }
 
-    fn set(&mut self, i: usize, event: u8, trial: &Trial, success: bool) {
+    fn set(&mut self, i: usize, event: u8, trial: &Trial, success: bool, labels: u8) {
         self.event[i] = event;
         self.stage[i] = trial.augm.count_ones() as u8;
         self.task[i] = trial.task as u8;
         self.success[i] = success;
+        self.labels[i] = labels;
     }
 }
 
@@ -305,12 +310,14 @@ pub struct Buffers {
     pub stage: Vec<u8>,
     pub task: Vec<u8>,
     pub success: Vec<bool>,
+    pub labels: Vec<u8>,
     pub final_obs: Vec<f32>,
     pub final_mask: Vec<bool>,
     pub final_event: Vec<u8>,
     pub final_stage: Vec<u8>,
     pub final_task: Vec<u8>,
     pub final_success: Vec<bool>,
+    pub final_labels: Vec<u8>,
 }
 
 impl Buffers {
@@ -324,12 +331,14 @@ impl Buffers {
             stage: vec![0; n],
             task: vec![0; n],
             success: vec![false; n],
+            labels: vec![0; n],
             final_obs: vec![0.0; n * OBS],
             final_mask: vec![false; n],
             final_event: vec![0; n],
             final_stage: vec![0; n],
             final_task: vec![0; n],
             final_success: vec![false; n],
+            final_labels: vec![0; n],
         }
     }
 
@@ -339,7 +348,13 @@ impl Buffers {
             reward: &mut self.reward,
             terminated: &mut self.terminated,
             truncated: &mut self.truncated,
-            info: Info { event: &mut self.event, stage: &mut self.stage, task: &mut self.task, success: &mut self.success },
+            info: Info {
+                event: &mut self.event,
+                stage: &mut self.stage,
+                task: &mut self.task,
+                success: &mut self.success,
+                labels: &mut self.labels,
+            },
             final_obs: &mut self.final_obs,
             final_mask: &mut self.final_mask,
             final_info: Info {
@@ -347,6 +362,7 @@ impl Buffers {
                 stage: &mut self.final_stage,
                 task: &mut self.final_task,
                 success: &mut self.final_success,
+                labels: &mut self.final_labels,
             },
         }
     }

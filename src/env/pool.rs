@@ -23,7 +23,7 @@ impl VecEnv {
         let mut exp = exp.clone();
         exp.composite = tasks::all_composites();
         exp.validate()?;
-        let trial = TrialRules::new(&exp);
+        let trial = TrialRules::new(&exp).labelled(true);
         debug_assert_eq!(trial.tasks, task_list());
         let kernel = LaneKernel::new(&exp.arm, Some(&exp.world));
         // About four shards a thread (a shard is a multiple of the widest chunk), so that the

@@ -34,7 +34,7 @@ pub(super) fn write_start(out: &mut Out<'_>, i: usize, obs: &[f32; OBS], trial: 
     out.reward[i] = 0.0;
     out.terminated[i] = false;
     out.truncated[i] = false;
-    out.info.set(i, code::NONE, trial, false);
+    out.info.set(i, code::NONE, trial, false, 0);
 }
 
 /// The observation row of `lane` at true state `z`: sensed (its noise drawn from the lane's
@@ -101,7 +101,7 @@ pub(super) fn step_shard(rules: &Rules, shard: &mut Shard, actions: &[i64], mut 
             out.reward[k] = 0.0;
             out.terminated[k] = false;
             out.truncated[k] = false;
-            out.info.set(k, code::NONE, &lane.trial, false);
+            out.info.set(k, code::NONE, &lane.trial, false, 0);
             continue;
         }
         let step = rules.trial.step(batch, k, &mut lane.trial);
@@ -118,19 +118,19 @@ pub(super) fn step_shard(rules: &Rules, shard: &mut Shard, actions: &[i64], mut 
                 out.final_mask[k] = ends;
                 if ends {
                     out.final_obs[row.clone()].copy_from_slice(&obs);
-                    out.final_info.set(k, event, &lane.trial, step.outcome.success);
+                    out.final_info.set(k, event, &lane.trial, step.outcome.success, step.labels);
                     let obs = start(rules, lane, batch, k)?;
                     out.obs[row].copy_from_slice(&obs);
-                    out.info.set(k, code::NONE, &lane.trial, false);
+                    out.info.set(k, code::NONE, &lane.trial, false, 0);
                 } else {
                     out.final_obs[row].fill(0.0);
                     out.obs[k * OBS..(k + 1) * OBS].copy_from_slice(&obs);
-                    out.info.set(k, event, &lane.trial, false);
+                    out.info.set(k, event, &lane.trial, false, step.labels);
                 }
             }
             _ => {
                 out.obs[k * OBS..(k + 1) * OBS].copy_from_slice(&obs);
-                out.info.set(k, event, &lane.trial, step.outcome.success);
+                out.info.set(k, event, &lane.trial, step.outcome.success, step.labels);
                 if ends {
                     lane.status = Status::Finished;
                 }

@@ -9,11 +9,13 @@ use serde::{Deserialize, Serialize};
 pub struct LearnerConfig {
     /// `cql`: M Q-modules, a gating table and a bias table (the paper's); `monolithic`:
     /// Singh's one-for-one architecture, a Q-module of its own for every (task, stage) and no
-    /// gating or bias (the `monolithic` preset). Default `cql`.
+    /// gating or bias (the `monolithic` preset); `reward-machine`: a Q-module per
+    /// destination, told the decomposition, learnt on counterfactual experience (the
+    /// `reward-machine` presets). Default `cql`.
     #[serde(default)]
     pub architecture: Architecture,
-    /// Q-modules M of the `cql` architecture (the `monolithic` one has one per (task, stage)
-    /// instead). Default 3.
+    /// Q-modules M of the `cql` architecture (`monolithic` has one per (task, stage) instead,
+    /// `reward-machine` one per destination). Default 3.
     pub modules: usize,
     /// α_Q of Eq. 8: a learning step moves a CMAC output by α_Q/σ² · h_i times its error.
     /// Calibrated per scale (`Scale::learner`); the default is the paper scale's.
@@ -105,6 +107,32 @@ pub enum Architecture {
     /// state at every step of both phases (the gating and bias rules have nothing to apply
     /// to), with the same payoffs, step size α_Q/σ² and exploration.
     Monolithic,
+    /// A reward machine told the decomposition (Toro Icarte et al. 2018, 2022): its states
+    /// are "reach D_k", one Q-module per destination k, and the module in control is the
+    /// current subtask's destination, from the task's sequence and the augmenting bits (no
+    /// gating, no bias). Counterfactual experience (CRM): every step updates every module
+    /// by one-step Q-learning with that module's own payoff and termination — an entry into
+    /// D_k is module k's arrival, a collision everyone's end — at the step α_Q/σ². The
+    /// rules' phase-2 freeze of the Q-modules applies; nothing else of them has a part to
+    /// act on.
+    RewardMachine,
+}
+
+impl Architecture {
+    /// Whether a gating module chooses the module in control (and a bias absorbs the
+    /// offsets): `cql` only. The others are told it by the row.
+    pub fn gated(self) -> bool {
+        self == Architecture::Cql
+    }
+
+    /// Its name in files (`cql`, `monolithic`, `reward-machine`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Architecture::Cql => "cql",
+            Architecture::Monolithic => "monolithic",
+            Architecture::RewardMachine => "reward-machine",
+        }
+    }
 }
 
 /// The paper scale's calibrated set (`Scale::learner` gives its reasons and sources).

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 pub use config::{Architecture, ConfigError, LearnerConfig, Rules, Selection, MAX_MODULES, MAX_MONOLITHIC_MODULES};
 
+use crate::arm::world::DESTINATIONS;
 use crate::cmac::table::JOINTS;
 use crate::cmac::{QTable, ACTIONS, TILINGS};
 use crate::rng::uniform;
@@ -64,6 +65,38 @@ pub struct Transition<'a> {
     pub y: &'a Cells,
     /// sel(t+1), drawn from g(τ, u') when the step does not terminate.
     pub next_module: Option<usize>,
+    /// The step's events for every module's payoff (`reward-machine`; `None` otherwise).
+    pub counterfactual: Option<Counterfactual>,
+}
+
+/// What a step means to each module of a reward machine (CRM's counterfactual experience):
+/// module k's payoff is `entry` and its episode ends where the hand entered D_k (bit k of
+/// `labels`), `moving` and it goes on where it did not; a collision ends every module's,
+/// with the step's payoff R.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Counterfactual {
+    pub collided: bool,
+    /// The destinations entered in the step (bit k for D_k).
+    pub labels: u8,
+    /// The payoff of an arrival at the first entry's joint speed: R itself for the current
+    /// subtask's destination.
+    pub entry: f32,
+    /// The payoff of the step without an arrival.
+    pub moving: f32,
+}
+
+impl Counterfactual {
+    /// Module k's payoff and whether its episode ends, given the step's payoff R.
+    #[inline(always)]
+    pub fn of(&self, k: usize, reward: f32) -> (f32, bool) {
+        if self.collided {
+            (reward, true)
+        } else if self.labels >> k & 1 != 0 {
+            (self.entry, true)
+        } else {
+            (self.moving, false)
+        }
+    }
 }
 
 /// What [`Learner::prepare`] computes of a step's update, for [`Learner::apply`].
@@ -121,16 +154,21 @@ pub struct Learner {
     /// `b[task][augm]` per joint, flattened (empty for `monolithic`).
     pub bias: Vec<[f32; JOINTS]>,
     tasks: usize,
-    /// `monolithic`: the module of each (task, augm) row (`u16::MAX` for rows no task visits).
+    /// `monolithic` and `reward-machine`: the module of each (task, augm) row. A row no
+    /// trial acts in (a finished composite's bits, or bits its task cannot reach) has the
+    /// task's last stage's module, so that every observation gets an action, as every row
+    /// of CQ-L's gating does.
     rows: Vec<u16>,
 }
 
 /// The Q-modules a learner of `config` has for `tasks`: M for `cql`; one per (task, stage
-/// augm) for `monolithic`, numbered in task order.
+/// augm) for `monolithic`, numbered in task order; one per destination for
+/// `reward-machine`, numbered by destination.
 pub fn module_count(config: &LearnerConfig, tasks: &[Task]) -> usize {
     match config.architecture {
         Architecture::Cql => config.modules,
         Architecture::Monolithic => tasks.iter().map(|t| t.stages.len()).sum(),
+        Architecture::RewardMachine => DESTINATIONS,
     }
 }
 
@@ -155,13 +193,23 @@ impl Learner {
                 tasks: n,
                 rows: Vec::new(),
             },
-            Architecture::Monolithic => {
-                let mut rows = vec![u16::MAX; n * AUGM_STATES];
+            Architecture::Monolithic | Architecture::RewardMachine => {
+                let mut rows = vec![0u16; n * AUGM_STATES];
                 let mut next = 0u16;
                 for (ti, t) in tasks.iter().enumerate() {
-                    for u in t.stage_augms() {
-                        rows[ti * AUGM_STATES + u as usize] = next;
+                    let task_rows = &mut rows[ti * AUGM_STATES..(ti + 1) * AUGM_STATES];
+                    for (u, &dest) in t.stage_augms().into_iter().zip(&t.stages) {
+                        let module = match config.architecture {
+                            Architecture::Monolithic => next,
+                            _ => dest as u16,
+                        };
                         next += 1;
+                        // The stages in order: the last one's module also fills the rows after.
+                        for (v, row) in task_rows.iter_mut().enumerate() {
+                            if v == u as usize || !t.stage_augms().contains(&(v as u8)) {
+                                *row = module;
+                            }
+                        }
                     }
                 }
                 Self { config, q, gating: Vec::new(), bias: Vec::new(), tasks: n, rows }
@@ -177,24 +225,29 @@ impl Learner {
         self.config.architecture == Architecture::Monolithic
     }
 
+    /// Whether a gating module chooses the module in control ([`Architecture::gated`]);
+    /// without one, the row's own module is (no draw), and there is no bias.
+    #[inline(always)]
+    pub fn gated(&self) -> bool {
+        self.config.architecture.gated()
+    }
+
     #[inline(always)]
     fn row(&self, task: usize, augm: u8) -> usize {
         debug_assert!(task < self.tasks && (augm as usize) < AUGM_STATES);
         task * AUGM_STATES + augm as usize
     }
 
-    /// `monolithic`: the module of row (task, augm).
+    /// Without a gating: the module of row (task, augm).
     #[inline(always)]
     fn row_module(&self, task: usize, augm: u8) -> usize {
-        let m = self.rows[self.row(task, augm)];
-        debug_assert!(m != u16::MAX, "a row the task passes through");
-        m as usize
+        self.rows[self.row(task, augm)] as usize
     }
 
-    /// The gating outputs `s[task][augm][·]` (empty for `monolithic`).
+    /// The gating outputs `s[task][augm][·]` (empty without a gating).
     #[inline(always)]
     pub fn gating_outputs(&self, task: usize, augm: u8) -> &[f32] {
-        if self.monolithic() {
+        if !self.gated() {
             return &[];
         }
         let m = self.config.modules;
@@ -214,19 +267,19 @@ impl Learner {
         softmax(self.gating_outputs(task, augm), 1.0)
     }
 
-    /// b(task, augm) (0 for `monolithic`).
+    /// b(task, augm) (0 without a gating).
     #[inline(always)]
     pub fn bias(&self, task: usize, augm: u8) -> [f32; JOINTS] {
-        if self.monolithic() {
+        if !self.gated() {
             return [0.0; JOINTS];
         }
         self.bias[self.row(task, augm)]
     }
 
-    /// sel drawn from g(task, augm); `monolithic`: the row's own module (no draw).
+    /// sel drawn from g(task, augm); without a gating, the row's own module (no draw).
     #[inline(always)]
     pub fn draw_module<R: Rng>(&self, task: usize, augm: u8, rng: &mut R) -> usize {
-        if self.monolithic() {
+        if !self.gated() {
             return self.row_module(task, augm);
         }
         draw(&self.prior(task, augm)[..self.config.modules], rng)
@@ -243,11 +296,11 @@ impl Learner {
         self.draw_module(task, next_augm, rng)
     }
 
-    /// The module with the largest gating output (the first on a tie); `monolithic`: the
-    /// row's own module.
+    /// The module with the largest gating output (the first on a tie); without a gating,
+    /// the row's own module.
     #[inline(always)]
     pub fn greedy_module(&self, task: usize, augm: u8) -> usize {
-        if self.monolithic() {
+        if !self.gated() {
             return self.row_module(task, augm);
         }
         argmax(self.gating_outputs(task, augm))
@@ -269,11 +322,16 @@ impl Learner {
     /// steps that change it; an elemental task's arrival is an ordinary terminal Q update.
     /// Phase 2 freezes Q and lets gating and bias learn only when augm changes, so that under
     /// the paper's rules a phase-2 step between arrivals learns nothing. `monolithic`: Q
-    /// learns at every step.
+    /// learns at every step; `reward-machine`: at every step but where phase 2 freezes Q.
     #[inline(always)]
     pub fn learning(&self, composite: bool, changed: bool, phase: Phase) -> Learning {
-        if self.monolithic() {
-            return Learning { q: true, gating: false, bias: false };
+        match self.config.architecture {
+            Architecture::Cql => {}
+            Architecture::Monolithic => return Learning { q: true, gating: false, bias: false },
+            Architecture::RewardMachine => {
+                let q = !(phase == Phase::Two && self.config.rules.phase2_freezes_q);
+                return Learning { q, gating: false, bias: false };
+            }
         }
         let rules = &self.config.rules;
         let q = !(rules.q_skips_arrivals && composite && changed);
@@ -293,8 +351,10 @@ impl Learner {
     /// normalisations lane-wise; this is the one-arm form.)
     #[inline(always)]
     pub fn update(&mut self, t: &Transition<'_>, phase: Phase) -> Update {
-        if self.monolithic() {
-            return self.update_monolithic(t);
+        match self.config.architecture {
+            Architecture::Cql => {}
+            Architecture::Monolithic => return self.update_monolithic(t),
+            Architecture::RewardMachine => return self.update_reward_machine(t),
         }
         let m = self.config.modules;
         let p = self.prepare(t);
@@ -412,6 +472,38 @@ impl Learner {
             one[t.module] = 1.0;
         }
         Update { target, q_des: target, prior: one, posterior: one, updated_q: true, updated_gating: false, updated_bias: false }
+    }
+}
+
+impl Learner {
+    /// A reward machine's counterfactual update (CRM): every module k by one-step
+    /// Q-learning on the step with its own payoff and termination ([`Counterfactual::of`]),
+    /// D = R_k + max_l q_k(y, l) (R_k when its episode ends), at the step α_Q/σ². The
+    /// update reported is the module in control's.
+    #[inline(always)]
+    fn update_reward_machine(&mut self, t: &Transition<'_>) -> Update {
+        let cf = t.counterfactual.expect("a reward machine's step carries its events");
+        let rate = self.config.alpha_q / (self.config.sigma * self.config.sigma);
+        let mut own = [0.0; JOINTS];
+        for k in 0..self.q.modules() {
+            let (reward, ends) = cf.of(k, t.reward);
+            let mut target = [reward; JOINTS];
+            if !ends {
+                for (j, d) in target.iter_mut().enumerate() {
+                    *d += self.q.max_q(k, j, t.y);
+                }
+            }
+            for (j, d) in target.iter().enumerate() {
+                let q = self.q.q(k, j, t.x, t.actions[j]);
+                self.q.learn(k, j, t.x, t.actions[j], rate, d - q);
+            }
+            if k == t.module {
+                own = target;
+            }
+        }
+        let mut one = [0.0; MAX_MODULES];
+        one[t.module] = 1.0;
+        Update { target: own, q_des: own, prior: one, posterior: one, updated_q: true, updated_gating: false, updated_bias: false }
     }
 }
 

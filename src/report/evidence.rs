@@ -90,8 +90,8 @@ impl PerSeed {
         let exp = group.exp;
         let runs = &group.finished;
         let tasks: Vec<String> = exp.tasks().iter().map(|t| t.name.clone()).collect();
-        let monolithic = exp.learner.architecture == crate::learner::Architecture::Monolithic;
-        let composites: Vec<String> = if monolithic { Vec::new() } else { exp.composite.iter().map(|t| t.name.clone()).collect() };
+        let composites: Vec<String> =
+            if !exp.learner.architecture.gated() { Vec::new() } else { exp.composite.iter().map(|t| t.name.clone()).collect() };
         let mut greedy = Array2::from_elem((runs.len(), tasks.len()), f64::NAN);
         let mut decomposed = Array2::from_elem((runs.len(), composites.len()), f64::NAN);
         let e = exp.schedule.cycles_elemental as usize;
@@ -122,7 +122,7 @@ impl PerSeed {
             out.timing.push(measures::timing(exp, &r.metrics, measures::MARGIN));
             out.timing_half.push(measures::timing(exp, &r.metrics, measures::MARGIN / 2.0));
             out.timing_double.push(measures::timing(exp, &r.metrics, measures::MARGIN * 2.0));
-            out.modules_used.push(if monolithic { f64::NAN } else { modules_used(exp, r) });
+            out.modules_used.push(if !exp.learner.architecture.gated() { f64::NAN } else { modules_used(exp, r) });
             let rate = |c: usize| {
                 r.column("successes").get(c).copied().unwrap_or(f64::NAN) / r.column("trials").get(c).copied().unwrap_or(f64::NAN)
             };

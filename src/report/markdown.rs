@@ -190,9 +190,13 @@ pub fn report_md(
         if p.composites.is_empty() {
             let _ = writeln!(
                 w,
-                "| {} | — | (no gating: {} architecture) | | |",
+                "| {} | — | (no gating: {}) | | |",
                 g.name,
-                if g.exp.learner.architecture == crate::learner::Architecture::Monolithic { "monolithic" } else { "no composites" }
+                if g.exp.learner.architecture.gated() {
+                    "no composites".to_string()
+                } else {
+                    format!("{} architecture", g.exp.learner.architecture.name())
+                }
             );
             continue;
         }

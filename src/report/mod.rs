@@ -110,9 +110,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         ..Default::default()
     };
     for (name, group) in &plotted {
-        if figures::gating_rows(group).is_empty()
-            || group[0].manifest.experiment.learner.architecture == crate::learner::Architecture::Monolithic
-        {
+        if figures::gating_rows(group).is_empty() || !group[0].manifest.experiment.learner.architecture.gated() {
             continue;
         }
         let rows = figures::gating_rows(group).len().div_ceil(3) as u32;

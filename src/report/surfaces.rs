@@ -60,6 +60,8 @@ pub fn surface(run: &RunData, learner: &Learner, evaluator: &mut Evaluator, n: u
     let m = learner.q.modules();
     let modules: Vec<(usize, String)> = if learner.monolithic() {
         (0..m).map(|k| (k, format!("module {}", k + 1))).collect()
+    } else if !learner.gated() {
+        (0..m).map(|k| (k, format!("reach D{} (module {})", k + 1, k + 1))).collect()
     } else {
         run.module_order()
             .into_iter()

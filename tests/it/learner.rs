@@ -3,7 +3,7 @@
 //! rules on when each applies.
 
 use cqlarm::cmac::{Encoder, QTable, CELLS, TILINGS};
-use cqlarm::learner::{Cells, Learner, LearnerConfig, Phase, Rules, Transition};
+use cqlarm::learner::{Architecture, Cells, Counterfactual, Learner, LearnerConfig, Phase, Rules, Transition};
 use cqlarm::rng::{stream, uniform};
 use cqlarm::tasks::{elemental, Task};
 
@@ -55,6 +55,7 @@ fn step(task: usize, composite: bool, augm: u8, next_augm: u8, terminated: bool)
         terminated,
         y: &Y,
         next_module: (!terminated).then_some(2),
+        counterfactual: None,
     }
 }
 
@@ -569,4 +570,61 @@ fn the_stage_rule_holds_the_module_through_a_stage_and_draws_at_each_arrival() {
     let mut r = stream(7, &[]);
     let ones = (0..1000).filter(|_| l.next_module(3, 0b001, 0, 0b000, &mut r) == 1).count();
     assert!(ones > 800, "{ones}");
+}
+
+/// A reward machine's counterfactual update (CRM) by hand: one step of C1 at its second
+/// stage (module 2, D3, in control) in which the hand entered D2, with α_Q/σ² = 0.5 and
+/// weights zero but module k's best value at y, next[k]. Module 1 (D2) learns the entry's
+/// payoff as a terminal target; modules 0 and 2 the step's payoff plus their own best value
+/// at y; a collision ends every module's episode with the step's payoff. The module in
+/// control of each (task, stage) is its subtask's destination, in every phase.
+#[test]
+fn a_reward_machine_step_updates_every_module_with_its_own_payoff_and_end() {
+    let config = LearnerConfig { architecture: Architecture::RewardMachine, ..config() };
+    let next = [0.3, 0.6, 0.45];
+    let fresh = || {
+        let mut q = QTable::zeros(3);
+        for (i, &v) in next.iter().enumerate() {
+            for j in 0..2 {
+                q.learn(i, j, &Y, 7, 1.0, v);
+            }
+        }
+        Learner::with_table(config.clone(), &tasks(), q)
+    };
+    let (entry, moving) = (0.9, -0.025);
+    let mut t = step(3, true, 0b001, 0b001, false);
+    t.module = 2;
+    t.next_module = Some(2);
+    t.counterfactual = Some(Counterfactual { collided: false, labels: 0b010, entry, moving });
+    let mut l = fresh();
+    let u = l.update(&t, Phase::One);
+    assert!(u.updated_q && !u.updated_gating && !u.updated_bias);
+    for (k, want) in [(0, moving + next[0]), (1, entry), (2, moving + next[2])] {
+        for j in 0..2 {
+            close(l.q.q(k, j, &X, 4), 0.5 * want as f64, &format!("module {k} joint {j}"));
+        }
+    }
+    close(u.target[0], (moving + next[2]) as f64, "the reported target is the module in control's");
+
+    t.counterfactual = Some(Counterfactual { collided: true, labels: 0b010, entry, moving });
+    t.reward = -0.2;
+    let mut l = fresh();
+    l.update(&t, Phase::One);
+    for k in 0..3 {
+        close(l.q.q(k, 0, &X, 4), 0.5 * -0.2, &format!("module {k} after a collision"));
+    }
+
+    // Phase 2 freezes the Q-modules under the paper's rules, and nothing else learns.
+    assert!(!l.learning(true, false, Phase::Two).any());
+    assert!(l.learning(true, true, Phase::One).q);
+    let mut rng = stream(1, &[]);
+    for (ti, task) in tasks().iter().enumerate() {
+        for (u, &dest) in task.stage_augms().into_iter().zip(&task.stages) {
+            assert_eq!(l.greedy_module(ti, u), dest as usize, "{} at bits {u:03b}", task.name);
+            assert_eq!(l.draw_module(ti, u, &mut rng), dest as usize);
+        }
+    }
+    // A finished composite's bits (C1 after D3: 101) act under its last stage's module.
+    assert_eq!(l.greedy_module(3, 0b101), 2);
+    assert!(l.gating.is_empty() && l.bias.is_empty());
 }

@@ -6,11 +6,13 @@ use std::collections::BTreeSet;
 
 use crate::common::{cqlarm, ok, read, TINY};
 use cqlarm::engine::eval::greedy_success;
+use cqlarm::engine::rollout::{Trial, TrialRules};
 use cqlarm::engine::Engine;
 use cqlarm::experiment::{presets, Experiment, Scale};
+use cqlarm::learner::Counterfactual;
 
 /// What each preset's name promises, as the paths it may change.
-fn promised(name: &str) -> Option<&'static [&'static str]> {
+fn promised(name: &str, scale: Scale) -> Option<&'static [&'static str]> {
     Some(match name {
         "baseline" => &[],
         "six-modules" => &["learner.modules"],
@@ -31,20 +33,37 @@ fn promised(name: &str) -> Option<&'static [&'static str]> {
             "learner.rules.phase2_arrivals_only",
         ],
         "monolithic" => &["learner.architecture"],
+        // The paper scale's α_Q at every scale: at the quick scale's its counterfactual
+        // updates diverge (`reward_machine_learns_…` below; a finding, in the preset's text).
+        "reward-machine" if scale == Scale::Quick => &["learner.architecture", "learner.alpha_q"],
+        "reward-machine" => &["learner.architecture"],
+        "reward-machine-all-tasks" if scale == Scale::Quick => &[
+            "learner.architecture",
+            "learner.alpha_q",
+            "schedule.phase1_tasks",
+            "learner.rules.phase2_freezes_q",
+            "learner.rules.phase2_arrivals_only",
+        ],
+        "reward-machine-all-tasks" => {
+            &["learner.architecture", "schedule.phase1_tasks", "learner.rules.phase2_freezes_q", "learner.rules.phase2_arrivals_only"]
+        }
         _ => return None,
     })
 }
 
 /// Property: at both scales, every preset differs from the baseline in exactly the fields its
 /// name promises — no preset carries parameters of its own (SPEC §4.2: "every ablation shares
-/// the baseline's learner parameters").
+/// the baseline's learner parameters"), but the reward machine's α_Q at the quick scale.
 #[test]
 fn each_preset_changes_only_what_its_name_promises() {
     for scale in [Scale::Quick, Scale::Paper] {
         let base = Experiment::baseline(scale);
         for name in presets::names() {
-            let want: BTreeSet<&str> =
-                promised(name).unwrap_or_else(|| panic!("preset {name} has no promise in this test: add one")).iter().copied().collect();
+            let want: BTreeSet<&str> = promised(name, scale)
+                .unwrap_or_else(|| panic!("preset {name} has no promise in this test: add one"))
+                .iter()
+                .copied()
+                .collect();
             let e = Experiment::preset(name, scale).unwrap();
             let got: BTreeSet<String> = e.differences(&base).into_iter().map(|(p, _, _)| p).collect();
             let got: BTreeSet<&str> = got.iter().map(String::as_str).collect();
@@ -65,11 +84,13 @@ fn the_comparison_presets_train_alone_and_in_a_sweep_identically() {
     let sweep = dir.join("sweep");
     let mut args = vec!["sweep", "--seeds", "2", "--first-seed", "4", "--quiet", "--out", sweep.to_str().unwrap()];
     args.extend(TINY);
-    for p in ["singh-rules", "all-tasks", "singh-all-tasks", "monolithic"] {
+    const COMPARISONS: [&str; 6] =
+        ["singh-rules", "all-tasks", "singh-all-tasks", "monolithic", "reward-machine", "reward-machine-all-tasks"];
+    for p in COMPARISONS {
         args.extend(["--ablation", p]);
     }
     ok(&cqlarm(&args));
-    for p in ["singh-rules", "all-tasks", "singh-all-tasks", "monolithic"] {
+    for p in COMPARISONS {
         let alone = dir.join(p);
         let mut t = vec!["train", "--seed", "5", "--ablation", p, "--quiet", "--out", alone.to_str().unwrap()];
         t.extend(TINY);
@@ -82,7 +103,7 @@ fn the_comparison_presets_train_alone_and_in_a_sweep_identically() {
         }
     }
     let csv = String::from_utf8(read(&sweep.join("summary.csv"))).unwrap();
-    assert_eq!(csv.lines().count(), 9, "a header and eight learners");
+    assert_eq!(csv.lines().count(), 13, "a header and twelve learners");
 }
 
 /// Property: the monolithic learner is evaluated by the same greedy evaluation as CQ-L — its
@@ -106,4 +127,84 @@ fn monolithic_learns_the_elemental_tasks_through_the_common_evaluation() {
             assert!(*s >= 0.6, "seed {seed}: greedy success on {} is {s}", t.name);
         }
     }
+}
+
+/// Property: the reward machine, told the decomposition and learning on counterfactual
+/// experience, learns the elemental tasks and performs the composites through the common
+/// greedy evaluation: at the quick scale (its α_Q the paper scale's), greedy success ≥ 0.6 on
+/// each of T1–T3 and C1–C3 on each of 2 fixed seeds (the random policy's ≈ 0.02; its records
+/// at 4 seeds, 0–3: 0.79–0.98), with one module per destination and no gating or bias. A
+/// learner is the same bit for bit alone, among others, and with 1 or 2 threads.
+#[test]
+fn reward_machine_learns_the_elements_and_performs_the_composites() {
+    let exp = Experiment::preset("reward-machine", Scale::Quick).unwrap();
+    assert_eq!(exp.modules(), 3);
+    let train = |seeds: &[u64], threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut engine = Engine::new(exp.clone(), seeds);
+            while !engine.finished() {
+                engine.run_cycle().unwrap();
+            }
+            engine
+        })
+    };
+    let engine = train(&[310, 311], 2);
+    for run in &engine.runs {
+        let learner = &run.learner;
+        assert!(learner.gating.is_empty() && learner.bias.is_empty(), "no gating, no bias");
+        let success = greedy_success(&exp, learner).unwrap();
+        for (t, s) in exp.tasks().iter().zip(&success) {
+            assert!(*s >= 0.6, "seed {}: greedy success on {} is {s}", run.seed, t.name);
+        }
+    }
+    let alone = train(&[311], 1);
+    assert!(alone.runs[0] == engine.runs[1], "a reward machine alone and beside another, on 1 and 2 threads");
+}
+
+/// Property: a reward machine's events are the destinations the hand enters; the module of
+/// the destination a step arrived at sees the step's own payoff, bit for bit, and a
+/// collision is every module's end. Random T1 trials with random actions, until 50 arrivals.
+#[test]
+fn the_current_destinations_counterfactual_payoff_is_the_steps_own() {
+    let exp = Experiment::preset("reward-machine", Scale::Quick).unwrap();
+    let rules = TrialRules::new(&exp);
+    let kernel = cqlarm::arm::lanes::LaneKernel::new(&exp.arm, Some(&exp.world));
+    let mut rng = cqlarm::rng::stream(17, &[]);
+    let mut batch = cqlarm::arm::lanes::ArmBatch::new(1);
+    let (mut arrivals, mut collisions, mut passes) = (0, 0, 0);
+    while arrivals < 50 {
+        let z = cqlarm::arm::sampler::start_state(&mut rng, &exp.arm, &exp.world, 0).unwrap();
+        batch.set_state(0, z.map(|v| v as f32));
+        let mut trial = Trial::new(0, 0);
+        loop {
+            trial.actions = [(cqlarm::rng::uniform(&mut rng) * 11.0) as usize, (cqlarm::rng::uniform(&mut rng) * 11.0) as usize];
+            rules.command(&mut batch, 0, &trial);
+            assert_eq!(batch.label_mask[0], 0b111, "a reward machine's trials label every destination");
+            kernel.step(&mut batch);
+            let step = rules.step(&batch, 0, &mut trial);
+            let cf: Counterfactual = step.counterfactual.expect("a reward machine's step carries its events");
+            assert_eq!(cf.labels, step.labels);
+            match step.end {
+                cqlarm::tasks::StepEnd::Arrived => {
+                    arrivals += 1;
+                    assert!(cf.labels & 1 != 0, "the arrival's destination is among the labels");
+                    assert_eq!(cf.of(0, step.reward).0.to_bits(), step.reward.to_bits(), "the payoff of D1's module is R");
+                    assert!(cf.of(0, step.reward).1);
+                }
+                cqlarm::tasks::StepEnd::Collided { .. } => {
+                    collisions += 1;
+                    assert!((0..3).all(|k| cf.of(k, step.reward) == (step.reward, true)));
+                }
+                cqlarm::tasks::StepEnd::Moving => {
+                    passes += usize::from(cf.labels != 0);
+                    assert_eq!(cf.of(0, step.reward), (step.reward, false), "no arrival: module 0 sees R, going on");
+                }
+            }
+            if step.outcome.ends_trial() {
+                break;
+            }
+        }
+    }
+    assert!(collisions > 0 && passes > 0, "collisions {collisions}, passes through D2 or D3 {passes}");
 }

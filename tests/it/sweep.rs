@@ -288,11 +288,7 @@ fn sweep_rejects_bad_input_and_overwrites_nothing() {
     let dir = scratch("bad");
     let out = dir.join("s");
     let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--ablation", "gravity"]));
-    assert!(
-        e.contains("gravity")
-            && e.contains("baseline, six-modules, twelve-composites, noise, singh-rules, all-tasks, singh-all-tasks, monolithic, all"),
-        "{e}"
-    );
+    assert!(e.contains("gravity") && e.contains("singh-all-tasks, monolithic, reward-machine, reward-machine-all-tasks, all"), "{e}");
     let e = one_line_failure(&sweep(&out, &["--seeds", "0"]));
     assert!(e.contains("--seeds must be at least 1"), "{e}");
     let e = one_line_failure(&sweep(&out, &["--seeds", "2", "--shard", "2/2"]));
@@ -325,7 +321,7 @@ fn dry_run_prints_the_plan_and_writes_nothing() {
     let o = sweep(&out, &["--seeds", "4", "--ablation", "all", "--dry-run"]);
     ok(&o);
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("32 learner(s) of 4 seed(s) × 8 variant(s)"), "{text}");
+    assert!(text.contains("40 learner(s) of 4 seed(s) × 10 variant(s)"), "{text}");
     // Each variant's difference from the baseline, and nothing else.
     assert!(text.contains("baseline (preset baseline): the baseline"), "{text}");
     assert!(text.contains("six-modules (preset six-modules): learner.modules: 3 → 6\n"), "{text}");

@@ -249,16 +249,20 @@ fn grouping_of_learners_does_not_change_results() {
 /// Property (SPEC §5): every instruction set and lane width this CPU can run
 /// (`genericx8` … `avx512x16`) trains bit-identical learners — weights, gating, bias, random
 /// streams and every cycle's metrics — on 5 seeds (one repeated) of the six-module
-/// variant and the noisy one, and of the baseline and six modules under the stage-held
-/// switch, with 2 threads; the choice changes speed only. So does the width-1 path for arms
+/// variant and the noisy one, of the baseline and six modules under the stage-held
+/// switch, and of the reward machine, with 2 threads; the choice changes speed only. So does the width-1 path for arms
 /// alone: every period at width 1, or never, or from the start-up bound, the same learners.
 #[test]
 fn every_instruction_set_and_lane_width_trains_bit_identical_learners() {
     let choices = cqlarm::simd::Choice::available();
     assert!(choices.len() >= 2, "at least generic at 8 and 16 lanes");
-    for (preset, selection) in
-        [("six-modules", Selection::Step), ("noise", Selection::Step), ("baseline", Selection::Stage), ("six-modules", Selection::Stage)]
-    {
+    for (preset, selection) in [
+        ("six-modules", Selection::Step),
+        ("noise", Selection::Step),
+        ("baseline", Selection::Stage),
+        ("six-modules", Selection::Stage),
+        ("reward-machine", Selection::Step),
+    ] {
         let mut exp = tiny(preset);
         exp.learner.selection = selection;
         let preset = format!("{preset} ({selection:?} selection)");
