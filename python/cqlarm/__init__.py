@@ -7,6 +7,7 @@ sweeps, and a run's or a sweep's results as pandas and numpy.
     cqlarm.sweep(out="runs/nb", presets=["baseline"], seeds=4)
     res = cqlarm.load("runs/nb")                          # summary, runs' metrics, report arrays
     learner = cqlarm.Learner.load("runs/nb/baseline/seed-0")  # a trained learner as a policy
+    cqlarm.evaluate(learner.act, "C1", experiment=learner.experiment)  # eval's score, any policy
 
 Everything that moves, pays or ends a trial is the Rust core's (`cqlarm::env`, the code
 training runs); this package converts and adapts.
@@ -22,12 +23,14 @@ from .sweeps import sweep
 from .vector import ArmVectorEnv, TASKS, EVENTS, LABELS
 from .env import ArmEnv
 from .learner import Learner
+from .evaluation import evaluate
 
 __version__ = _cqlarm.VERSION
 __all__ = [
     "ArmVectorEnv",
     "ArmEnv",
     "Learner",
+    "evaluate",
     "TASKS",
     "EVENTS",
     "LABELS",

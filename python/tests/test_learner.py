@@ -110,6 +110,25 @@ def test_a_reward_machine_is_a_policy_like_any_other(cli, tmp_path):
         ours = outside_loop(learner, task, 40)
         assert ours.sum() == round(rate * 40), f"{task}: the loop succeeded {ours.sum()}/40, eval {rate}"
     assert 0 < summary["greedy_success"]["C1"], summary
+    assert cqlarm.evaluate(learner.act, "C1", experiment=learner.experiment) == summary["greedy_success"]["C1"]
     gif = tmp_path / "rm.gif"
     subprocess.run([cli, "render", str(out), "--task", "C1", "--episodes", "1", "--out", str(gif)], check=True, capture_output=True)
     assert gif.read_bytes()[:6] == b"GIF89a"
+
+
+def test_evaluate_scores_any_policy_as_eval_scores_a_learner(cli, run):
+    """Property: `cqlarm.evaluate` of a loaded learner's greedy `act` is exactly `cqlarm eval`'s
+    greedy success on every one of the six tasks (40 held-out starts, the run's own), and a
+    policy that always commands no change scores below it on T1; a policy that returns the
+    wrong shape is refused in one line."""
+    summary = json.loads(subprocess.run([cli, "eval", str(run)], check=True, capture_output=True, text=True).stdout)
+    learner = cqlarm.Learner.load(run)
+    for task in learner.tasks:
+        got = cqlarm.evaluate(learner.act, task, experiment=learner.experiment)
+        assert got == summary["greedy_success"][task], (task, got, summary["greedy_success"][task])
+    still = cqlarm.evaluate(lambda obs: np.full((len(obs), 2), 5), "T1", experiment=learner.experiment)
+    assert still < summary["greedy_success"]["T1"]
+    with pytest.raises(ValueError, match=r"shape \(40, 2\)"):
+        cqlarm.evaluate(lambda obs: np.zeros(3, dtype=int), "T1", experiment=learner.experiment)
+    with pytest.raises(TypeError, match="callable"):
+        cqlarm.evaluate(3, "T1")
