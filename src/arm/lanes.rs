@@ -22,7 +22,7 @@ use crate::simd::multiversion;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::zmm::{Avx512, Zmm};
 use crate::simd::{sincos, Choice, F32s, Isa, LaneMask, Lanes, W, W16};
-use std::ops::{BitAnd, BitOr};
+use std::ops::BitOr;
 
 use super::world::Circle;
 use super::{code, ArmParams, World};
@@ -560,13 +560,7 @@ struct Hits<M> {
     arrived: [M; 3],
 }
 
-impl<M: Copy + BitOr<Output = M> + BitAnd<Output = M>> Hits<M> {
-    /// The arrivals that end the period: those at the destinations of `dest`.
-    #[inline(always)]
-    fn ending(&self, dest: &[M; 3]) -> [M; 3] {
-        [self.arrived[0] & dest[0], self.arrived[1] & dest[1], self.arrived[2] & dest[2]]
-    }
-
+impl<M: Copy + BitOr<Output = M>> Hits<M> {
     /// Any destination checked.
     #[inline(always)]
     fn within(&self) -> M {
@@ -621,8 +615,8 @@ fn events<const N: usize, V: Lanes<N>>(k: &LaneKernel, g: &Geometry, z: &Point<V
 }
 
 /// The event codes of the lanes in `newly`: non-finite before collisions (bits per link)
-/// before arrivals (the first destination of `ending` hit). Out of line: a lane's period
-/// ends at most once, and kept in the loop it costs the loop registers.
+/// before arrivals (the first destination hit of the lane's arrival mask, `ends`). Out of
+/// line: a lane's period ends at most once, and kept in the loop it costs the loop registers.
 #[cold]
 #[inline(never)]
 fn record<const N: usize, M: LaneMask<N>>(
@@ -632,16 +626,16 @@ fn record<const N: usize, M: LaneMask<N>>(
     newly: M,
     finite: M,
     hits: &Hits<M>,
-    ending: &[M; 3],
+    ends: &[[bool; N]; 3],
 ) {
     let (newly, finite, link1, link2) = (newly.to_array(), finite.to_array(), hits.link1.to_array(), hits.link2.to_array());
-    let arrived = [ending[0].to_array(), ending[1].to_array(), ending[2].to_array()];
+    let arrived = [hits.arrived[0].to_array(), hits.arrived[1].to_array(), hits.arrived[2].to_array()];
     for i in 0..N {
         if newly[i] {
             let collision = if link1[i] { code::LINK1 } else { 0 } | if link2[i] { code::LINK2 } else { 0 };
             let mut arrival = 0;
             for kk in (0..3).rev() {
-                arrival = if arrived[kk][i] { code::ARRIVAL | kk as u8 } else { arrival };
+                arrival = if arrived[kk][i] && ends[kk][i] { code::ARRIVAL | kk as u8 } else { arrival };
             }
             event[i] = if !finite[i] {
                 code::NON_FINITE
@@ -657,7 +651,10 @@ fn record<const N: usize, M: LaneMask<N>>(
 
 /// The labels of the lanes in `touched` (within a checked destination at substep state
 /// `thd1`, `thd2`): each destination's bit set, and the joint speed kept at a lane's first.
-/// Out of line: it runs only at the substeps a hand is inside a destination.
+/// Returns the touched lanes whose arrival ends the period (within a destination of their
+/// arrival mask, `ends`). Out of line, and the arrival masks in memory: it runs only at the
+/// substeps a hand is inside a destination, and the loop keeps only the checked
+/// destinations' masks in registers.
 #[cold]
 #[inline(never)]
 fn record_labels<const N: usize, M: LaneMask<N>>(
@@ -665,11 +662,13 @@ fn record_labels<const N: usize, M: LaneMask<N>>(
     speed: &mut [f32; N],
     touched: M,
     hits: &Hits<M>,
+    ends: &[[bool; N]; 3],
     v1: [f32; N],
     v2: [f32; N],
-) {
+) -> M {
     let touched = touched.to_array();
     let arrived = [hits.arrived[0].to_array(), hits.arrived[1].to_array(), hits.arrived[2].to_array()];
+    let mut arrival = [false; N];
     for i in 0..N {
         if touched[i] {
             if labels[i] == 0 {
@@ -677,9 +676,11 @@ fn record_labels<const N: usize, M: LaneMask<N>>(
             }
             for (k, arrived) in arrived.iter().enumerate() {
                 labels[i] |= u8::from(arrived[i]) << k;
+                arrival[i] |= arrived[i] && ends[k][i];
             }
         }
     }
+    M::from_array(arrival)
 }
 
 /// One control period of lanes `start .. start + lanes` (lanes ≤ N) of the view.
@@ -696,8 +697,7 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
         }
     }
     let mut done = V::Mask::from_array(padding);
-    let dest = [V::Mask::from_array(bits[0]), V::Mask::from_array(bits[1]), V::Mask::from_array(bits[2])];
-    // The destinations checked: those that end the period and those only labelled.
+    // The destinations checked: those that end the period (`bits`) and those only labelled.
     let mut checked = bits;
     for i in 0..lanes {
         for (b, checked) in checked.iter_mut().enumerate() {
@@ -747,15 +747,14 @@ fn period_chunk<const N: usize, V: Lanes<N>>(k: &LaneKernel, v: &mut View<'_>, s
         };
         // The lanes whose period ends here: a state not finite, or an event. A non-finite
         // lane keeps its last finite state; a lane with an event keeps this one.
-        let ending = hits.ending(&dest);
-        let newly = !done & (!finite | hits.link1 | hits.link2 | ending[0] | ending[1] | ending[2]);
+        let mut newly = !done & (!finite | hits.link1 | hits.link2);
         let touched = !done & finite & hits.within();
         if touched.any() {
-            record_labels(&mut labels, &mut label_speed, touched, &hits, next.thd1.to_array(), next.thd2.to_array());
+            newly = newly | record_labels(&mut labels, &mut label_speed, touched, &hits, &bits, next.thd1.to_array(), next.thd2.to_array());
         }
         z = Point::select(!done & finite, &next, &z);
         if newly.any() {
-            record(&mut event, &mut substep, s, newly, finite, &hits, &ending);
+            record(&mut event, &mut substep, s, newly, finite, &hits, &bits);
             done = done | newly;
         }
     }
