@@ -201,12 +201,7 @@ fn write_claims(out: &Path, tables: &[table::SeedTable]) -> Result<(Vec<claims::
     let mut written = vec![md, csv];
     if let Some(g) = robustness::grid(tables) {
         let md = out.join("robustness.md");
-        let text = format!(
-            "{}
-![Where each claim holds](robustness.png)
-",
-            robustness::grid_md(&g)
-        );
+        let text = robustness::page(&g);
         crate::rundir::write_atomic(&md, text.as_bytes())?;
         let csv = out.join("data").join("robustness.csv");
         crate::rundir::write_atomic(&csv, robustness::grid_csv(&g).as_bytes())?;

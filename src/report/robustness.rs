@@ -129,6 +129,11 @@ pub fn grid_md(g: &Grid) -> String {
     w
 }
 
+/// `robustness.md`: the grid's table and summary, and its figure.
+pub fn page(g: &Grid) -> String {
+    format!("{}\n![Where each claim holds](robustness.png)\n", grid_md(g))
+}
+
 /// `data/robustness.csv`: `point,claim,verdict,measure,value`, every cell's numbers.
 pub fn grid_csv(g: &Grid) -> String {
     let mut out = String::from("point,claim,verdict,measure,value\n");

@@ -584,3 +584,18 @@ fn the_records_ran_the_default_parameter_set() {
         }
     }
 }
+
+/// Property: the committed robustness grid (`experiments/calibration/robustness/report/`:
+/// both halves, 18 points) is what the current binary judges from its committed per-seed
+/// table — its `robustness.md` and `data/robustness.csv` byte for byte.
+#[test]
+fn the_committed_robustness_grid_is_what_its_data_judges() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/calibration/robustness/report");
+    let tables = cqlarm::report::table::read(&dir.join("data")).unwrap();
+    let grid = cqlarm::report::robustness::grid(&tables).expect("the report holds a grid");
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+    assert!(read("robustness.md") == cqlarm::report::robustness::page(&grid), "robustness.md is not what its data judges");
+    assert!(read("data/robustness.csv") == cqlarm::report::robustness::grid_csv(&grid), "robustness.csv is not what its data judges");
+    assert_eq!(read("robustness.md").lines().filter(|l| l.starts_with("| 1 |")).count(), 1);
+    assert!(read("robustness.md").contains("g0.0035-r0.4-step") && read("robustness.md").contains("g0.0035-r0.4-stage"), "both halves");
+}
