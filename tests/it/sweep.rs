@@ -400,7 +400,23 @@ fn a_terminated_sweep_stops_cleanly_and_resumes_to_the_same_result() {
 fn a_directory_in_use_is_refused_and_a_dead_holders_is_taken_over() {
     let dir = scratch("lock");
     let out = dir.join("s");
-    let args = sweep_args(&out, &LONG, &["--seeds", "2"]);
+    // Long enough (≈ 2 s on 2 cores alone) that the holder is still running when the second
+    // process and `status` look: `LONG` (≈ 0.2 s) finished first on an idle machine.
+    let schedule = [
+        "--scale",
+        "quick",
+        "--trials-per-cycle",
+        "2500",
+        "--cycles-elemental",
+        "8",
+        "--cycles-composite",
+        "2",
+        "--eval-starts",
+        "20",
+        "--checkpoint-every",
+        "2",
+    ];
+    let args = sweep_args(&out, &schedule, &["--seeds", "2"]);
     let mut child = Command::new(env!("CARGO_BIN_EXE_cqlarm")).args(&args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
     wait_for(&out.join("baseline/seed-1/metrics.csv"));
     let mut resume = args.clone();
