@@ -197,19 +197,22 @@ impl Learner {
                 let mut rows = vec![0u16; n * AUGM_STATES];
                 let mut next = 0u16;
                 for (ti, t) in tasks.iter().enumerate() {
-                    let task_rows = &mut rows[ti * AUGM_STATES..(ti + 1) * AUGM_STATES];
-                    for (u, &dest) in t.stage_augms().into_iter().zip(&t.stages) {
-                        let module = match config.architecture {
-                            Architecture::Monolithic => next,
-                            _ => dest as u16,
-                        };
-                        next += 1;
-                        // The stages in order: the last one's module also fills the rows after.
-                        for (v, row) in task_rows.iter_mut().enumerate() {
-                            if v == u as usize || !t.stage_augms().contains(&(v as u8)) {
-                                *row = module;
+                    let augms = t.stage_augms();
+                    let modules: Vec<u16> = t
+                        .stages
+                        .iter()
+                        .map(|&dest| {
+                            next += 1;
+                            match config.architecture {
+                                Architecture::Monolithic => next - 1,
+                                _ => dest as u16,
                             }
-                        }
+                        })
+                        .collect();
+                    // A stage's row has its module; a row no trial acts in, the last stage's.
+                    let last = *modules.last().expect("a task has a stage");
+                    for (v, row) in rows[ti * AUGM_STATES..(ti + 1) * AUGM_STATES].iter_mut().enumerate() {
+                        *row = augms.iter().position(|&u| u as usize == v).map_or(last, |k| modules[k]);
                     }
                 }
                 Self { config, q, gating: Vec::new(), bias: Vec::new(), tasks: n, rows }
@@ -455,24 +458,39 @@ impl Learner {
     /// the step α_Q/σ² that CQ-L gives a module of posterior 1.
     #[inline(always)]
     fn update_monolithic(&mut self, t: &Transition<'_>) -> Update {
+        let target =
+            self.q_learning(t.module, t.reward, (!t.terminated).then(|| t.next_module.expect("a non-terminal step draws sel(t+1)")), t);
+        own_update(t.module, target)
+    }
+
+    /// One-step Q-learning of `module` on the step at the step α_Q/σ² that CQ-L gives a
+    /// module of posterior 1: D = `reward` + max_l q_{bootstrap}(y, l), or `reward` alone
+    /// without a module to bootstrap on (the episode ends). Returns D.
+    #[inline(always)]
+    fn q_learning(&mut self, module: usize, reward: f32, bootstrap: Option<usize>, t: &Transition<'_>) -> [f32; JOINTS] {
         let rate = self.config.alpha_q / (self.config.sigma * self.config.sigma);
-        let mut target = [t.reward; JOINTS];
-        if !t.terminated {
-            let next = t.next_module.expect("a non-terminal step draws sel(t+1)");
+        let mut target = [reward; JOINTS];
+        if let Some(next) = bootstrap {
             for (j, d) in target.iter_mut().enumerate() {
                 *d += self.q.max_q(next, j, t.y);
             }
         }
         for (j, d) in target.iter().enumerate() {
-            let q = self.q.q(t.module, j, t.x, t.actions[j]);
-            self.q.learn(t.module, j, t.x, t.actions[j], rate, d - q);
+            let q = self.q.q(module, j, t.x, t.actions[j]);
+            self.q.learn(module, j, t.x, t.actions[j], rate, d - q);
         }
-        let mut one = [0.0; MAX_MODULES];
-        if t.module < MAX_MODULES {
-            one[t.module] = 1.0;
-        }
-        Update { target, q_des: target, prior: one, posterior: one, updated_q: true, updated_gating: false, updated_bias: false }
+        target
     }
+}
+
+/// What a one-module update reports: its target, and the module in control at posterior 1.
+#[inline(always)]
+fn own_update(module: usize, target: [f32; JOINTS]) -> Update {
+    let mut one = [0.0; MAX_MODULES];
+    if module < MAX_MODULES {
+        one[module] = 1.0;
+    }
+    Update { target, q_des: target, prior: one, posterior: one, updated_q: true, updated_gating: false, updated_bias: false }
 }
 
 impl Learner {
@@ -483,27 +501,15 @@ impl Learner {
     #[inline(always)]
     fn update_reward_machine(&mut self, t: &Transition<'_>) -> Update {
         let cf = t.counterfactual.expect("a reward machine's step carries its events");
-        let rate = self.config.alpha_q / (self.config.sigma * self.config.sigma);
         let mut own = [0.0; JOINTS];
         for k in 0..self.q.modules() {
             let (reward, ends) = cf.of(k, t.reward);
-            let mut target = [reward; JOINTS];
-            if !ends {
-                for (j, d) in target.iter_mut().enumerate() {
-                    *d += self.q.max_q(k, j, t.y);
-                }
-            }
-            for (j, d) in target.iter().enumerate() {
-                let q = self.q.q(k, j, t.x, t.actions[j]);
-                self.q.learn(k, j, t.x, t.actions[j], rate, d - q);
-            }
+            let target = self.q_learning(k, reward, (!ends).then_some(k), t);
             if k == t.module {
                 own = target;
             }
         }
-        let mut one = [0.0; MAX_MODULES];
-        one[t.module] = 1.0;
-        Update { target: own, q_des: own, prior: one, posterior: one, updated_q: true, updated_gating: false, updated_bias: false }
+        own_update(t.module, own)
     }
 }
 
