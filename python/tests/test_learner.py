@@ -93,7 +93,7 @@ def test_a_reward_machine_is_a_policy_like_any_other(cli, tmp_path):
     eval's successes on T1 and C1, and `cqlarm render` draws its episodes."""
     out = tmp_path / "rm"
     args = [cli, "train", "--seed", "3", "--preset", "reward-machine", "--scale", "quick"]
-    args += ["--cycles-elemental", "20", "--cycles-composite", "2", "--eval-starts", "40", "--quiet", "--out", str(out)]
+    args += ["--cycles-elemental", "40", "--cycles-composite", "2", "--eval-starts", "40", "--quiet", "--out", str(out)]
     subprocess.run(args, check=True, capture_output=True)
     summary = json.loads(subprocess.run([cli, "eval", str(out)], check=True, capture_output=True, text=True).stdout)
     learner = cqlarm.Learner.load(out)

@@ -12,7 +12,7 @@ use cqlarm::experiment::{presets, Experiment, Scale};
 use cqlarm::learner::Counterfactual;
 
 /// What each preset's name promises, as the paths it may change.
-fn promised(name: &str, scale: Scale) -> Option<&'static [&'static str]> {
+fn promised(name: &str) -> Option<&'static [&'static str]> {
     Some(match name {
         "baseline" => &[],
         "six-modules" => &["learner.modules"],
@@ -33,33 +33,29 @@ fn promised(name: &str, scale: Scale) -> Option<&'static [&'static str]> {
             "learner.rules.phase2_arrivals_only",
         ],
         "monolithic" => &["learner.architecture"],
-        // The paper scale's α_Q at every scale: at the quick scale's its counterfactual
-        // updates diverge (`reward_machine_learns_…` below; a finding, in the preset's text).
-        "reward-machine" if scale == Scale::Quick => &["learner.architecture", "learner.alpha_q"],
-        "reward-machine" => &["learner.architecture"],
-        "reward-machine-all-tasks" if scale == Scale::Quick => &[
+        // The reward machine's own α_Q at every scale: at the baseline's its counterfactual
+        // updates diverge (a finding, in the preset's text; chosen by a committed rule).
+        "reward-machine" => &["learner.architecture", "learner.alpha_q"],
+        "reward-machine-all-tasks" => &[
             "learner.architecture",
             "learner.alpha_q",
             "schedule.phase1_tasks",
             "learner.rules.phase2_freezes_q",
             "learner.rules.phase2_arrivals_only",
         ],
-        "reward-machine-all-tasks" => {
-            &["learner.architecture", "schedule.phase1_tasks", "learner.rules.phase2_freezes_q", "learner.rules.phase2_arrivals_only"]
-        }
         _ => return None,
     })
 }
 
 /// Property: at both scales, every preset differs from the baseline in exactly the fields its
 /// name promises — no preset carries parameters of its own (SPEC §4.2: "every ablation shares
-/// the baseline's learner parameters"), but the reward machine's α_Q at the quick scale.
+/// the baseline's learner parameters"), but the reward machine's α_Q.
 #[test]
 fn each_preset_changes_only_what_its_name_promises() {
     for scale in [Scale::Quick, Scale::Paper] {
         let base = Experiment::baseline(scale);
         for name in presets::names() {
-            let want: BTreeSet<&str> = promised(name, scale)
+            let want: BTreeSet<&str> = promised(name)
                 .unwrap_or_else(|| panic!("preset {name} has no promise in this test: add one"))
                 .iter()
                 .copied()
@@ -77,7 +73,8 @@ fn scratch(name: &str) -> crate::common::Scratch {
 }
 
 /// Property: each of the paper's comparison presets trains into a complete run directory, and
-/// its learner in a sweep (beside the others) is `train`'s byte for byte.
+/// its learner in a sweep (beside the others) is `train`'s byte for byte; summary.csv leaves
+/// `all_decomposed` empty for the learners without a gating (nothing to decompose).
 #[test]
 fn the_comparison_presets_train_alone_and_in_a_sweep_identically() {
     let dir = scratch("sweep");
@@ -104,6 +101,13 @@ fn the_comparison_presets_train_alone_and_in_a_sweep_identically() {
     }
     let csv = String::from_utf8(read(&sweep.join("summary.csv"))).unwrap();
     assert_eq!(csv.lines().count(), 13, "a header and twelve learners");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let all = header.iter().position(|&c| c == "all_decomposed").unwrap();
+    for line in csv.lines().skip(1) {
+        let row: Vec<&str> = line.split(',').collect();
+        let gated = !row[0].starts_with("monolithic") && !row[0].starts_with("reward-machine");
+        assert_eq!(row[all].is_empty(), !gated, "{}: all_decomposed is judged only where a gating decomposes", row[0]);
+    }
 }
 
 /// Property: the monolithic learner is evaluated by the same greedy evaluation as CQ-L — its
@@ -131,9 +135,9 @@ fn monolithic_learns_the_elemental_tasks_through_the_common_evaluation() {
 
 /// Property: the reward machine, told the decomposition and learning on counterfactual
 /// experience, learns the elemental tasks and performs the composites through the common
-/// greedy evaluation: at the quick scale (its α_Q the paper scale's), greedy success ≥ 0.6 on
+/// greedy evaluation: at the quick scale (its α_Q 0.01, the preset's), greedy success ≥ 0.6 on
 /// each of T1–T3 and C1–C3 on each of 2 fixed seeds (the random policy's ≈ 0.02; its records
-/// at 4 seeds, 0–3: 0.79–0.98), with one module per destination and no gating or bias. A
+/// at 4 seeds, 0–3: 0.61–0.90 on T1–T3, 0.38–0.88 on C1–C3), with one module per destination and no gating or bias. A
 /// learner is the same bit for bit alone, among others, and with 1 or 2 threads.
 #[test]
 fn reward_machine_learns_the_elements_and_performs_the_composites() {
