@@ -345,6 +345,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             for dir in &dirs {
                 let (claims, written) = cqlarm::report::judge(dir)?;
                 lines.push(cqlarm::report::markdown::claims_short(&claims).trim_end().to_string());
+                lines.extend(benchmark_table(dir));
                 lines.extend(written.iter().map(|p| format!("wrote {}", p.display())));
             }
             emit(&lines.join("\n"))
@@ -353,7 +354,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             let out = out.unwrap_or_else(|| dirs[0].join("report"));
             let options = cqlarm::report::Options { seed, backend, ..Default::default() };
             let written = cqlarm::report::report(&dirs, &out, &options)?;
-            emit(&written.iter().map(|p| format!("wrote {}", p.display())).collect::<Vec<_>>().join("\n"))
+            let lines = benchmark_table(&out).into_iter().chain(written.iter().map(|p| format!("wrote {}", p.display())));
+            emit(&lines.collect::<Vec<_>>().join("\n"))
         }
         Command::Status { dir } => emit(&cqlarm::sweep::status::lines(&dir)?.join("\n")),
         Command::Render(args) => args.run(),
@@ -362,6 +364,13 @@ fn run(cli: Cli) -> Result<(), Error> {
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
     }
+}
+
+/// The benchmark table a report in `dir` has just written, to print (none where its runs
+/// hold one architecture).
+fn benchmark_table(dir: &Path) -> Option<String> {
+    let tables = cqlarm::report::table::read(&dir.join("data")).ok()?;
+    cqlarm::report::benchmark::benchmark(&tables).map(|b| cqlarm::report::benchmark::table_md(&b).trim_end().to_string())
 }
 
 impl TrainArgs {

@@ -1074,6 +1074,7 @@ mod tests {
         SeedTable {
             variant: preset.to_string(),
             preset: preset.to_string(),
+            architecture: "cql".into(),
             cycles_elemental: 200,
             cycles_composite: 100,
             seeds: (0..seeds.len() as u64).collect(),

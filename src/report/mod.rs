@@ -10,9 +10,12 @@
 //!   per-seed table in `data/`, and [`claims`] judges the claims from it alone (`claims.md`,
 //!   `data/claims.csv`; [`judge`] does it again from a report's `data/`); [`robustness`]
 //!   judges them at every point of a grid of parameter sets (`robustness.md`, its figure);
+//!   [`benchmark`] scores each variant as a learner on the composites when the runs hold
+//!   more than one architecture (`benchmark.md`, its figure);
 //! - [`figures`], [`world`] and [`surfaces`] draw (plotters), every file written atomically;
 //! - [`export`] writes the arrays; [`markdown`] writes `report.md`.
 
+pub mod benchmark;
 pub mod claims;
 pub mod evidence;
 pub mod export;
@@ -179,6 +182,13 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
              [`robustness.png`](robustness.png).\n",
         );
     }
+    if arrays.iter().any(|p| p.ends_with("benchmark.md")) {
+        md.push_str(
+            "\n## The composite tasks as a benchmark\n\nThe runs hold more than one learner architecture: each variant's \
+             score on the composites, the IQM and the probability of improvement, with their intervals, are in \
+             [`benchmark.md`](benchmark.md), drawn in [`benchmark.png`](benchmark.png).\n",
+        );
+    }
     let path = out.join("report.md");
     crate::rundir::write_atomic(&path, md.as_bytes())?;
     written.push(out.join("fig2_world.png"));
@@ -189,8 +199,10 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
 
 /// Judges the claims of `tables` and writes `claims.md` (the claims tables) into `out` and
 /// `data/claims.csv` (each row's numbers); a grid's variants (`<preset>_<point>`) are judged
-/// per point instead, into `robustness.md`, `robustness.png` and `data/robustness.csv`.
-/// Returns the main table's claims and the files written.
+/// per point instead, into `robustness.md`, `robustness.png` and `data/robustness.csv`; the
+/// benchmark, where the tables hold more than one architecture, into `benchmark.md`,
+/// `benchmark.png` and `data/benchmark.csv`. Returns the main table's claims and the files
+/// written.
 fn write_claims(out: &Path, tables: &[table::SeedTable]) -> Result<(Vec<claims::Claim>, Vec<PathBuf>), ReportError> {
     let main: Vec<table::SeedTable> = tables.iter().filter(|t| robustness::point_of(t).is_none()).cloned().collect();
     let claims = claims::claims(&main);
@@ -207,6 +219,15 @@ fn write_claims(out: &Path, tables: &[table::SeedTable]) -> Result<(Vec<claims::
         crate::rundir::write_atomic(&csv, robustness::grid_csv(&g).as_bytes())?;
         let png = out.join("robustness.png");
         figures::save(&png, robustness::size(&g), |root| robustness::figure(root, &g))?;
+        written.extend([md, csv, png]);
+    }
+    if let Some(b) = benchmark::benchmark(tables) {
+        let md = out.join("benchmark.md");
+        crate::rundir::write_atomic(&md, benchmark::page(&b).as_bytes())?;
+        let csv = out.join("data").join("benchmark.csv");
+        crate::rundir::write_atomic(&csv, benchmark::csv(&b).as_bytes())?;
+        let png = out.join("benchmark.png");
+        figures::save(&png, benchmark::size(&b), |root| benchmark::figure(root, &b))?;
         written.extend([md, csv, png]);
     }
     Ok((claims, written))

@@ -199,6 +199,7 @@ mod tests {
         SeedTable {
             variant: variant.into(),
             preset: preset.into(),
+            architecture: "cql".into(),
             cycles_elemental: 200,
             cycles_composite: 100,
             seeds: vec![0, 1, 2, 3],

@@ -23,6 +23,9 @@ pub struct SeedTable {
     pub variant: String,
     /// The preset the variant was built from: the claims find their variants by it.
     pub preset: String,
+    /// Its learner's architecture (`Architecture::name`; empty in a report written before
+    /// `variants.csv` had the column).
+    pub architecture: String,
     pub cycles_elemental: u32,
     pub cycles_composite: u32,
     pub seeds: Vec<u64>,
@@ -50,6 +53,7 @@ impl SeedTable {
         let mut t = SeedTable {
             variant: group.name.clone(),
             preset: group.preset().to_string(),
+            architecture: group.exp.learner.architecture.name().to_string(),
             cycles_elemental: group.exp.schedule.cycles_elemental,
             cycles_composite: group.exp.schedule.cycles_composite,
             seeds: p.seeds.clone(),
@@ -169,11 +173,11 @@ pub fn per_seed_csv(tables: &[SeedTable]) -> String {
     out
 }
 
-/// `variants.csv`'s text: each variant's preset and schedule.
+/// `variants.csv`'s text: each variant's preset, schedule and architecture.
 pub fn variants_csv(tables: &[SeedTable]) -> String {
-    let mut out = String::from("variant,preset,cycles_elemental,cycles_composite\n");
+    let mut out = String::from("variant,preset,cycles_elemental,cycles_composite,architecture\n");
     for t in tables {
-        let _ = writeln!(out, "{},{},{},{}", t.variant, t.preset, t.cycles_elemental, t.cycles_composite);
+        let _ = writeln!(out, "{},{},{},{},{}", t.variant, t.preset, t.cycles_elemental, t.cycles_composite, t.architecture);
     }
     out
 }
@@ -222,6 +226,8 @@ fn columns(shown: &str, header: &csv::StringRecord, names: &[&str]) -> Result<Ve
 pub fn read(dir: &Path) -> Result<Vec<SeedTable>, TableError> {
     let (shown, rows, header) = records(dir, "variants.csv")?;
     let c = columns(&shown, &header, &["variant", "preset", "cycles_elemental", "cycles_composite"])?;
+    // (Optional: reports written before it had the column stay readable.)
+    let architecture = header.iter().position(|h| h == "architecture");
     let number = |shown: &str, line: usize, v: &str| -> Result<u64, TableError> {
         v.parse().map_err(|_| TableError { path: shown.into(), message: format!("line {}: `{v}` is not a whole number", line + 2) })
     };
@@ -230,6 +236,7 @@ pub fn read(dir: &Path) -> Result<Vec<SeedTable>, TableError> {
         tables.push(SeedTable {
             variant: r[c[0]].to_string(),
             preset: r[c[1]].to_string(),
+            architecture: architecture.map_or_else(String::new, |a| r[a].to_string()),
             cycles_elemental: number(&shown, line, &r[c[2]])? as u32,
             cycles_composite: number(&shown, line, &r[c[3]])? as u32,
             seeds: Vec::new(),

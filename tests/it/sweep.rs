@@ -551,3 +551,42 @@ fn a_grid_sweep_reports_each_points_claims_and_judge_writes_them_again() {
     ok(&cqlarm(&["report", "--judge", out.to_str().unwrap()]));
     assert_eq!(String::from_utf8(read(&out.join("robustness.md"))).unwrap(), grid);
 }
+
+/// Runs of more than one learner architecture are a benchmark: `report` prints the table and
+/// writes `benchmark.md`, its figure and `data/benchmark.csv` (a learner per variant, scored
+/// on the composites, the CQ-L variant the reference), and `report --judge` writes the same
+/// table again from `data/` alone; runs of one architecture are none.
+#[test]
+fn a_sweep_of_several_architectures_reports_the_benchmark_table() {
+    let dir = scratch("benchmark");
+    let runs = dir.join("runs");
+    ok(&sweep(&runs, &["--preset", "baseline", "--preset", "monolithic", "--preset", "reward-machine", "--seeds", "2"]));
+    let out = dir.join("report");
+    let printed = stdout(&cqlarm(&["report", runs.to_str().unwrap(), "--out", out.to_str().unwrap()]));
+    let page = String::from_utf8(read(&out.join("benchmark.md"))).unwrap();
+    let header = "| learner | architecture | seeds | C1 | C2 | C3 | IQM [95 % CI] | P(baseline > it) [95 % CI] |";
+    assert!(printed.lines().any(|l| l == header), "the table is not printed:\n{printed}");
+    assert!(page.lines().any(|l| l == header), "{page}");
+    for (learner, architecture) in [("baseline", "cql"), ("monolithic", "monolithic"), ("reward-machine", "reward-machine")] {
+        let row = page.lines().find(|l| l.starts_with(&format!("| {learner} | {architecture} | 2 |"))).unwrap_or_else(|| panic!("{page}"));
+        assert_eq!(row.ends_with("| — |"), learner == "baseline", "only the reference has no P: {row}");
+    }
+    assert!(out.join("benchmark.png").is_file());
+    let csv = String::from_utf8(read(&out.join("data/benchmark.csv"))).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3 * 4 + 6, "a header, (C1-C3, IQM) per learner, P per ordered pair");
+    std::fs::remove_file(out.join("benchmark.md")).unwrap();
+    let judged = stdout(&cqlarm(&["report", "--judge", out.to_str().unwrap()]));
+    assert!(judged.lines().any(|l| l == header), "{judged}");
+    assert_eq!(String::from_utf8(read(&out.join("benchmark.md"))).unwrap(), page);
+
+    let one = dir.join("one");
+    ok(&sweep(&one, &["--preset", "baseline", "--preset", "six-modules", "--seeds", "1"]));
+    let printed = stdout(&cqlarm(&["report", one.to_str().unwrap()]));
+    assert!(!printed.contains("| learner |") && !one.join("report/benchmark.md").exists(), "one architecture is no benchmark");
+}
+
+/// A command's standard output, once it has succeeded.
+fn stdout(o: &Output) -> String {
+    ok(o);
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
