@@ -124,6 +124,12 @@ def greedy_trials(params, norm, task, starts):
         env.close()
 
 
+def scored(params, norm, task, starts):
+    """The benchmark's score of the greedy policy (docs/benchmark.md): `cqlarm.evaluate` on the
+    same held-out starts, by the package's own loop; it must equal `greedy_success`'s."""
+    return cqlarm.evaluate(lambda obs: np.asarray(greedy(params, norm(obs))), task, starts=starts)
+
+
 def greedy_success(params, norm, task, starts):
     """Greedy success, first-subtask success, collisions and steps a success on `greedy_trials`."""
     success = np.zeros(starts, bool)
@@ -299,10 +305,12 @@ def main():
         if evaluated:
             greedy = {t: greedy_success(params, norm, t, args.eval_starts) for t in train_on}
             by_task = {"greedy_by_task": {t: g["greedy_success"] for t, g in greedy.items()}} if args.train_on else {}
+            evaluate = scored(params, norm, args.task, args.eval_starts)
+            assert evaluate == greedy[args.task]["greedy_success"], (evaluate, greedy[args.task])
             lines.append(json.dumps({
                 "learner": "ppo", "task": args.task, "seed": args.seed, "env_steps": (u + 1) * n * T,
                 "train_success": round(successes / max(episodes, 1), 4), "train_stage1": round(stage1 / max(episodes, 1), 4),
-                "episodes": episodes, **greedy[args.task], **by_task,
+                "episodes": episodes, **greedy[args.task], "evaluate": evaluate, **by_task,
                 "seconds": round(seconds_before + time.time() - t0, 1),
             }))
             print(lines[-1], flush=True)

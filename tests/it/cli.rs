@@ -599,3 +599,25 @@ fn the_committed_robustness_grid_is_what_its_data_judges() {
     assert_eq!(read("robustness.md").lines().filter(|l| l.starts_with("| 1 |")).count(), 1);
     assert!(read("robustness.md").contains("g0.0035-r0.4-step") && read("robustness.md").contains("g0.0035-r0.4-stage"), "both halves");
 }
+
+/// Property: the committed benchmark table (`experiments/benchmark/report/`: four learners on
+/// the twelve composites, seeds 4100–4115) is what the current binary computes from its
+/// committed per-seed table — `benchmark.md` and `data/benchmark.csv` byte for byte — and the
+/// README quotes its table.
+#[test]
+fn the_committed_benchmark_is_what_its_data_scores() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("experiments/benchmark/report");
+    let tables = cqlarm::report::table::read(&dir.join("data")).unwrap();
+    let b = cqlarm::report::benchmark::benchmark(&tables).expect("the report holds several architectures");
+    let read = |f: &std::path::Path| std::fs::read_to_string(f).unwrap();
+    assert!(read(&dir.join("benchmark.md")) == cqlarm::report::benchmark::page(&b), "benchmark.md is not what its data scores");
+    assert!(read(&dir.join("data/benchmark.csv")) == cqlarm::report::benchmark::csv(&b), "benchmark.csv is not what its data scores");
+    assert_eq!((b.learners.len(), b.composites.len()), (4, 12));
+    assert!(b.learners.iter().all(|l| l.seeds == (4100..4116).collect::<Vec<u64>>()), "the benchmark's seeds");
+    let table = cqlarm::report::benchmark::table_md(&b);
+    assert!(
+        read(&root.join("experiments/benchmark/README.md")).contains(&table),
+        "experiments/benchmark/README.md does not quote the table"
+    );
+}

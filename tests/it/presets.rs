@@ -55,11 +55,8 @@ fn each_preset_changes_only_what_its_name_promises() {
     for scale in [Scale::Quick, Scale::Paper] {
         let base = Experiment::baseline(scale);
         for name in presets::names() {
-            let want: BTreeSet<&str> = promised(name)
-                .unwrap_or_else(|| panic!("preset {name} has no promise in this test: add one"))
-                .iter()
-                .copied()
-                .collect();
+            let want: BTreeSet<&str> =
+                promised(name).unwrap_or_else(|| panic!("preset {name} has no promise in this test: add one")).iter().copied().collect();
             let e = Experiment::preset(name, scale).unwrap();
             let got: BTreeSet<String> = e.differences(&base).into_iter().map(|(p, _, _)| p).collect();
             let got: BTreeSet<&str> = got.iter().map(String::as_str).collect();
