@@ -386,7 +386,7 @@ fn claim_2(base: Option<&SeedTable>) -> Claim {
                 let (k, median) = (finite(&m[0]).len(), stats::median(&finite(&m[0])));
                 Verdict::of(k as f64 >= 0.9 * m[0].len() as f64 && median <= limit, k * 2 >= m[0].len())
             };
-            c.verdict = Verdict::of(k as f64 >= 0.9 * v.len() as f64 && m <= limit, k * 2 >= v.len());
+            c.verdict = judge(std::slice::from_ref(&v));
             let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&[Measure::new(v.clone(), 0.0, f64::NAN)], judge));
             c.measured = format!(
                 "every stage's gating diverged {} after the start of phase 2; C1–C3 decomposed on {}; {}; {spare}",
@@ -456,7 +456,7 @@ fn claim_3(base: Option<&SeedTable>) -> Vec<Claim> {
                 |v: &[f64]| stats::median(&v.iter().map(|&r| if r.is_finite() { r } else { f64::INFINITY }).collect::<Vec<_>>());
             let m = never_last(&rec);
             let judge = |m: &[Vec<f64>]| Verdict::of((band.0..=band.1).contains(&never_last(&m[0])), false);
-            c3b.verdict = Verdict::of((band.0..=band.1).contains(&m), false);
+            c3b.verdict = judge(std::slice::from_ref(&rec));
             let spare = margin_text(&mut c3b, &b.variant, seeds_to_spare(&[Measure::new(rec.clone(), 0.0, f64::NAN).window(band)], judge));
             c3b.measured = format!("recovery {}; {}; {spare}", median_text(&rec, " cycles", &["claim3r"]), window_text(m, band));
             c3b.headline = format!("{} cycles, against the paper's ≈ 25; {spare}", median_short(&rec, &["claim3r"]));
@@ -687,12 +687,11 @@ fn count(flags: &[f64]) -> (usize, usize) {
     (flags.iter().filter(|&&x| x == 1.0).count(), flags.len())
 }
 
-/// The comparison's greedy statistics on C1–C3 against the baseline's: the text, the
-/// Mann–Whitney test and the gap of the medians (baseline − other).
-fn greedy_against(t: &SeedTable, b: &SeedTable, c: &mut Claim) -> (String, stats::MannWhitney, f64, usize, usize) {
+/// The comparison's greedy statistics on C1–C3 against the baseline's, as text (the values
+/// recorded in the row's numbers).
+fn greedy_against(t: &SeedTable, b: &SeedTable, c: &mut Claim) -> String {
     let (bg, og) = (finite(&b.mean_greedy(&PAPER3)), finite(&t.mean_greedy(&PAPER3)));
     let mwu = stats::mann_whitney(&og, &bg);
-    let gap = stats::median(&bg) - stats::median(&og);
     let text = format!(
         "C1–C3 greedy success median {:.3} vs the baseline's {:.3} (MWU p = {:.2e}, rank-biserial {:.2}, {} vs {} seeds)",
         stats::median(&og),
@@ -705,7 +704,7 @@ fn greedy_against(t: &SeedTable, b: &SeedTable, c: &mut Claim) -> (String, stats
     c.value(&t.variant, "greedy_C1-C3_median", stats::median(&og));
     c.value(&b.variant, "greedy_C1-C3_median", stats::median(&bg));
     c.value(&t.variant, "mwu_p", mwu.p);
-    (text, mwu, gap, og.len(), bg.len())
+    text
 }
 
 /// "all decomposed on k/n seeds (…)", or that the variant has no gating.
@@ -742,7 +741,7 @@ fn claim_7(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
     );
     match (base, find(tables, "all-tasks")) {
         (Some(b), Some(t)) => {
-            let (greedy, mwu, gap, n, n_ref) = greedy_against(t, b, &mut c);
+            let greedy = greedy_against(t, b, &mut c);
             let dec = t.all_decomposed();
             let dec_short = format!("; {}/{} decomposed", dec.iter().filter(|&&x| x == 1.0).count(), dec.len());
             c.measured = format!("{greedy}; {}; agent steps {:.2}× the baseline's", decomposed_text(t), steps_ratio(t, b));
@@ -757,10 +756,10 @@ fn claim_7(tables: &[SeedTable], base: Option<&SeedTable>) -> Claim {
                     Verdict::of(lower && gap >= 0.2, lower)
                 }
             };
-            let lower = mwu.p < 0.05 && gap > 0.0;
-            c.verdict = if smallest_p(n, n_ref) >= 0.05 { Verdict::Inconclusive } else { Verdict::of(lower && gap >= 0.2, lower) };
             let greedy = |t: &SeedTable| Measure::new(finite(&t.mean_greedy(&PAPER3)), 0.0, 1.0);
-            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&[greedy(t), greedy(b)], judge));
+            let measures = [greedy(t), greedy(b)];
+            c.verdict = judge(&[measures[0].values.clone(), measures[1].values.clone()]);
+            let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&measures, judge));
             c.measured += &format!("; {spare}");
             c.headline += &format!("; {spare}");
             c
@@ -786,7 +785,7 @@ fn claim_8(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shar
     );
     match (base, find(tables, "singh-rules"), fisher) {
         (Some(b), Some(t), Some(f)) => {
-            let (greedy, ..) = greedy_against(t, b, &mut c);
+            let greedy = greedy_against(t, b, &mut c);
             let (so, sb) = (share(f.k, f.n), share(f.k_ref, f.n_ref));
             c.measured = format!(
                 "C1–C3 solved (decomposed, greedy ≥ {SOLVED}) on {}/{} seeds against the baseline's {}/{} (Fisher p = {:.2e}, \
@@ -809,8 +808,6 @@ fn claim_8(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shar
                 f.n_ref,
                 p_short(f.p)
             );
-            let lower = f.holm < 0.05 && so < sb;
-            c.verdict = if !f.decidable() { Verdict::Inconclusive } else { Verdict::of(f.lower(), lower) };
             let judge = |m: &[Vec<f64>]| {
                 let ((k, n), (k_ref, n_ref)) = (count(&m[0]), count(&m[1]));
                 let p = stats::fisher_exact(k, n, k_ref, n_ref);
@@ -822,6 +819,7 @@ fn claim_8(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shar
                 }
             };
             let measures = [Measure::flags(&solved(t)), Measure::flags(&solved(b))];
+            c.verdict = judge(&[measures[0].values.clone(), measures[1].values.clone()]);
             let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&measures, judge));
             c.measured += &format!("; {spare}");
             c.headline += &format!("; {spare}");
@@ -934,7 +932,7 @@ fn claim_9(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shar
     );
     match (base, find(tables, "monolithic"), fisher) {
         (Some(b), Some(t), [Some(f1), Some(f2), Some(f3)]) => {
-            let (greedy, ..) = greedy_against(t, b, &mut c);
+            let greedy = greedy_against(t, b, &mut c);
             let per = [("C1", f1), ("C2", f2), ("C3", f3)];
             let holds: Vec<&str> = per.iter().filter(|(_, f)| f.lower()).map(|(name, _)| *name).collect();
             let each: Vec<String> = per.iter().map(|(name, f)| format!("{name} {}", f.text())).collect();
@@ -947,7 +945,6 @@ fn claim_9(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shar
             let counts: Vec<String> = per.iter().map(|(name, f)| format!("{name} {}/{} vs {}/{}", f.k, f.n, f.k_ref, f.n_ref)).collect();
             c.headline =
                 format!("{}; holds on {}", counts.join(", "), if holds.is_empty() { "none".to_string() } else { holds.join(", ") });
-            c.verdict = if !f1.decidable() { Verdict::Inconclusive } else { Verdict::of(holds.len() == 3, !holds.is_empty()) };
             let judge = |m: &[Vec<f64>]| {
                 let counts: Vec<((usize, usize), (usize, usize))> = (0..3).map(|i| (count(&m[2 * i]), count(&m[2 * i + 1]))).collect();
                 let raw: Vec<(usize, f64)> =
@@ -967,6 +964,7 @@ fn claim_9(tables: &[SeedTable], base: Option<&SeedTable>, family: &[Option<Shar
             };
             let measures: Vec<Measure> =
                 PAPER3.iter().flat_map(|name| [Measure::flags(&solves(t, name)), Measure::flags(&solves(b, name))]).collect();
+            c.verdict = judge(&measures.iter().map(|m| m.values.clone()).collect::<Vec<_>>());
             let spare = margin_text(&mut c, &t.variant, seeds_to_spare(&measures, judge));
             c.headline += &format!("; {spare}");
             c.measured += &format!("; {spare}");
@@ -1006,7 +1004,7 @@ fn claim_10(base: Option<&SeedTable>) -> Claim {
                 let dip = deepest_dip(&m.iter().map(|v| stats::median(&finite(v))).collect::<Vec<_>>()).0;
                 Verdict::of(dip <= DIP, dip <= 2.0 * DIP)
             };
-            c.verdict = Verdict::of(dip <= DIP, dip <= 2.0 * DIP);
+            c.verdict = judge(&measures.iter().map(|m| m.values.clone()).collect::<Vec<_>>());
             let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&measures, judge));
             c.measured = format!(
                 "the median curve's deepest fall {:.0} % of its maximum (at cycle {at}); each seed's own curve: {}; {spare} (one \
