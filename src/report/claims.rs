@@ -386,8 +386,8 @@ fn claim_2(base: Option<&SeedTable>) -> Claim {
                 let (k, median) = (finite(&m[0]).len(), stats::median(&finite(&m[0])));
                 Verdict::of(k as f64 >= 0.9 * m[0].len() as f64 && median <= limit, k * 2 >= m[0].len())
             };
-            c.verdict = judge(std::slice::from_ref(&v));
             let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&[Measure::new(v.clone(), 0.0, f64::NAN)], judge));
+            c.verdict = judge(std::slice::from_ref(&v));
             c.measured = format!(
                 "every stage's gating diverged {} after the start of phase 2; C1–C3 decomposed on {}; {}; {spare}",
                 median_text(&v, " cycles", &["claim2"]),
@@ -456,8 +456,8 @@ fn claim_3(base: Option<&SeedTable>) -> Vec<Claim> {
                 |v: &[f64]| stats::median(&v.iter().map(|&r| if r.is_finite() { r } else { f64::INFINITY }).collect::<Vec<_>>());
             let m = never_last(&rec);
             let judge = |m: &[Vec<f64>]| Verdict::of((band.0..=band.1).contains(&never_last(&m[0])), false);
-            c3b.verdict = judge(std::slice::from_ref(&rec));
             let spare = margin_text(&mut c3b, &b.variant, seeds_to_spare(&[Measure::new(rec.clone(), 0.0, f64::NAN).window(band)], judge));
+            c3b.verdict = judge(std::slice::from_ref(&rec));
             c3b.measured = format!("recovery {}; {}; {spare}", median_text(&rec, " cycles", &["claim3r"]), window_text(m, band));
             c3b.headline = format!("{} cycles, against the paper's ≈ 25; {spare}", median_short(&rec, &["claim3r"]));
             c3b.value(&b.variant, "recovery_median", m);
@@ -1004,8 +1004,8 @@ fn claim_10(base: Option<&SeedTable>) -> Claim {
                 let dip = deepest_dip(&m.iter().map(|v| stats::median(&finite(v))).collect::<Vec<_>>()).0;
                 Verdict::of(dip <= DIP, dip <= 2.0 * DIP)
             };
-            c.verdict = judge(&measures.iter().map(|m| m.values.clone()).collect::<Vec<_>>());
             let spare = margin_text(&mut c, &b.variant, seeds_to_spare(&measures, judge));
+            c.verdict = judge(&measures.iter().map(|m| m.values.clone()).collect::<Vec<_>>());
             c.measured = format!(
                 "the median curve's deepest fall {:.0} % of its maximum (at cycle {at}); each seed's own curve: {}; {spare} (one \
                     cycle at a time)",
