@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
-TASKS = ("T1", "C1", "C2")
+TASKS = ("T1", "C1", "C2", "C3")
 
 
 def flat_runs(results: Path):
@@ -78,7 +78,7 @@ def greedy_of(summary, task):
 def main():
     results, sweep, out = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
     flat, six, cql = flat_runs(results), six_task_runs(results), cql_runs(sweep)
-    fig, axes = plt.subplots(1, len(TASKS), figsize=(15, 4.2), sharey=True)
+    fig, axes = plt.subplots(1, len(TASKS), figsize=(5 * len(TASKS), 4.2), sharey=True)
     print("| learner | task | seeds | env steps | greedy success at the end (per seed) | mean (95 % t-CI) | first evaluation ≥ 0.9 (env steps) | first subtask done, greedy at the end |")
     print("|---|---|---|---:|---|---|---|---|")
     for ax, task in zip(axes, TASKS):
