@@ -343,18 +343,19 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Report { dirs, judge: true, .. } => {
             let mut lines = Vec::new();
             for dir in &dirs {
-                let (claims, written) = cqlarm::report::judge(dir)?;
-                lines.push(cqlarm::report::markdown::claims_short(&claims).trim_end().to_string());
-                lines.extend(benchmark_table(dir));
-                lines.extend(written.iter().map(|p| format!("wrote {}", p.display())));
+                let judged = cqlarm::report::judge(dir)?;
+                lines.push(cqlarm::report::markdown::claims_short(&judged.claims).trim_end().to_string());
+                lines.extend(judged.benchmark.map(|t| t.trim_end().to_string()));
+                lines.extend(judged.written.iter().map(|p| format!("wrote {}", p.display())));
             }
             emit(&lines.join("\n"))
         }
         Command::Report { dirs, out, seed, backend, .. } => {
             let out = out.unwrap_or_else(|| dirs[0].join("report"));
             let options = cqlarm::report::Options { seed, backend, ..Default::default() };
-            let written = cqlarm::report::report(&dirs, &out, &options)?;
-            let lines = benchmark_table(&out).into_iter().chain(written.iter().map(|p| format!("wrote {}", p.display())));
+            let judged = cqlarm::report::report(&dirs, &out, &options)?;
+            let table = judged.benchmark.map(|t| t.trim_end().to_string());
+            let lines = table.into_iter().chain(judged.written.iter().map(|p| format!("wrote {}", p.display())));
             emit(&lines.collect::<Vec<_>>().join("\n"))
         }
         Command::Status { dir } => emit(&cqlarm::sweep::status::lines(&dir)?.join("\n")),
@@ -364,13 +365,6 @@ fn run(cli: Cli) -> Result<(), Error> {
             emit(&serde_json::to_string_pretty(&summary).expect("serialisable"))
         }
     }
-}
-
-/// The benchmark table a report in `dir` has just written, to print (none where its runs
-/// hold one architecture).
-fn benchmark_table(dir: &Path) -> Option<String> {
-    let tables = cqlarm::report::table::read(&dir.join("data")).ok()?;
-    cqlarm::report::benchmark::benchmark(&tables).map(|b| cqlarm::report::benchmark::table_md(&b).trim_end().to_string())
 }
 
 impl TrainArgs {

@@ -572,7 +572,7 @@ fn sweep(
 #[pyfunction]
 fn report(py: Python<'_>, dirs: Vec<PathBuf>, out: PathBuf) -> PyResult<Vec<PathBuf>> {
     let options = cqlarm::report::Options::default();
-    py.detach(|| cqlarm::report::report(&dirs, &out, &options)).map_err(value_error)
+    py.detach(|| cqlarm::report::report(&dirs, &out, &options)).map(|r| r.written).map_err(value_error)
 }
 
 /// task_index(name) -> int: the task's index in TASKS (the observation's one-hot); any name

@@ -141,14 +141,6 @@ fn interval(i: &Interval) -> String {
     }
 }
 
-fn seed_range(seeds: &[u64]) -> String {
-    match (seeds.iter().min(), seeds.iter().max()) {
-        (Some(a), Some(b)) if a == b => format!("{a}"),
-        (Some(a), Some(b)) => format!("{a}–{b}"),
-        _ => "none".into(),
-    }
-}
-
 /// The table in Markdown: per learner, each composite's solved seeds and mean, the IQM and
 /// the probability of improvement, with the intervals.
 pub fn table_md(b: &Benchmark) -> String {
@@ -199,7 +191,15 @@ pub fn pairs_md(b: &Benchmark) -> String {
 
 /// `benchmark.md`: the table and how to read it.
 pub fn page(b: &Benchmark) -> String {
-    let seeds: Vec<String> = b.learners.iter().map(|l| format!("{} {} ({})", l.variant, l.seeds.len(), seed_range(&l.seeds))).collect();
+    let seeds: Vec<String> = b
+        .learners
+        .iter()
+        .map(|l| {
+            let mut seeds = l.seeds.clone();
+            seeds.sort_unstable();
+            format!("{} {} ({})", l.variant, l.seeds.len(), super::markdown::seed_ranges(&seeds))
+        })
+        .collect();
     format!(
         "# The composite tasks as a benchmark\n\nEach learner's greedy success on eval's held-out starts, per composite: \
          `solved/seeds · mean` (solved: greedy ≥ {SOLVED}). IQM: the interquartile mean of every (seed, composite) \

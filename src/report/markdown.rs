@@ -413,7 +413,7 @@ fn partial_runs(runs: &[&RunData]) -> String {
 }
 
 /// Sorted seeds as ranges: [0, 1, 2, 5, 7, 8] → "0–2, 5, 7–8".
-fn seed_ranges(seeds: &[u64]) -> String {
+pub(super) fn seed_ranges(seeds: &[u64]) -> String {
     let mut out: Vec<String> = Vec::new();
     let mut i = 0;
     while i < seeds.len() {

@@ -69,9 +69,20 @@ impl Default for Options {
     }
 }
 
+/// What judging a per-seed table gives ([`judge`], and [`report`] as it ends).
+pub struct Judged {
+    /// The main table's claims.
+    pub claims: Vec<claims::Claim>,
+    /// The benchmark table (Markdown, as `cqlarm` prints it) where the runs hold more than
+    /// one architecture.
+    pub benchmark: Option<String>,
+    /// The files written.
+    pub written: Vec<PathBuf>,
+}
+
 /// Writes `report.md`, its figures and `data/` into `out` from the runs at or below `dirs`;
-/// returns the files written.
-pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<PathBuf>, ReportError> {
+/// returns the claims, the benchmark table and every file written.
+pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Judged, ReportError> {
     let runs = load::load_runs(dirs)?;
     std::fs::create_dir_all(out).map_err(|e| OutputError::Write { path: crate::rundir::shown_path(out), source: e })?;
     let groups = load::by_variant(&runs);
@@ -125,8 +136,8 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
     let data = out.join("data");
     let mut arrays = export::export(&data, &groups, &evidence)?;
     // The claims from the per-seed table as written, as `judge` reads it back.
-    let (claims, files) = write_claims(out, &table::read(&data)?)?;
-    arrays.extend(files);
+    let judged = write_claims(out, &table::read(&data)?)?;
+    arrays.extend(judged.written);
     let mut evaluator = Evaluator::new(options.backend)?;
     for (g, _) in &evidence {
         let chosen =
@@ -174,7 +185,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
         figs.fig8.push((g.name.clone(), Ok((f8, seed))));
     }
 
-    let mut md = markdown::report_md(dirs, &runs, &groups, &evidence, &comparisons, &claims, &figs);
+    let mut md = markdown::report_md(dirs, &runs, &groups, &evidence, &comparisons, &judged.claims, &figs);
     if arrays.iter().any(|p| p.ends_with("robustness.md")) {
         md.push_str(
             "\n## Where each claim holds\n\nThe runs are a grid of parameter points (variants `<preset>_<point>`): each \
@@ -182,7 +193,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
              [`robustness.png`](robustness.png).\n",
         );
     }
-    if arrays.iter().any(|p| p.ends_with("benchmark.md")) {
+    if judged.benchmark.is_some() {
         md.push_str(
             "\n## The composite tasks as a benchmark\n\nThe runs hold more than one learner architecture: each variant's \
              score on the composites, the IQM and the probability of improvement, with their intervals, are in \
@@ -194,16 +205,15 @@ pub fn report(dirs: &[PathBuf], out: &Path, options: &Options) -> Result<Vec<Pat
     written.push(out.join("fig2_world.png"));
     written.extend(arrays);
     written.push(path);
-    Ok(written)
+    Ok(Judged { claims: judged.claims, benchmark: judged.benchmark, written })
 }
 
 /// Judges the claims of `tables` and writes `claims.md` (the claims tables) into `out` and
 /// `data/claims.csv` (each row's numbers); a grid's variants (`<preset>_<point>`) are judged
 /// per point instead, into `robustness.md`, `robustness.png` and `data/robustness.csv`; the
 /// benchmark, where the tables hold more than one architecture, into `benchmark.md`,
-/// `benchmark.png` and `data/benchmark.csv`. Returns the main table's claims and the files
-/// written.
-fn write_claims(out: &Path, tables: &[table::SeedTable]) -> Result<(Vec<claims::Claim>, Vec<PathBuf>), ReportError> {
+/// `benchmark.png` and `data/benchmark.csv`.
+fn write_claims(out: &Path, tables: &[table::SeedTable]) -> Result<Judged, ReportError> {
     let main: Vec<table::SeedTable> = tables.iter().filter(|t| robustness::point_of(t).is_none()).cloned().collect();
     let claims = claims::claims(&main);
     let md = out.join("claims.md");
@@ -221,32 +231,33 @@ fn write_claims(out: &Path, tables: &[table::SeedTable]) -> Result<(Vec<claims::
         figures::save(&png, robustness::size(&g), |root| robustness::figure(root, &g))?;
         written.extend([md, csv, png]);
     }
-    if let Some(b) = benchmark::benchmark(tables) {
+    let bench = benchmark::benchmark(tables);
+    if let Some(b) = &bench {
         let md = out.join("benchmark.md");
-        crate::rundir::write_atomic(&md, benchmark::page(&b).as_bytes())?;
+        crate::rundir::write_atomic(&md, benchmark::page(b).as_bytes())?;
         let csv = out.join("data").join("benchmark.csv");
-        crate::rundir::write_atomic(&csv, benchmark::csv(&b).as_bytes())?;
+        crate::rundir::write_atomic(&csv, benchmark::csv(b).as_bytes())?;
         let png = out.join("benchmark.png");
-        figures::save(&png, benchmark::size(&b), |root| benchmark::figure(root, &b))?;
+        figures::save(&png, benchmark::size(b), |root| benchmark::figure(root, b))?;
         written.extend([md, csv, png]);
     }
-    Ok((claims, written))
+    Ok(Judged { claims, benchmark: bench.map(|b| benchmark::table_md(&b)), written })
 }
 
 /// The claims judged again from the per-seed table of the report in `dir` (its `data/`),
 /// with no run directory: rewrites `dir/claims.md`, `dir/data/claims.csv` and the claims
-/// section of `dir/report.md`; returns the claims and the files written.
-pub fn judge(dir: &Path) -> Result<(Vec<claims::Claim>, Vec<PathBuf>), ReportError> {
-    let (claims, mut written) = write_claims(dir, &table::read(&dir.join("data"))?)?;
+/// section of `dir/report.md`, and a grid's and a benchmark's files.
+pub fn judge(dir: &Path) -> Result<Judged, ReportError> {
+    let mut judged = write_claims(dir, &table::read(&dir.join("data"))?)?;
     // report.md's claims section too, where the report has one.
     let path = dir.join("report.md");
     if let Ok(md) = std::fs::read_to_string(&path) {
-        if let Some(md) = markdown::with_claims(&md, &claims) {
+        if let Some(md) = markdown::with_claims(&md, &judged.claims) {
             crate::rundir::write_atomic(&path, md.as_bytes())?;
-            written.push(path);
+            judged.written.push(path);
         }
     }
-    Ok((claims, written))
+    Ok(judged)
 }
 
 /// The claims judged from the per-seed table of the report in `dir` (its `data/`), writing
