@@ -91,8 +91,9 @@ impl Summary {
         })
     }
 
-    /// Whether every composite task is decomposed (false without composites).
-    pub fn all_decomposed(&self) -> bool {
-        !self.decomposed.is_empty() && self.decomposed.values().all(|v| v.as_bool() == Some(true))
+    /// Whether every composite task is decomposed; `None` where nothing is judged (no
+    /// composites, or no gating to decompose them).
+    pub fn all_decomposed(&self) -> Option<bool> {
+        (!self.decomposed.is_empty()).then(|| self.decomposed.values().all(|v| v.as_bool() == Some(true)))
     }
 }

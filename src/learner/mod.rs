@@ -198,17 +198,18 @@ impl Learner {
                 let mut next = 0u16;
                 for (ti, t) in tasks.iter().enumerate() {
                     let augms = t.stage_augms();
+                    // Monolithic: a module per (task, stage), numbered in order; the reward
+                    // machine: the stage's destination's.
                     let modules: Vec<u16> = t
                         .stages
                         .iter()
-                        .map(|&dest| {
-                            next += 1;
-                            match config.architecture {
-                                Architecture::Monolithic => next - 1,
-                                _ => dest as u16,
-                            }
+                        .enumerate()
+                        .map(|(k, &dest)| match config.architecture {
+                            Architecture::Monolithic => next + k as u16,
+                            _ => dest as u16,
                         })
                         .collect();
+                    next += t.stages.len() as u16;
                     // A stage's row has its module; a row no trial acts in, the last stage's.
                     let last = *modules.last().expect("a task has a stage");
                     for (v, row) in rows[ti * AUGM_STATES..(ti + 1) * AUGM_STATES].iter_mut().enumerate() {

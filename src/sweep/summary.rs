@@ -50,8 +50,7 @@ pub fn csv(plan: &Plan, summaries: &[Summary]) -> String {
         row.extend(tasks.iter().map(|t| cell(s.greedy_success.get(t))));
         row.extend(elemental.iter().map(|t| cell(s.module_of.get(t))));
         row.extend(composites.iter().map(|t| cell(s.decomposed.get(t))));
-        // Empty where nothing is judged: no composites, or no gating to decompose them.
-        row.push(if s.decomposed.is_empty() { String::new() } else { s.all_decomposed().to_string() });
+        row.push(s.all_decomposed().map(|d| d.to_string()).unwrap_or_default());
         row.push(s.diverged.to_string());
         let cycle = |c: Option<&Option<u32>>| c.copied().flatten().map(|c| c.to_string()).unwrap_or_default();
         let t = &s.timing;

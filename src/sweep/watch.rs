@@ -68,7 +68,7 @@ impl Finish {
     pub fn lines(&self, out: &Path) -> Vec<String> {
         match self {
             Finish::Done { summaries, floor } => {
-                let decomposed = summaries.iter().filter(|s| s.all_decomposed()).count();
+                let decomposed = summaries.iter().filter(|s| s.all_decomposed() == Some(true)).count();
                 let summary = crate::rundir::shown_path(&out.join("summary.csv"));
                 let wrote = format!("wrote {summary} ({} learners, {decomposed} decomposed every composite)", summaries.len());
                 floor.iter().map(|f| f.line()).chain([wrote]).collect()
